@@ -1,0 +1,202 @@
+"""harstream benchmarks: ``make bench``.
+
+Data handling (issue 2): harstream's grid density + grid DBSCAN against
+  * exact:   Algorithm 1 computed exactly (O(n^2)) + scikit-learn DBSCAN,
+  * kdtree:  a k-d tree density (scipy cKDTree, every neighbour within 6 sigma, exact kernel)
+             + scikit-learn DBSCAN -- the usual "fast" implementation,
+on synthetic office positions (1e4, 1e5, 1e6) and real trajectories (ETH/UCY students001, 22k;
+the Edinburgh Forum day, 111k). sigma 0.5, theta 0.4, eps 1.4, min_pts 3.
+
+Every case runs in a fresh child process: wall time of the computation (data already loaded)
+and the child's peak resident memory. Ratios are against harstream in the same run. Each
+result is checked against harstream's (same kept set and cluster labels).
+
+    python benchmarks/run.py [--full] [--timeout S]
+
+``--full`` also runs the baselines where they take minutes (kdtree on Edinburgh, exact at 1e5).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED = ROOT.parent / "shared" / "data" / "positions"
+SIGMA, THETA, EPS, MIN_PTS = 0.5, 0.4, 1.4, 3
+
+
+def office(n: int, seed: int = 0) -> np.ndarray:
+    """Desks and a kitchen in a 40 m x 30 m floor (80 %), the rest anywhere on it."""
+    rng = np.random.default_rng(seed)
+    centres = rng.uniform((2, 2), (38, 28), (12, 2))
+    k = int(0.8 * n)
+    spots = centres[rng.integers(0, len(centres), k)] + rng.normal(0, 0.35, (k, 2))
+    return np.concatenate([spots, rng.uniform((0, 0), (40, 30), (n - k, 2))])
+
+
+def load(dataset: str) -> np.ndarray:
+    """Positions (N, 2) of a dataset name."""
+    if dataset.startswith("office-"):
+        return office(int(float(dataset.split("-")[1])))
+    from harstream.sources.positions import read_positions
+
+    path = {
+        "students001": SHARED / "eth_ucy" / "students001.txt",
+        "edinburgh": SHARED / "edinburgh_forum" / "tracks.01Jul.txt",
+    }[dataset]
+    return read_positions(path)[0].xy
+
+
+def compute(method: str, xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(density, labels over all points; -1 = not kept or noise) by one method.
+
+    ``dbscan-*`` cluster every point (no density filter): clustering alone.
+    """
+    from sklearn.cluster import DBSCAN
+
+    from harstream.clustering.dbscan import dbscan
+
+    if method == "harstream":
+        from harstream.engine.regions import RegionParams, find_regions
+        from harstream.observation import Observations
+
+        obs = Observations.create(np.zeros(len(xy), np.int64), xy)
+        params = RegionParams(sigma=SIGMA, theta=THETA, eps=EPS, min_pts=MIN_PTS, max_range=None)
+        res = find_regions(obs, params)
+        return res.density, res.cluster
+    if method == "dbscan-ours":
+        return np.zeros(len(xy)), dbscan(xy, EPS, MIN_PTS).labels
+    if method == "dbscan-sklearn":
+        return np.zeros(len(xy)), DBSCAN(eps=EPS, min_samples=MIN_PTS).fit(xy).labels_
+    if method == "exact":
+        from harstream.density.exact import exact_density
+
+        dens = exact_density(xy, SIGMA)
+    elif method == "kdtree":
+        from scipy.spatial import cKDTree
+
+        tree = cKDTree(xy)
+        dens = np.empty(len(xy))
+        for s in range(0, len(xy), 2048):
+            for k, nb in enumerate(tree.query_ball_point(xy[s : s + 2048], 6 * SIGMA)):
+                d2 = ((xy[nb] - xy[s + k]) ** 2).sum(axis=1)
+                dens[s + k] = np.exp(-d2 / (2 * SIGMA**2)).sum() - 1.0
+    else:
+        raise ValueError(method)
+    keep = dens > THETA * dens.max()
+    labels = np.full(len(xy), -1)
+    labels[keep] = DBSCAN(eps=EPS, min_samples=MIN_PTS).fit(xy[keep]).labels_
+    return dens, labels
+
+
+def child(method: str, dataset: str, out: str) -> None:
+    """Run one case and write timing + result (imports and loading are not timed)."""
+    import scipy.spatial  # noqa: F401
+    import sklearn.cluster  # noqa: F401
+
+    import harstream.density.exact
+    import harstream.engine.regions  # noqa: F401
+
+    xy = load(dataset)
+    t0 = time.perf_counter()
+    dens, labels = compute(method, xy)
+    seconds = time.perf_counter() - t0
+    np.savez(out, density=dens, labels=labels)
+    print(json.dumps({"seconds": seconds}))
+
+
+def run_case(method: str, dataset: str, timeout: float, tmp: Path) -> dict[str, object]:
+    """A case in a child process: seconds, peak MB, result file (or a timeout)."""
+    out = tmp / f"{method}-{dataset}.npz"
+    proc = subprocess.Popen(
+        [sys.executable, __file__, "--child", method, dataset, str(out)],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    start = time.monotonic()
+    while True:
+        pid, status, usage = os.wait4(proc.pid, os.WNOHANG)
+        if pid:
+            break
+        if time.monotonic() - start > timeout:
+            proc.kill()
+            os.wait4(proc.pid, 0)
+            return {"status": f"> {timeout:.0f} s"}
+        time.sleep(0.05)
+    stdout = proc.stdout.read() if proc.stdout else ""
+    if status != 0:
+        err = (proc.stderr.read() if proc.stderr else "").strip().splitlines()
+        return {"status": "failed: " + (err[-1] if err else f"status {status}")}
+    return {
+        "status": "ok",
+        "seconds": json.loads(stdout)["seconds"],
+        "peak_mb": usage.ru_maxrss / 1024,
+        "file": out,
+    }
+
+
+def same(a: Path, b: Path) -> str:
+    """Do two results agree (densities within 1e-4 of the peak, same kept set and labels)?"""
+    ra, rb = np.load(a), np.load(b)
+    da, db = ra["density"], rb["density"]
+    ok_d = np.nanmax(np.abs(da - db)) <= 1e-4 * np.nanmax(db)
+    ok_l = np.array_equal(ra["labels"], rb["labels"])
+    return "same" if ok_d and ok_l else f"DIFFERS (density {ok_d}, labels {ok_l})"
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--full", action="store_true", help="also the multi-minute baselines")
+    parser.add_argument("--timeout", type=float, default=600.0, help="per case (default 600 s)")
+    parser.add_argument("--child", nargs=3, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.child:
+        child(*args.child)
+        return
+    plan = [  # (dataset, reference method, baselines)
+        ("office-1e4", "harstream", ["exact", "kdtree"]),
+        ("office-1e5", "harstream", ["kdtree"] + (["exact"] if args.full else [])),
+        ("office-1e6", "harstream", []),
+        ("students001", "harstream", ["exact", "kdtree"]),
+        ("edinburgh", "harstream", ["kdtree"] if args.full else []),
+        ("office-1e4", "dbscan-ours", ["dbscan-sklearn"]),
+        ("office-1e5", "dbscan-ours", ["dbscan-sklearn"]),
+        ("office-1e6", "dbscan-ours", []),
+    ]
+    tmp = Path(os.environ.get("TMPDIR", "/tmp")) / f"harstream-bench-{os.getpid()}"
+    tmp.mkdir(parents=True, exist_ok=True)
+    print("Data handling: density filter + DBSCAN, sigma 0.5, theta 0.4, eps 1.4, min_pts 3")
+    print("(dbscan-*: clustering alone, every point, no filter; ratio = time / first row's)")
+    print(f"{'dataset':<12} {'method':<14} {'seconds':>9} {'peak MB':>8} {'ratio':>11}  result")
+    for dataset, reference, baselines in plan:
+        if dataset in ("students001", "edinburgh") and not SHARED.exists():
+            print(f"{dataset:<12} skipped: ../shared/data is absent")
+            continue
+        ours = run_case(reference, dataset, args.timeout, tmp)
+        rows = [(reference, ours)] + [
+            (m, run_case(m, dataset, args.timeout, tmp)) for m in baselines
+        ]
+        for method, r in rows:
+            if r["status"] != "ok":
+                print(f"{dataset:<12} {method:<14} {r['status']:>9}")
+                continue
+            ratio = f"{r['seconds'] / ours['seconds']:>10.1f}x" if ours["status"] == "ok" else ""
+            check = "" if method == reference else same(ours["file"], r["file"])
+            print(
+                f"{dataset:<12} {method:<14} {r['seconds']:>9.3f} {r['peak_mb']:>8.0f} "
+                f"{ratio:>11}  {check}"
+            )
+        sys.stdout.flush()
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,114 @@
+"""sigma = auto: the kernel width that minimises least-squares cross-validation (LSCV).
+
+LSCV(h) = integral of f_h^2 - (2/n) sum_i f_h,-i(x_i) estimates MISE(h) up to a constant (the
+criterion the thesis names). For a 2-D Gaussian kernel of width h,
+
+    LSCV(h) = (n + S(2 h^2)) / (4 pi h^2 n^2) - 2 S(h^2) / (2 pi h^2 n (n - 1)),
+    S(v)    = sum_{i != j} exp(-|x_i - x_j|^2 / (2 v)).
+
+Both pair sums come from a table of pair distances: counted exactly (k-d tree, quarter-cell
+steps) below 32 grid cells, and
+beyond that from one binned autocorrelation of the positions (FFT on a ``2 bins`` square grid),
+where moving each point by half a cell changes a distance by < 3 %. Every candidate h then
+costs a dot product.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from harstream.errors import ParameterError
+from harstream.observation import FloatArray
+
+
+def pair_distance_histogram(
+    xy: FloatArray, bins: int = 1024
+) -> tuple[FloatArray, FloatArray, float]:
+    """Ordered pairs (i != j) by distance: k-d tree counts below 32 grid cells, FFT beyond.
+
+    Returns:
+        (distances, counts, cell): pair distances (m) with their pair counts, and the grid
+        cell size (m) of the FFT part.
+    """
+    pts = np.asarray(xy, dtype=np.float64)
+    lo = pts.min(axis=0)
+    extent = float((pts.max(axis=0) - lo).max())
+    if extent <= 0:
+        raise ParameterError("sigma=auto needs positions that are not all identical")
+    width = extent / (bins - 1)
+    r0 = 32 * width
+    idx = np.minimum(np.floor((pts - lo) / width + 0.5).astype(np.int64), bins - 1)
+    image = np.zeros((2 * bins, 2 * bins))
+    np.add.at(image, (idx[:, 0], idx[:, 1]), 1.0)
+    spectrum = np.fft.rfft2(image)
+    auto = np.rint(np.fft.irfft2(spectrum * np.conj(spectrum), s=image.shape)).clip(min=0.0)
+    lag = np.fft.fftfreq(2 * bins, d=1.0 / (2 * bins))  # integer lags, wrapped
+    r = (np.hypot(lag[:, None], lag[None, :]) * width).ravel()
+    far = r >= r0
+    step = width / 4
+    counts = np.bincount((r[far] / step).astype(np.int64), weights=auto.ravel()[far])
+    far_r = (np.arange(len(counts)) + 0.5) * step
+    uniq, mult = np.unique(pts, axis=0, return_counts=True)  # duplicates weigh, not count
+    tree = cKDTree(uniq)
+    edges = np.linspace(0.0, r0, 129)
+    w = mult.astype(np.float64)
+    cumulative = tree.count_neighbors(tree, edges, weights=(w, w))  # ordered pairs, with i == j
+    near_counts = np.diff(np.r_[len(pts), cumulative])  # drops the n self pairs
+    near_r = np.r_[0.0, 0.5 * (edges[1:] + edges[:-1])]
+    keep = counts > 0
+    return (
+        np.concatenate([near_r, far_r[keep]]),
+        np.concatenate([near_counts, counts[keep]]),
+        width,
+    )
+
+
+def lscv_curve(xy: FloatArray, sigmas: FloatArray, bins: int = 1024) -> FloatArray:
+    """LSCV score of each candidate sigma (lower is better)."""
+    n = len(xy)
+    if n < 2:
+        raise ParameterError("sigma=auto needs at least 2 positions")
+    r, c, _ = pair_distance_histogram(xy, bins)
+    h2 = np.asarray(sigmas, dtype=np.float64)[:, None] ** 2
+    s_h = np.exp(-(r * r) / (2 * h2)) @ c
+    s_2h = np.exp(-(r * r) / (4 * h2)) @ c
+    h2 = h2[:, 0]
+    return np.asarray((n + s_2h) / (4 * np.pi * h2 * n * n) - s_h / (np.pi * h2 * n * (n - 1)))
+
+
+def lscv_sigma(xy: FloatArray, *, bins: int = 1024, candidates: int = 400) -> float:
+    """The sigma (metres) minimising LSCV over log-spaced candidates.
+
+    Candidates run from one grid cell (extent / (bins - 1)) to half the extent; the best one
+    is refined by a parabola through it and its neighbours. A minimum on the lower edge means
+    the positions hold (near-)duplicates, as sampled trajectories do: a warning says so.
+    """
+    pts = np.asarray(xy, dtype=np.float64)
+    if len(pts) < 2:
+        raise ParameterError("sigma=auto needs at least 2 positions")
+    extent = float((pts.max(axis=0) - pts.min(axis=0)).max())
+    if extent <= 0:
+        raise ParameterError("sigma=auto needs positions that are not all identical")
+    sig = np.geomspace(extent / (bins - 1), extent / 2, candidates)
+    score = lscv_curve(pts, sig, bins)
+    k = int(np.argmin(score))
+    if k == 0:
+        warnings.warn(
+            f"sigma=auto: the LSCV minimum lies at the smallest candidate ({sig[0]:.4g} m); "
+            "the positions are (near-)duplicates, give sigma explicitly",
+            stacklevel=2,
+        )
+    if 0 < k < len(sig) - 1:
+        x = np.log(sig[k - 1 : k + 2])
+        y = score[k - 1 : k + 2]
+        denom = (x[0] - x[1]) * (x[0] - x[2]) * (x[1] - x[2])
+        a = (x[2] * (y[1] - y[0]) + x[1] * (y[0] - y[2]) + x[0] * (y[2] - y[1])) / denom
+        b = (
+            x[2] ** 2 * (y[0] - y[1]) + x[1] ** 2 * (y[2] - y[0]) + x[0] ** 2 * (y[1] - y[2])
+        ) / denom
+        if a > 0:
+            return float(np.exp(np.clip(-b / (2 * a), x[0], x[2])))
+    return float(sig[k])

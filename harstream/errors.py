@@ -1,0 +1,31 @@
+"""harstream's exceptions: one base, one per pipeline stage.
+
+The CLI turns any :class:`HarstreamError` into one line on stderr and a non-zero exit.
+Third-party errors are wrapped at the stage boundary (``raise SourceError(...) from err``).
+"""
+
+from __future__ import annotations
+
+
+class HarstreamError(Exception):
+    """Base class of every error harstream raises on purpose."""
+
+
+class ParameterError(HarstreamError, ValueError):
+    """A parameter has a value harstream cannot use (the message names it)."""
+
+
+class SourceError(HarstreamError):
+    """An input file is missing, unreadable or not in the expected format."""
+
+
+class DensityError(HarstreamError):
+    """The density state cannot do what was asked (incompatible merge, bad state file)."""
+
+
+class ClusteringError(HarstreamError):
+    """Clustering or region building failed."""
+
+
+class SinkError(HarstreamError):
+    """An output could not be written."""

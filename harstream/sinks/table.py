@@ -1,0 +1,51 @@
+"""Per-position tables as CSV: ``harstream regions --points-out``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from harstream.engine.regions import RegionsResult
+from harstream.errors import SinkError
+from harstream.observation import IntArray
+
+POINTS_COLUMNS = ("t", "x", "y", "density", "kept", "cluster")
+
+
+def ns_to_seconds_text(t_ns: IntArray) -> list[str]:
+    """Exact decimal seconds (9 fractional digits) for int64 nanoseconds."""
+    t = np.asarray(t_ns, dtype=np.int64)
+    mag = np.abs(t)
+    sec, frac = np.divmod(mag, 1_000_000_000)
+    sign = np.where(t < 0, "-", "")
+    return [
+        f"{s}{a}.{b:09d}"
+        for s, a, b in zip(sign.tolist(), sec.tolist(), frac.tolist(), strict=True)
+    ]
+
+
+def write_points(path: str | Path, result: RegionsResult) -> None:
+    """One row per input position, in input order: ``t,x,y,density,kept,cluster``.
+
+    t in seconds, x/y in metres (map frame); density is NaN for rejected positions; kept is
+    0/1; cluster is -1 when not kept or noise.
+    """
+    t = ns_to_seconds_text(result.obs.t_ns)
+    x, y = result.obs.xy[:, 0].tolist(), result.obs.xy[:, 1].tolist()
+    dens = result.density.tolist()
+    kept = result.kept.astype(int).tolist()
+    cl = result.cluster.tolist()
+    lines = [",".join(POINTS_COLUMNS)]
+    lines += [
+        f"{a},{b!r},{c!r},{d:.12g},{e},{f}"
+        for a, b, c, d, e, f in zip(t, x, y, dens, kept, cl, strict=True)
+    ]
+    target = Path(path)
+    tmp = target.with_name(target.name + ".tmp")
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp.write_text("\n".join(lines) + "\n")
+        tmp.replace(target)
+    except OSError as err:
+        raise SinkError(f"cannot write {path}: {err.strerror or err}") from err

@@ -1,0 +1,190 @@
+"""The command line, invoked as a user would: exit codes, stdout, stderr, files."""
+
+from __future__ import annotations
+
+import csv
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from harstream.cli import main
+from tests.conftest import shared
+
+
+def _run(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "harstream", *args],
+        capture_output=True,
+        text=True,
+        cwd=cwd,
+        timeout=300,
+    )
+
+
+@pytest.fixture
+def positions(tmp_path):
+    rng = np.random.default_rng(0)
+    xy = np.concatenate(
+        [
+            rng.normal((2, 2), 0.3, (200, 2)),
+            rng.normal((8, 3), 0.3, (150, 2)),
+            rng.uniform(0, 10, (50, 2)),
+        ]
+    )
+    order = rng.permutation(len(xy))  # input order is not time order
+    t = rng.uniform(0, 100, len(xy))
+    path = tmp_path / "pos.csv"
+    rows = ["t,x,y,truth"] + [
+        f"{t[i]:.3f},{xy[i, 0]:.5f},{xy[i, 1]:.5f},{int(i < 350)}" for i in order
+    ]
+    path.write_text("\n".join(rows) + "\n")
+    return path
+
+
+def test_regions_writes_points_in_input_order_and_hars(tmp_path, positions):
+    pts, hars = tmp_path / "points.csv", tmp_path / "hars.geojson"
+    proc = _run(
+        "regions",
+        str(positions),
+        "--sigma",
+        "0.5",
+        "--points-out",
+        str(pts),
+        "--hars-out",
+        str(hars),
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "HARs" in proc.stdout and "positions" in proc.stdout
+    rows = list(csv.DictReader(pts.open()))
+    src = list(csv.DictReader(positions.open()))
+    assert len(rows) == len(src) == 400
+    assert [r["x"] for r in rows] == [str(float(s["x"])) for s in src]
+    assert {r["kept"] for r in rows} == {"0", "1"}
+    assert all(r["cluster"] == "-1" for r in rows if r["kept"] == "0")
+    doc = json.loads(hars.read_text())
+    assert len(doc["features"]) == 2
+
+
+def test_regions_on_real_edinburgh_day():
+    proc = _run(
+        "regions",
+        str(shared("positions/edinburgh_forum/tracks.01Jul.txt")),
+        "--sigma",
+        "0.5",
+        "--theta",
+        "0.4",
+        "--eps",
+        "1.4",
+        "--min-pts",
+        "3",
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "111,230" in proc.stdout
+
+
+def test_eval_prints_both_tables(positions):
+    proc = _run(
+        "eval",
+        str(positions),
+        "--truth",
+        str(positions),
+        "--sigma",
+        "0.5",
+        "--regions",
+        str(_square_regions(positions.parent)),
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "Table 6.3" in proc.stdout and "Table 6.4" in proc.stdout
+    assert len([ln for ln in proc.stdout.splitlines() if ln.startswith(" 0.")]) == 5
+
+
+def test_eval_json(positions):
+    proc = _run(
+        "eval",
+        str(positions),
+        "--truth",
+        str(positions),
+        "--sigma",
+        "0.5",
+        "--json",
+        "--regions",
+        str(_square_regions(positions.parent)),
+        "--thetas",
+        "0.2,0.4",
+    )
+    doc = json.loads(proc.stdout)
+    assert [r["theta"] for r in doc["filter"]] == [0.2, 0.4]
+    c = doc["clustering"]
+    at_04 = doc["filter"][1]  # the run's theta is 0.4: the clustering table covers its kept set
+    assert c["tp"] + c["fp"] + c["tn"] + c["fn"] == at_04["tp"] + at_04["fp"]
+    assert c["recall"] > 0.9
+
+
+def _square_regions(folder: Path) -> Path:
+    path = folder / "regions.geojson"
+    feats = [
+        {
+            "type": "Feature",
+            "properties": {"name": n},
+            "geometry": {
+                "type": "Polygon",
+                "coordinates": [
+                    [[x - 1, y - 1], [x + 1, y - 1], [x + 1, y + 1], [x - 1, y + 1], [x - 1, y - 1]]
+                ],
+            },
+        }
+        for n, x, y in (("a", 2, 2), ("b", 8, 3))
+    ]
+    path.write_text(json.dumps({"type": "FeatureCollection", "features": feats}))
+    return path
+
+
+@pytest.mark.parametrize(
+    ("args", "message"),
+    [
+        (["regions", "missing.csv"], "no such file"),
+        (["regions", "{pos}", "--theta", "2"], "must be in [0, 1]"),
+        (["regions", "{pos}", "--sigma", "-1"], "must be > 0"),
+        (["regions", "{pos}", "--eps", "wide"], "expected a number or 'auto'"),
+        (["regions", "{pos}", "--min-pts", "0"], "must be >= 1"),
+        (["regions", "{pos}", "--format", "xml"], "invalid choice"),
+        (["regions", "{bad}"], "cannot tell the format"),
+        (["regions", "{pos}", "--map", "none.yaml"], "no such file"),
+        (["eval", "{pos}", "--truth", "{bad}", "--regions", "{bad}"], "no 'truth' column"),
+        (["frobnicate"], "invalid choice"),
+    ],
+)
+def test_bad_input_is_one_line_and_nonzero(tmp_path, positions, args, message):
+    bad = tmp_path / "bad.txt"
+    bad.write_text("nonsense\n")
+    argv = [a.format(pos=positions, bad=bad) for a in args]
+    proc = _run(*argv, cwd=tmp_path)
+    assert proc.returncode != 0
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1, proc.stderr
+    assert message in lines[0]
+    assert "Traceback" not in proc.stderr
+
+
+def test_main_returns_exit_code_in_process(positions, capsys):
+    assert main(["regions", str(positions), "--sigma", "0.5"]) == 0
+    assert "HARs" in capsys.readouterr().out
+    assert main(["regions", str(positions) + ".nope"]) == 1
+
+
+def test_demo_writes_everything(tmp_path):
+    proc = _run("demo", "--out-dir", str(tmp_path / "rec"), "--duration", "1200")
+    assert proc.returncode == 0, proc.stderr
+    for name in (
+        "demo.rrd",
+        "demo.hars.geojson",
+        "demo.points.csv",
+        "demo.positions.csv",
+        "demo.regions.geojson",
+    ):
+        assert (tmp_path / "rec" / name).stat().st_size > 0
+    assert "rerun " in proc.stdout and "HARs centred in the corridor: 0" in proc.stdout

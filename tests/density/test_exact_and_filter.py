@@ -1,0 +1,35 @@
+"""Algorithm 1's exact reference and the threshold filter."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from harstream.density.exact import exact_density
+from harstream.density.filter import density_filter
+from harstream.errors import ParameterError
+
+
+def test_exact_density_excludes_self_and_sums_others():
+    xy = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 2.0]])
+    d = exact_density(xy, 1.0)
+    e1, e4, e5 = np.exp(-0.5), np.exp(-2.0), np.exp(-2.5)
+    assert d == pytest.approx([e1 + e4, e1 + e5, e4 + e5])
+
+
+def test_exact_density_chunking_does_not_change_result(rng):
+    xy = rng.normal(0, 2, (500, 2))
+    assert np.allclose(exact_density(xy, 0.5, chunk=7), exact_density(xy, 0.5, chunk=4096))
+
+
+def test_filter_is_strict_and_relative_to_peak():
+    d = np.array([0.0, 4.0, 4.0000001, 10.0])
+    assert density_filter(d, 0.4).tolist() == [False, False, True, True]
+    assert density_filter(d, 0.4, peak=20.0).tolist() == [False, False, False, True]
+    assert density_filter(np.array([]), 0.4).tolist() == []
+
+
+@pytest.mark.parametrize("theta", [-0.1, 1.5, float("nan")])
+def test_filter_rejects_bad_theta(theta):
+    with pytest.raises(ParameterError, match="theta"):
+        density_filter(np.ones(3), theta)

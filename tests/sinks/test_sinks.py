@@ -1,0 +1,121 @@
+"""GeoJSON, the points table and the .rrd, read back."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import numpy as np
+import pytest
+import rerun as rr
+from rerun.chunk import RrdReader
+
+from harstream.engine.regions import RegionParams, find_regions
+from harstream.errors import SinkError, SourceError
+from harstream.sim.positions import simulate_positions
+from harstream.sinks import entities as E
+from harstream.sinks.geojson import read_regions, regions_to_geojson, write_hars
+from harstream.sinks.rerun_sink import write_regions_rrd
+from harstream.sinks.table import ns_to_seconds_text, write_points
+
+
+@pytest.fixture(scope="module")
+def result():
+    return find_regions(simulate_positions(900, seed=1).obs, RegionParams(sigma=0.5))
+
+
+def test_geojson_round_trip(tmp_path, result):
+    path = tmp_path / "hars.geojson"
+    write_hars(path, result.hars, {"sigma_m": 0.5})
+    doc = json.loads(path.read_text())
+    assert doc["properties"]["frame"] == "map" and doc["properties"]["units"] == "m"
+    assert doc["properties"]["sigma_m"] == 0.5
+    assert len(doc["features"]) == len(result.hars) > 0
+    feat = doc["features"][0]
+    ring = feat["geometry"]["coordinates"][0]
+    assert ring[0] == ring[-1]
+    assert feat["properties"]["n_positions"] == result.hars[0].n_positions
+    back = read_regions(path)
+    assert [n for n, _ in back] == [str(h.id) for h in result.hars]
+    assert np.allclose(back[0][1], result.hars[0].polygon, atol=1e-6)
+
+
+def test_read_regions_skips_passing_areas(tmp_path):
+    sim = simulate_positions(60, seed=0)
+    path = tmp_path / "marked.geojson"
+    path.write_text(json.dumps(regions_to_geojson(sim.regions)))
+    names = [n for n, _ in read_regions(path)]
+    assert "corridor" not in names and "kitchen" in names
+    assert "corridor" in [n for n, _ in read_regions(path, kinds=("passing",))]
+
+
+@pytest.mark.parametrize(
+    ("text", "message"),
+    [
+        ("{", "not a GeoJSON"),
+        ('{"a": 1}', "FeatureCollection"),
+        (
+            '{"type": "FeatureCollection", "features": [{"geometry": {"type": "Point"}}]}',
+            "not a Polygon",
+        ),
+    ],
+)
+def test_read_regions_errors(tmp_path, text, message):
+    path = tmp_path / "r.geojson"
+    path.write_text(text)
+    with pytest.raises(SourceError, match=message):
+        read_regions(path)
+
+
+def test_write_to_unwritable_place_is_a_sink_error(tmp_path, result):
+    blocker = tmp_path / "file"
+    blocker.write_text("")
+    with pytest.raises(SinkError):
+        write_hars(blocker / "x.geojson", result.hars)
+
+
+def test_points_table_one_row_per_input_in_order(tmp_path, result):
+    path = tmp_path / "points.csv"
+    write_points(path, result)
+    rows = list(csv.DictReader(path.open()))
+    assert list(rows[0]) == ["t", "x", "y", "density", "kept", "cluster"]
+    assert len(rows) == len(result.obs)
+    assert [float(r["x"]) for r in rows] == result.obs.xy[:, 0].tolist()
+    assert [int(r["cluster"]) for r in rows] == result.cluster.tolist()
+    assert [int(r["kept"]) for r in rows] == result.kept.astype(int).tolist()
+    d = np.array([float(r["density"]) for r in rows])
+    assert np.allclose(d, result.density, equal_nan=True, rtol=1e-11)
+
+
+def test_seconds_text_is_exact():
+    assert ns_to_seconds_text(np.array([0, 1, -1_500_000_000, 1_700_000_000_123_456_789])) == [
+        "0.000000000",
+        "0.000000001",
+        "-1.500000000",
+        "1700000000.123456789",
+    ]
+
+
+def test_rrd_holds_positions_by_status_and_har_outlines(tmp_path, result):
+    rr.set_strict_mode(True)
+    path = tmp_path / "regions.rrd"
+    write_regions_rrd(path, result)
+    rows: dict[str, int] = {}
+    times = []
+    strips = None
+    for chunk in RrdReader(path).stream().to_chunks():
+        entity = str(chunk.entity_path).lstrip("/")
+        batch = chunk.to_record_batch()
+        if E.TIMELINE in batch.schema.names:
+            times += batch.column(E.TIMELINE).cast("int64").to_pylist()
+            assert "log_time" not in batch.schema.names
+        if entity.startswith(E.POSITIONS) and not chunk.is_static:
+            rows[entity] = rows.get(entity, 0) + chunk.num_rows
+        if entity == E.HARS:
+            strips = batch.column("LineStrips3D:strips").to_pylist()
+    assert rows[E.POSITIONS_KEPT] == int(result.kept.sum())
+    assert sum(rows.values()) == len(result.obs)
+    assert min(times) == int(result.obs.t_ns.min()) and max(times) == int(result.obs.t_ns.max())
+    assert strips is not None and len(strips[0]) == len(result.hars)
+    first = np.array(strips[0][0])[:-1, :2]
+    assert np.allclose(first, result.hars[0].polygon, atol=1e-5)
