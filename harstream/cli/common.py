@@ -6,6 +6,8 @@ import argparse
 import math
 from pathlib import Path
 
+import numpy as np
+
 from harstream.engine.regions import RegionParams, RegionsResult
 from harstream.geometry.occupancy import OccupancyMap
 from harstream.observation import Observations
@@ -138,6 +140,13 @@ def load_inputs(args: argparse.Namespace) -> tuple[Observations, OccupancyMap | 
     return obs, occupancy
 
 
+def _peak_at(result: RegionsResult) -> str:
+    if not np.isfinite(result.density).any():
+        return ""
+    x, y = result.obs.xy[int(np.nanargmax(result.density))]
+    return f" at ({x:.1f}, {y:.1f})"
+
+
 def summary(result: RegionsResult) -> str:
     """A short human-readable summary: counts, parameters, time, and the HAR table."""
     n = len(result.obs)
@@ -150,8 +159,8 @@ def summary(result: RegionsResult) -> str:
     secs = sum(result.seconds.values())
     lines = [
         f"positions {n:>10,}   rejected: {why}",
-        f"kept      {kept:>10,}   density > theta x peak "
-        f"(peak {result.peak:.6g}, sigma {result.sigma:.4g} m)",
+        f"kept      {kept:>10,}   density > {result.params.theta:g} x peak {result.peak:.6g}"
+        f"{_peak_at(result)} (sigma {result.sigma:.4g} m)",
         f"HARs      {len(result.hars):>10,}   DBSCAN eps {result.eps:.4g} m",
         f"seconds   {secs:>10.2f}",
     ]
