@@ -86,8 +86,9 @@ def test_regions_on_real_edinburgh_day():
     assert "111,230" in proc.stdout
 
 
-def test_eval_prints_both_tables(positions):
-    proc = _run(
+def _eval(positions: Path, *extra: str) -> subprocess.CompletedProcess[str]:
+    regions = _square_regions(positions.parent)
+    return _run(
         "eval",
         str(positions),
         "--truth",
@@ -95,27 +96,20 @@ def test_eval_prints_both_tables(positions):
         "--sigma",
         "0.5",
         "--regions",
-        str(_square_regions(positions.parent)),
+        str(regions),
+        *extra,
     )
+
+
+def test_eval_prints_both_tables(positions):
+    proc = _eval(positions)
     assert proc.returncode == 0, proc.stderr
     assert "Table 6.3" in proc.stdout and "Table 6.4" in proc.stdout
     assert len([ln for ln in proc.stdout.splitlines() if ln.startswith(" 0.")]) == 5
 
 
 def test_eval_json(positions):
-    proc = _run(
-        "eval",
-        str(positions),
-        "--truth",
-        str(positions),
-        "--sigma",
-        "0.5",
-        "--json",
-        "--regions",
-        str(_square_regions(positions.parent)),
-        "--thetas",
-        "0.2,0.4",
-    )
+    proc = _eval(positions, "--json", "--thetas", "0.2,0.4")
     doc = json.loads(proc.stdout)
     assert [r["theta"] for r in doc["filter"]] == [0.2, 0.4]
     c = doc["clustering"]
