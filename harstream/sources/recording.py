@@ -1,0 +1,429 @@
+"""Recordings: ROS1 bags, ROS2 bags (sqlite3, mcap), plain MCAP (ros1 or cdr), several at once.
+
+:class:`Recording` opens any mix of them and yields one stream of :class:`Message` in bag-time
+order (heap-merged across files), decoding only the topics asked for. Indexed bags are read with
+rosbags; unindexed or truncated ROS1 bags and every plain ``.mcap`` go through harstream's own
+record-level readers (:mod:`harstream.sources.ros1`, :mod:`harstream.sources.mcap_raw`), which
+recover every complete message and say what was lost. Decoding is rosbags' everywhere.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import heapq
+import warnings
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+from pathlib import Path
+from types import TracebackType
+from typing import Any, Protocol
+
+from rosbags.typesys import get_types_from_idl
+
+from harstream.errors import SourceError
+from harstream.sources import mcap_raw, ros1
+from harstream.sources.types import base_store, knows, normalise_type, register_definition
+
+ROLES = (
+    "camera",
+    "depth",
+    "camera_info",
+    "scan",
+    "tf",
+    "tf_static",
+    "odom",
+    "pose",
+    "map",
+    "positions",
+    "other",
+)
+_ROLE_OF_TYPE = {
+    "sensor_msgs/msg/Image": "camera",
+    "sensor_msgs/msg/CompressedImage": "camera",
+    "sensor_msgs/msg/CameraInfo": "camera_info",
+    "sensor_msgs/msg/LaserScan": "scan",
+    "tf2_msgs/msg/TFMessage": "tf",
+    "tf/msg/tfMessage": "tf",
+    "nav_msgs/msg/Odometry": "odom",
+    "geometry_msgs/msg/PoseWithCovarianceStamped": "pose",
+    "geometry_msgs/msg/PoseStamped": "pose",
+    "nav_msgs/msg/OccupancyGrid": "map",
+    "people_msgs/msg/PositionMeasurementArray": "positions",
+    "geometry_msgs/msg/PoseArray": "positions",
+}
+
+
+def role_of(topic: str, msgtype: str) -> str:
+    """The pipeline role of a topic, from its type (and its name where the type is shared)."""
+    role = _ROLE_OF_TYPE.get(normalise_type(msgtype), "other")
+    name = topic.lower()
+    if role == "camera" and "depth" in name:
+        return "depth"
+    if role == "tf" and name.rstrip("/").endswith("tf_static"):
+        return "tf_static"
+    return role
+
+
+@dataclass(frozen=True)
+class TopicInfo:
+    """One topic of a recording: name, type (``pkg/msg/Type``), exact message count, role."""
+
+    topic: str
+    msgtype: str
+    count: int
+    role: str
+
+
+@dataclass(frozen=True)
+class Message:
+    """A decoded message: topic, bag time (receive/log time, int ns), type, rosbags object."""
+
+    topic: str
+    t_ns: int
+    msgtype: str
+    msg: Any
+
+
+class _Source(Protocol):
+    path: Path
+    topics: dict[str, tuple[str, int]]
+    start_ns: int
+    end_ns: int
+    lost: list[str]
+
+    def raw(self, topics: set[str]) -> Iterator[tuple[int, str, bytes]]: ...
+
+    def decode(self, topic: str, raw: bytes) -> Any: ...
+
+    def close(self) -> None: ...
+
+
+class _Decoder:
+    """A typestore over the recording's own definitions, and which topics it can decode."""
+
+    def __init__(self, ros1_data: bool) -> None:
+        self.store = base_store(ros1_data)
+
+    def add(self, msgtype: str, text: str, encoding: str = "msg") -> None:
+        if not text.strip():
+            return
+        if encoding.endswith("idl"):
+            with contextlib.suppress(Exception):
+                self.store.register(get_types_from_idl(text))
+        else:
+            register_definition(self.store, msgtype, text)
+
+
+class _RosbagsSource:
+    """An indexed ROS1 bag, a ROS2 bag directory or a .db3 file, read with rosbags."""
+
+    def __init__(self, path: Path, reader: Any, is_ros1: bool) -> None:
+        self.path, self.reader, self.is_ros1 = path, reader, is_ros1
+        self.lost: list[str] = []
+        self.dec = _Decoder(is_ros1)
+        self.topics: dict[str, tuple[str, int]] = {}
+        self.types: dict[str, str] = {}
+        self.conns: dict[str, list[Any]] = {}
+        for c in reader.connections:
+            msgtype = normalise_type(c.msgtype)
+            fmt = getattr(getattr(c.msgdef, "format", None), "name", "")
+            self.dec.add(
+                msgtype, getattr(c.msgdef, "data", "") or "", "idl" if fmt == "IDL" else "msg"
+            )
+            old = self.topics.get(c.topic, (msgtype, 0))
+            self.topics[c.topic] = (msgtype, old[1] + int(c.msgcount))
+            self.types[c.topic] = msgtype
+            self.conns.setdefault(c.topic, []).append(c)
+        self.start_ns, self.end_ns = _exact_span(path, reader, is_ros1)
+
+    def raw(self, topics: set[str]) -> Iterator[tuple[int, str, bytes]]:
+        conns = [c for t in topics for c in self.conns.get(t, [])]
+        if not conns:
+            return
+        try:
+            for c, t, data in self.reader.messages(connections=conns):
+                yield int(t), c.topic, data
+        except Exception as err:
+            raise SourceError(f"{self.path}: {err}") from err
+
+    def decode(self, topic: str, raw: bytes) -> Any:
+        t = self.types[topic]
+        if self.is_ros1:
+            return self.dec.store.deserialize_ros1(raw, t)
+        return self.dec.store.deserialize_cdr(raw, t)
+
+    def close(self) -> None:
+        self.reader.close()
+
+
+class _ScanSource:
+    """An unindexed/truncated ROS1 bag or a plain MCAP file, read record by record."""
+
+    def __init__(self, path: Path, kind: str) -> None:
+        self.path, self.kind = path, kind
+        self.lost: list[str] = []
+        self.encodings: dict[str, str] = {}
+        self.types: dict[str, str] = {}
+        self.dec = _Decoder(kind == "ros1")
+        self.topics: dict[str, tuple[str, int]] = {}
+        summary = mcap_raw.read_summary(path) if kind == "mcap" else None
+        if summary is not None:
+            channels, counts, self.start_ns, self.end_ns = summary
+            for cid, ch in channels.items():
+                self._channel(ch)
+                msgtype, n = self.topics.get(ch.topic, (self.types[ch.topic], 0))
+                self.topics[ch.topic] = (msgtype, n + counts.get(cid, 0))
+            return
+        counts_by_topic: dict[str, int] = {}
+        times: list[int] = []
+        for t_ns, topic, _ in self._scan(None):
+            counts_by_topic[topic] = counts_by_topic.get(topic, 0) + 1
+            times.append(t_ns)
+        for topic, msgtype in self.types.items():
+            self.topics[topic] = (msgtype, counts_by_topic.get(topic, 0))
+        self.start_ns, self.end_ns = (min(times), max(times)) if times else (0, 0)
+
+    def _channel(self, ch: mcap_raw.McapChannel) -> None:
+        if not self.types:  # the first channel decides between the ROS1 and ROS2 base store
+            self.dec = _Decoder(ch.message_encoding == "ros1")
+        msgtype = normalise_type(ch.schema_name)
+        self.types[ch.topic] = msgtype
+        self.encodings[ch.topic] = ch.message_encoding
+        self.dec.add(msgtype, ch.schema, ch.schema_encoding)
+
+    def _scan(self, topics: set[str] | None) -> Iterator[tuple[int, str, bytes]]:
+        """(t, topic, raw) of every complete message, registering topics as they appear."""
+        items = self._scan_ros1() if self.kind == "ros1" else self._scan_mcap()
+        for t, topic, data in items:
+            if topics is None or topic in topics:
+                yield t, topic, data
+
+    def _scan_ros1(self) -> Iterator[tuple[int, str, bytes]]:
+        scan = ros1.Ros1Scan(self.path)
+        for part in (scan.read_new, scan.finish):
+            for cid, t, data in part():
+                c = scan.connections[cid]
+                if c.topic not in self.types:
+                    self.types[c.topic] = normalise_type(c.msgtype)
+                    self.encodings[c.topic] = "ros1"
+                    self.dec.add(self.types[c.topic], c.msgdef)
+                yield t, c.topic, data
+        self.lost = list(scan.lost)
+
+    def _scan_mcap(self) -> Iterator[tuple[int, str, bytes]]:
+        scan = mcap_raw.McapScan(self.path)
+        for cid, t, data in scan.read_new():
+            ch = scan.channels[cid]
+            if ch.topic not in self.types:
+                self._channel(ch)
+            yield t, ch.topic, data
+        scan.note_truncation()
+        self.lost = list(scan.lost)
+
+    def raw(self, topics: set[str]) -> Iterator[tuple[int, str, bytes]]:
+        yield from self._scan(topics)
+
+    def decode(self, topic: str, raw: bytes) -> Any:
+        t = self.types[topic]
+        if self.encodings.get(topic) == "ros1":
+            return self.dec.store.deserialize_ros1(raw, t)
+        return self.dec.store.deserialize_cdr(raw, t)
+
+    def close(self) -> None:
+        pass
+
+
+def _tagged(
+    k: int, items: Iterator[tuple[int, str, bytes]]
+) -> Iterator[tuple[int, int, str, bytes]]:
+    """(t, source index, topic, raw): what the time merge sorts on, ties broken by file."""
+    for t, topic, raw in items:
+        yield t, k, topic, raw
+
+
+def _exact_span(path: Path, reader: Any, is_ros1: bool) -> tuple[int, int]:
+    """(first, last) message time in ns. rosbags reports an end "after the latest message",
+    which writers fill in differently; the index (ROS1) or the storage files (ROS2) are exact."""
+    if not reader.message_count:
+        return 0, 0
+    if is_ros1:
+        times = [idx[k].time for idx in reader.indexes.values() if idx for k in (0, -1)]
+        return min(times), max(times)
+    spans = []
+    files = [path] if path.is_file() else sorted(path.glob("*.db3")) + sorted(path.glob("*.mcap"))
+    for f in files:
+        if f.suffix == ".db3":
+            import sqlite3
+
+            with sqlite3.connect(f"file:{f}?mode=ro", uri=True) as db:
+                lo, hi = db.execute(
+                    "select min(timestamp), max(timestamp) from messages"
+                ).fetchone()
+            if lo is not None:
+                spans.append((int(lo), int(hi)))
+        else:
+            summary = mcap_raw.read_summary(f)
+            if summary is not None and summary[1]:
+                spans.append((summary[2], summary[3]))
+    if not spans:
+        return int(reader.start_time), int(reader.end_time)
+    return min(a for a, _ in spans), max(b for _, b in spans)
+
+
+def _kind(path: Path) -> str:
+    if path.is_dir():
+        if (path / "metadata.yaml").exists():
+            return "rosbag2"
+        raise SourceError(f"{path}: a directory without metadata.yaml is not a ROS2 bag")
+    try:
+        with path.open("rb") as fh:
+            head = fh.read(16)
+    except FileNotFoundError as err:
+        raise SourceError(f"{path}: no such file") from err
+    except OSError as err:
+        raise SourceError(f"{path}: cannot read ({err.strerror or err})") from err
+    if head.startswith(ros1.MAGIC[:12]):
+        return "ros1"
+    if head.startswith(mcap_raw.MAGIC):
+        return "mcap"
+    if head.startswith(b"SQLite format 3"):
+        return "db3"
+    raise SourceError(f"{path}: not a recording (expected a ROS1 bag, a ROS2 bag, .mcap or .db3)")
+
+
+def _open(path: Path) -> _Source:
+    kind = _kind(path)
+    if kind == "mcap":
+        return _ScanSource(path, "mcap")
+    if kind == "ros1":
+        from rosbags.rosbag1 import Reader as Reader1
+
+        reader = Reader1(path)
+        try:
+            reader.open()
+        except Exception:
+            return _ScanSource(path, "ros1")
+        return _RosbagsSource(path, reader, True)
+    from rosbags.rosbag2 import Reader as Reader2
+
+    try:
+        reader2 = Reader2(path)
+        reader2.open()
+    except Exception as err:
+        mcaps = sorted(path.glob("*.mcap")) if path.is_dir() else []
+        if len(mcaps) == 1:  # a ROS2 mcap bag still being written or cut short
+            return _ScanSource(mcaps[0], "mcap")
+        raise SourceError(f"{path}: cannot open ROS2 bag ({err})") from err
+    return _RosbagsSource(path, reader2, False)
+
+
+class Recording:
+    """One or more recordings read as a single stream in bag-time order.
+
+    >>> # with Recording([Path("a.bag"), Path("b.mcap")]) as rec:
+    >>> #     for m in rec.messages({"/scan"}): ...
+    """
+
+    def __init__(self, paths: Iterable[str | Path]) -> None:
+        self.paths = [Path(p) for p in paths]
+        if not self.paths:
+            raise SourceError("no recording given")
+        self._sources: list[_Source] = []
+        self._warned: set[str] = set()
+
+    def __enter__(self) -> Recording:
+        try:
+            for p in self.paths:
+                self._sources.append(_open(p))
+        except BaseException:
+            self.close()
+            raise
+        return self
+
+    def __exit__(
+        self, et: type[BaseException] | None, e: BaseException | None, tb: TracebackType | None
+    ) -> None:
+        self.close()
+
+    def close(self) -> None:
+        """Close every file (topics, times and what was lost stay readable)."""
+        for s in self._sources:
+            s.close()
+
+    @property
+    def topics(self) -> list[TopicInfo]:
+        """Every topic of every file (counts added up), sorted by name."""
+        merged: dict[str, tuple[str, int]] = {}
+        for s in self._sources:
+            for topic, (msgtype, count) in s.topics.items():
+                old = merged.get(topic, (msgtype, 0))
+                merged[topic] = (old[0], old[1] + count)
+        return [TopicInfo(t, m, c, role_of(t, m)) for t, (m, c) in sorted(merged.items())]
+
+    @property
+    def start_ns(self) -> int:
+        """Earliest message time (ns)."""
+        return min((s.start_ns for s in self._sources if s.topics), default=0)
+
+    @property
+    def end_ns(self) -> int:
+        """Latest message time (ns)."""
+        return max((s.end_ns for s in self._sources if s.topics), default=0)
+
+    @property
+    def recovered(self) -> bool:
+        """Whether any file was read by recovery (unindexed, truncated or still written)."""
+        return any(isinstance(s, _ScanSource) and s.kind == "ros1" for s in self._sources) or any(
+            s.lost for s in self._sources
+        )
+
+    @property
+    def lost(self) -> list[str]:
+        """What recovery could not read, one line per problem (``path: what``)."""
+        return [f"{s.path}: {x}" for s in self._sources for x in s.lost]
+
+    def messages(self, topics: Iterable[str] | None = None) -> Iterator[Message]:
+        """Decoded messages of the given topics (default: all), in bag-time order.
+
+        Topics whose type cannot be decoded are skipped with one warning each; a message that
+        does not decode is skipped and counted in a warning at the end.
+        """
+        known = {t.topic for t in self.topics}
+        wanted = set(known if topics is None else topics)
+        missing = wanted - known
+        if missing:
+            raise SourceError(
+                f"unknown topic(s): {', '.join(sorted(missing))} "
+                f"(the recording has: {', '.join(sorted(known)) or 'none'})"
+            )
+        streams = []
+        for k, s in enumerate(self._sources):
+            mine = {t for t in wanted if t in s.topics and self._decodable(s, t)}
+            if mine:
+                streams.append(_tagged(k, s.raw(mine)))
+        failed: dict[str, int] = {}
+        for t, k, topic, raw in heapq.merge(*streams, key=lambda x: (x[0], x[1])):
+            src = self._sources[k]
+            try:
+                msg = src.decode(topic, raw)
+            except Exception:
+                failed[topic] = failed.get(topic, 0) + 1
+                continue
+            yield Message(topic, t, src.topics[topic][0], msg)
+        for topic, n in failed.items():
+            warnings.warn(f"{topic}: {n} message(s) did not decode and were skipped", stacklevel=2)
+        for line in self.lost:
+            if line not in self._warned:
+                self._warned.add(line)
+                warnings.warn(f"recovered what was readable; lost: {line}", stacklevel=2)
+
+    def _decodable(self, src: _Source, topic: str) -> bool:
+        msgtype = src.topics[topic][0]
+        dec = getattr(src, "dec", None)
+        if dec is not None and knows(dec.store, msgtype):
+            return True
+        key = f"{topic}:{msgtype}"
+        if key not in self._warned:
+            self._warned.add(key)
+            warnings.warn(f"{topic}: unknown message type {msgtype}; topic skipped", stacklevel=3)
+        return False

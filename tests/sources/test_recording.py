@@ -1,0 +1,240 @@
+"""Recordings of every format, damaged and growing ones, and ``harstream info``."""
+
+from __future__ import annotations
+
+import itertools
+import json
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rosbags.highlevel import AnyReader
+
+from harstream.errors import SourceError
+from harstream.sources.mcap_raw import McapScan
+from harstream.sources.recording import Recording, role_of
+from harstream.sources.ros1 import Ros1Scan
+from tests.conftest import shared
+from tests.sources import factory
+
+COUNTS = {"/people": factory.N_PEOPLE, "/scan": factory.N_SCANS, "/tf": factory.N_TF}
+TOTAL = sum(COUNTS.values())
+
+WRITERS = {
+    "ros1": lambda d: factory.write_ros1(d / "a.bag"),
+    "ros1-bz2": lambda d: factory.write_ros1(d / "a.bag", "bz2", chunk_threshold=2048),
+    "ros1-lz4": lambda d: factory.write_ros1(d / "a.bag", "lz4", chunk_threshold=2048),
+    "ros2-sqlite3": lambda d: factory.write_ros2(d / "bag"),
+    "ros2-mcap": lambda d: factory.write_ros2(d / "bag", "mcap"),
+    "mcap-ros1": lambda d: factory.write_mcap(d / "a.mcap", "ros1"),
+    "mcap-cdr": lambda d: factory.write_mcap(d / "a.mcap", "cdr"),
+    "mcap-ros1-unchunked": lambda d: factory.write_mcap(d / "a.mcap", "ros1", chunked=False),
+}
+
+
+def _read_all(paths: list[Path]) -> tuple[Recording, list]:
+    with Recording(paths) as rec:
+        return rec, list(rec.messages())
+
+
+@pytest.mark.parametrize("kind", sorted(WRITERS))
+def test_every_format_gives_exact_counts_and_decoded_messages(tmp_path, kind):
+    path = WRITERS[kind](tmp_path)
+    rec, msgs = _read_all([path])
+    assert {t.topic: t.count for t in rec.topics} == COUNTS
+    assert {t.topic: t.role for t in rec.topics} == {
+        "/people": "positions",
+        "/scan": "scan",
+        "/tf": "tf",
+    }
+    assert not rec.recovered
+    assert len(msgs) == TOTAL
+    assert [m.t_ns for m in msgs] == sorted(m.t_ns for m in msgs)
+    assert (rec.start_ns, rec.end_ns) == (msgs[0].t_ns, msgs[-1].t_ns)
+    scans = [m for m in msgs if m.topic == "/scan"]
+    assert scans[3].msg.header.frame_id == "laser"
+    assert np.allclose(scans[3].msg.ranges, 2.03)
+    people = next(m for m in msgs if m.topic == "/people")
+    assert people.msg.people[0].pos.y == 2.0
+    tf = [m for m in msgs if m.topic == "/tf"]
+    assert tf[10].msg.transforms[0].child_frame_id == "base_link"
+
+
+def test_topic_filter_decodes_only_what_is_asked(tmp_path):
+    path = factory.write_ros1(tmp_path / "a.bag")
+    with Recording([path]) as rec:
+        assert {m.topic for m in rec.messages({"/scan"})} == {"/scan"}
+        with pytest.raises(SourceError, match="unknown topic"):
+            list(rec.messages({"/camera"}))
+
+
+def test_several_files_are_merged_in_time_order(tmp_path):
+    a = factory.write_ros1(tmp_path / "a.bag")
+    b = factory.write_mcap(tmp_path / "b.mcap", "cdr")
+    rec, msgs = _read_all([a, b])
+    assert {t.topic: t.count for t in rec.topics} == {k: 2 * v for k, v in COUNTS.items()}
+    assert len(msgs) == 2 * TOTAL
+    assert all(x.t_ns <= y.t_ns for x, y in itertools.pairwise(msgs))
+
+
+@pytest.mark.parametrize("compression", [None, "bz2", "lz4"])
+def test_truncated_ros1_bag_recovers_complete_messages(tmp_path, compression):
+    full = factory.write_ros1(tmp_path / "full.bag", compression, chunk_threshold=4096)
+    data = full.read_bytes()
+    cut = tmp_path / "cut.bag"
+    cut.write_bytes(data[: len(data) // 2])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        rec, msgs = _read_all([cut])
+    assert rec.recovered
+    assert 0.3 * TOTAL <= len(msgs) < TOTAL
+    assert sum(t.count for t in rec.topics) == len(msgs)
+    assert any("lost" in str(w.message) for w in caught)
+    # what was recovered is exactly the beginning of the full bag
+    _, every = _read_all([full])
+    assert [(m.topic, m.t_ns) for m in msgs] == [(m.topic, m.t_ns) for m in every[: len(msgs)]]
+
+
+def test_unindexed_ros1_bag_is_read_whole(tmp_path):
+    full = factory.write_ros1(tmp_path / "full.bag", chunk_threshold=4096)
+    data = bytearray(full.read_bytes())
+    # what a killed recorder leaves: index_pos = 0 and no connection/chunk-info records at the end
+    at = data.index(b"index_pos=") + len(b"index_pos=")
+    index_pos = int.from_bytes(data[at : at + 8], "little")
+    data[at : at + 8] = bytes(8)
+    unindexed = tmp_path / "unindexed.bag"
+    unindexed.write_bytes(bytes(data[:index_pos]))
+    rec, msgs = _read_all([unindexed])
+    assert rec.recovered
+    assert len(msgs) == TOTAL
+    assert {t.topic: t.count for t in rec.topics} == COUNTS
+
+
+def test_truncated_mcap_recovers_complete_records(tmp_path):
+    full = factory.write_mcap(tmp_path / "full.mcap", "ros1")
+    data = full.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    cut.write_bytes(data[: int(len(data) * 0.6)])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        rec, msgs = _read_all([cut])
+    assert rec.recovered and 0.4 * TOTAL <= len(msgs) < TOTAL
+    assert any("lost" in str(w.message) for w in caught)
+
+
+@pytest.mark.parametrize("kind", ["ros1", "mcap"])
+def test_growing_file_is_read_incrementally(tmp_path, kind):
+    if kind == "ros1":
+        full = factory.write_ros1(tmp_path / "full.bag", chunk_threshold=2048)
+    else:
+        full = factory.write_mcap(tmp_path / "full.mcap", "ros1", chunked=False)
+    data = full.read_bytes()
+    growing = tmp_path / f"growing{full.suffix}"
+    growing.write_bytes(b"")
+    scan = Ros1Scan(growing) if kind == "ros1" else McapScan(growing)
+    seen, sizes = [], []
+    step = len(data) // 7 + 1
+    for end in range(step, len(data) + step, step):  # the writer appends, we read what is new
+        growing.write_bytes(data[:end])
+        new = list(scan.read_new())
+        sizes.append(len(new))
+        seen += new
+    assert len(seen) == TOTAL
+    assert sum(1 for s in sizes if s) >= 3  # messages arrived over several reads
+    assert [t for _, t, _ in seen] == sorted(t for _, t, _ in seen)
+
+
+def test_unknown_type_skips_topic_with_one_warning(tmp_path):
+    from rosbags.rosbag1 import Writer
+
+    path = tmp_path / "odd.bag"
+    with Writer(path) as w:
+        c = w.add_connection("/odd", "my_msgs/msg/Odd", msgdef="int32 x\n", md5sum="0" * 32)
+        for k in range(5):
+            w.write(c, factory.T0 + k, (k).to_bytes(4, "little"))
+        s = w.add_connection("/bad", "bad_msgs/msg/Bad", msgdef="", md5sum="1" * 32)
+        w.write(s, factory.T0 + 9, b"\x00")
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        _rec, msgs = _read_all([path])
+    assert [m.msg.x for m in msgs] == [0, 1, 2, 3, 4]  # defined in the bag: decoded
+    assert [str(w.message) for w in caught] == [
+        "/bad: unknown message type bad_msgs/msg/Bad; topic skipped"
+    ]
+
+
+def test_not_a_recording(tmp_path):
+    junk = tmp_path / "junk.bag"
+    junk.write_text("hello")
+    with pytest.raises(SourceError, match="not a recording"), Recording([junk]):
+        pass
+    with pytest.raises(SourceError, match="no such file"), Recording([tmp_path / "x.bag"]):
+        pass
+    with pytest.raises(SourceError, match=r"metadata\.yaml"), Recording([tmp_path]):
+        pass
+
+
+def test_roles():
+    assert role_of("/camera/depth/image_raw", "sensor_msgs/msg/Image") == "depth"
+    assert role_of("/camera/rgb/image_color", "sensor_msgs/Image") == "camera"
+    assert role_of("/tf_static", "tf2_msgs/msg/TFMessage") == "tf_static"
+    assert role_of("/map", "nav_msgs/msg/OccupancyGrid") == "map"
+    assert role_of("/amcl_pose", "geometry_msgs/msg/PoseWithCovarianceStamped") == "pose"
+    assert role_of("/chatter", "std_msgs/msg/String") == "other"
+
+
+def _cli(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "harstream", *args], capture_output=True, text=True, timeout=120
+    )
+
+
+@pytest.mark.parametrize("kind", ["ros1-lz4", "ros2-mcap", "mcap-ros1"])
+def test_info_json_matches_an_independent_reader(tmp_path, kind):
+    path = WRITERS[kind](tmp_path)
+    proc = _cli("info", str(path), "--json")
+    assert proc.returncode == 0, proc.stderr
+    doc = json.loads(proc.stdout)
+    assert doc["files"] == [str(path)] and doc["recovered"] is False
+    got = {t["topic"]: (t["type"], t["count"]) for t in doc["topics"]}
+    if kind == "mcap-ros1":  # rosbags' AnyReader cannot read ros1-encoded MCAP
+        assert got == {
+            "/people": ("people_msgs/msg/PositionMeasurementArray", 20),
+            "/scan": ("sensor_msgs/msg/LaserScan", 40),
+            "/tf": ("tf2_msgs/msg/TFMessage", 80),
+        }
+        return
+    with AnyReader([path]) as r:
+        want = {c.topic: (c.msgtype, c.msgcount) for c in r.connections}
+        assert doc["start_ns"] == r.start_time and doc["end_ns"] < r.end_time
+    assert got == want
+
+
+def test_info_on_real_bags_and_a_cut_one(tmp_path):
+    bag = shared("laser/leg_tracker/positive_1_extracted.bag")
+    proc = _cli("info", str(bag), "--json")
+    doc = json.loads(proc.stdout)
+    with AnyReader([bag]) as r:
+        assert {t["topic"]: t["count"] for t in doc["topics"]} == {
+            c.topic: c.msgcount for c in r.connections
+        }
+    demo = shared("laser/leg_tracker/demo_stationary_simple_environment.bag").read_bytes()
+    cut = tmp_path / "cut.bag"
+    cut.write_bytes(demo[: len(demo) // 2])
+    proc = _cli("info", str(cut), "--json")
+    assert proc.returncode == 0
+    doc = json.loads(proc.stdout)
+    assert doc["recovered"] is True and doc["topics"][0]["count"] >= 0.4 * 1265
+    assert "lost" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+    table = _cli("info", str(bag))
+    assert "/training_scan" in table.stdout and "scan" in table.stdout
+
+
+def test_info_bad_input(tmp_path):
+    (tmp_path / "x.txt").write_text("nope")
+    proc = _cli("info", str(tmp_path / "x.txt"))
+    assert proc.returncode == 1 and "not a recording" in proc.stderr
+    assert len(proc.stderr.strip().splitlines()) == 1
