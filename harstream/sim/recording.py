@@ -1,0 +1,340 @@
+"""``harstream simulate``: the simulated office as a real recording, plus its ground truth.
+
+Topics (rates): /map (once), /tf_static (once), /tf (odom -> base_link 20 Hz, map -> odom 10 Hz),
+/odom (20 Hz), /amcl_pose (2 Hz), /scan (10 Hz), /camera/rgb/image_raw/compressed (JPEG, 2 Hz),
+/camera/depth_registered/image_raw (16UC1 mm, 2 Hz), /camera/rgb/camera_info (2 Hz).
+Odometry drifts (scale and heading bias); map -> odom corrects it, except during a few
+localisation-error bursts, when the published correction is off by up to 0.6 m / 8 degrees.
+The truth file (``OUT.truth.json``) holds the people's tracks, the marked regions, the robot's
+true path, the bursts and, per camera frame, every visible person's box.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from harstream.errors import ParameterError, SinkError
+from harstream.sim import sensors as S
+from harstream.sim.messages import MessageFactory
+from harstream.sim.office import build_office, regions
+from harstream.sim.world import DT, simulate_world
+from harstream.sources.convert import yaw_to_quat
+from harstream.sources.types import base_store
+
+FORMATS = ("bag", "mcap", "db3")
+START_NS = 1_767_603_600 * 10**9  # 2026-01-05 09:00 UTC: a Monday morning
+CAMERA_FRAME = "camera_rgb_optical_frame"
+TOPICS = {
+    "map": "/map",
+    "tf": "/tf",
+    "tf_static": "/tf_static",
+    "odom": "/odom",
+    "pose": "/amcl_pose",
+    "scan": "/scan",
+    "camera": "/camera/rgb/image_raw/compressed",
+    "depth": "/camera/depth_registered/image_raw",
+    "camera_info": "/camera/rgb/camera_info",
+}
+# camera_link (x forward, z up) -> optical frame (z forward, x right, y down)
+OPTICAL = np.array([-0.5, 0.5, -0.5, 0.5])
+
+
+@dataclass(frozen=True)
+class Simulated:
+    """Where the recording and its truth went, and how many messages per topic."""
+
+    path: Path
+    truth: Path
+    counts: dict[str, int]
+
+
+def truth_path(out: Path) -> Path:
+    """The truth file beside a recording: ``OUT.truth.json``."""
+    return out.with_name(out.name + ".truth.json")
+
+
+def _compose(
+    a: tuple[float, float, float], b: tuple[float, float, float]
+) -> tuple[float, float, float]:
+    ax, ay, ath = a
+    bx, by, bth = b
+    return (
+        ax + bx * math.cos(ath) - by * math.sin(ath),
+        ay + bx * math.sin(ath) + by * math.cos(ath),
+        ath + bth,
+    )
+
+
+def _inverse(a: tuple[float, float, float]) -> tuple[float, float, float]:
+    x, y, th = a
+    return (-x * math.cos(th) - y * math.sin(th), x * math.sin(th) - y * math.cos(th), -th)
+
+
+class _Writer:
+    """rosbags' writer for the chosen format, with connections made on first use."""
+
+    def __init__(self, out: Path, fmt: str) -> None:
+        self.ros1 = fmt == "bag"
+        self.store = base_store(self.ros1)
+        if self.ros1:
+            from rosbags.rosbag1 import Writer as W1
+
+            self.w: Any = W1(out)
+            self.w.set_compression(W1.CompressionFormat.LZ4)
+        else:
+            from rosbags.rosbag2 import StoragePlugin
+            from rosbags.rosbag2 import Writer as W2
+
+            plugin = StoragePlugin.MCAP if fmt == "mcap" else StoragePlugin.SQLITE3
+            self.w = W2(out, version=9, storage_plugin=plugin)
+        self.w.open()
+        self.conns: dict[str, Any] = {}
+        self.counts: dict[str, int] = {}
+
+    def write(self, topic: str, msgtype: str, t: int, msg: Any) -> None:
+        if topic not in self.conns:
+            self.conns[topic] = self.w.add_connection(topic, msgtype, typestore=self.store)
+            self.counts[topic] = 0
+        data = (
+            self.store.serialize_ros1(msg, msgtype)
+            if self.ros1
+            else self.store.serialize_cdr(msg, msgtype)
+        )
+        self.w.write(self.conns[topic], t, data)
+        self.counts[topic] += 1
+
+    def close(self) -> None:
+        self.w.close()
+
+
+def simulate_recording(
+    out: str | Path, fmt: str = "bag", duration_s: float = 300.0, seed: int = 0
+) -> Simulated:
+    """Write a simulated office recording to ``out`` (a file for ``bag``, a ROS2 bag folder for
+    ``mcap`` and ``db3``) and its truth beside it."""
+    import cv2
+
+    if fmt not in FORMATS:
+        raise ParameterError(f"format must be one of {', '.join(FORMATS)}, got {fmt!r}")
+    if not (math.isfinite(duration_s) and 1.0 <= duration_s <= 7 * 86400):
+        raise ParameterError(f"duration must be between 1 s and a week, got {duration_s!r}")
+    out = Path(out)
+    if out.exists():
+        raise SinkError(f"{out} exists; remove it or choose another name")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    rng = np.random.default_rng(seed)
+    world = simulate_world(duration_s, seed)
+    office = build_office()
+    grid = office.occupancy()
+    cam = S.Pinhole()
+    n = len(world.t_ns)
+    xy = np.stack([p.xy for p in world.people], axis=1) if world.people else np.zeros((n, 0, 2))
+    heading = (
+        np.stack([p.heading for p in world.people], axis=1) if world.people else np.zeros((n, 0))
+    )
+    state = (
+        np.stack([p.state for p in world.people], axis=1)
+        if world.people
+        else np.zeros((n, 0), np.int8)
+    )
+    ids = np.array([p.id for p in world.people], dtype=np.int64)
+    shirts = rng.integers(40, 220, (len(ids), 3)).astype(np.float64)
+
+    # odometry with drift, and the bursts of bad localisation
+    odom = np.empty((n, 3))
+    odom[0] = world.robot[0]
+    scale, bias = 1.0 + rng.uniform(0.01, 0.03), rng.uniform(-0.004, 0.004)
+    for k in range(1, n):
+        step = _compose(_inverse(tuple(world.robot[k - 1])), tuple(world.robot[k]))
+        odom[k] = _compose(
+            tuple(odom[k - 1]), (step[0] * scale, step[1] * scale, step[2] + bias * DT)
+        )
+    bursts = []
+    for _ in range(max(1, int(duration_s / 200))):
+        start = rng.uniform(0.1, 0.9) * duration_s
+        bursts.append(
+            {
+                "start_ns": START_NS + int(start * 1e9),
+                "end_ns": START_NS + int((start + rng.uniform(8, 20)) * 1e9),
+                "dx": float(rng.uniform(-0.6, 0.6)),
+                "dy": float(rng.uniform(-0.6, 0.6)),
+                "dyaw": float(rng.uniform(-0.14, 0.14)),
+            }
+        )
+
+    def error_at(t: int) -> tuple[float, float, float]:
+        for b in bursts:
+            if b["start_ns"] <= t < b["end_ns"]:
+                return (b["dx"], b["dy"], b["dyaw"])
+        return (0.0, 0.0, 0.0)
+
+    writer = _Writer(out, fmt)
+    f = MessageFactory(writer.store, writer.ros1)
+    frames: list[dict[str, Any]] = []
+    try:
+        t0 = START_NS
+        writer.write(
+            TOPICS["map"],
+            "nav_msgs/msg/OccupancyGrid",
+            t0,
+            f.occupancy(t0, grid.data, grid.resolution, grid.origin),
+        )
+        identity = np.array([0.0, 0.0, 0.0, 1.0])
+        writer.write(
+            TOPICS["tf_static"],
+            "tf2_msgs/msg/TFMessage",
+            t0,
+            f.tf(
+                [
+                    f.transform(t0, "base_link", "laser", S.LASER_OFFSET, identity),
+                    f.transform(t0, "base_link", "camera_link", S.CAMERA_OFFSET, identity),
+                    f.transform(t0, "camera_link", CAMERA_FRAME, (0.0, 0.0, 0.0), OPTICAL),
+                ]
+            ),
+        )
+        for k in range(n):
+            t = START_NS + int(world.t_ns[k])
+            ox, oy, oth = odom[k]
+            v = math.hypot(*(odom[k, :2] - odom[k - 1, :2])) / DT if k else 0.0
+            w = (odom[k, 2] - odom[k - 1, 2]) / DT if k else 0.0
+            writer.write(
+                TOPICS["odom"], "nav_msgs/msg/Odometry", t, f.odometry(t, ox, oy, oth, v, w)
+            )
+            writer.write(
+                TOPICS["tf"],
+                "tf2_msgs/msg/TFMessage",
+                t,
+                f.tf([f.transform(t, "odom", "base_link", (ox, oy, 0.0), yaw_to_quat(oth))]),
+            )
+            if k % 2 == 0:  # 10 Hz: map -> odom and the laser
+                believed = _compose(error_at(t), tuple(world.robot[k]))
+                m2o = _compose(believed, _inverse(tuple(odom[k])))
+                writer.write(
+                    TOPICS["tf"],
+                    "tf2_msgs/msg/TFMessage",
+                    t + 1,
+                    f.tf(
+                        [f.transform(t, "map", "odom", (m2o[0], m2o[1], 0.0), yaw_to_quat(m2o[2]))]
+                    ),
+                )
+                ranges = S.laser_scan(
+                    office, world.robot[k], xy[k], heading[k], state[k], k * DT, rng
+                )
+                writer.write(
+                    TOPICS["scan"],
+                    "sensor_msgs/msg/LaserScan",
+                    t + 2,
+                    f.scan(t, ranges, S.LASER_FOV, S.LASER_MIN, S.LASER_MAX),
+                )
+            if k % 10 == 5:  # 2 Hz: camera and localisation
+                believed = _compose(error_at(t), tuple(world.robot[k]))
+                writer.write(
+                    TOPICS["pose"],
+                    "geometry_msgs/msg/PoseWithCovarianceStamped",
+                    t + 3,
+                    f.localisation(t, *believed),
+                )
+                frame = S.render(
+                    office,
+                    cam,
+                    world.robot[k],
+                    xy[k],
+                    heading[k],
+                    state[k],
+                    ids,
+                    shirts,
+                    k * DT,
+                    rng,
+                )
+                _, jpeg = cv2.imencode(
+                    ".jpg",
+                    cv2.cvtColor(frame.rgb, cv2.COLOR_RGB2BGR),
+                    [cv2.IMWRITE_JPEG_QUALITY, 85],
+                )
+                writer.write(
+                    TOPICS["camera_info"],
+                    "sensor_msgs/msg/CameraInfo",
+                    t + 4,
+                    f.camera_info(t, CAMERA_FRAME, cam.K, cam.width, cam.height),
+                )
+                writer.write(
+                    TOPICS["camera"],
+                    "sensor_msgs/msg/CompressedImage",
+                    t + 5,
+                    f.compressed(t, CAMERA_FRAME, jpeg.tobytes()),
+                )
+                writer.write(
+                    TOPICS["depth"],
+                    "sensor_msgs/msg/Image",
+                    t + 6,
+                    f.depth_image(t, CAMERA_FRAME, frame.depth_mm),
+                )
+                frames.append(
+                    {
+                        "t_ns": t,
+                        "people": [
+                            {
+                                "id": pid,
+                                "box": list(box),
+                                "pixels": px,
+                                "xy": [
+                                    round(float(v), 3)
+                                    for v in xy[k, int(np.flatnonzero(ids == pid)[0])]
+                                ],
+                            }
+                            for pid, (box, px) in sorted(frame.boxes.items())
+                        ],
+                    }
+                )
+    except BaseException:
+        writer.close()
+        raise
+    writer.close()
+
+    stride = round(0.5 / DT)
+    truth = {
+        "format": "harstream.sim-truth/1",
+        "seed": seed,
+        "duration_s": duration_s,
+        "start_ns": START_NS,
+        "recording": str(out),
+        "topics": TOPICS,
+        "frames_note": "camera boxes are (x0, y0, x1, y1) pixels of the visible body",
+        "map": {"frame": "map", "resolution": grid.resolution, "origin": list(grid.origin)},
+        "regions": [
+            {"name": nm, "kind": kind, "polygon": poly.round(3).tolist()}
+            for nm, kind, poly in regions()
+        ],
+        "people": [
+            {
+                "id": p.id,
+                "kind": p.kind,
+                "track": [
+                    [
+                        START_NS + int(world.t_ns[k]),
+                        round(float(p.xy[k, 0]), 3),
+                        round(float(p.xy[k, 1]), 3),
+                        int(p.state[k]),
+                    ]
+                    for k in range(0, n, stride)
+                    if p.state[k] != 0
+                ],
+            }
+            for p in world.people
+        ],
+        "robot": [
+            [START_NS + int(world.t_ns[k]), *(round(float(v), 4) for v in world.robot[k])]
+            for k in range(0, n, stride)
+        ],
+        "localisation_errors": bursts,
+        "camera_frames": frames,
+    }
+    tpath = truth_path(out)
+    tpath.write_text(json.dumps(truth) + "\n")
+    return Simulated(out, tpath, writer.counts)
