@@ -158,9 +158,15 @@ def main() -> None:
     parser.add_argument("--full", action="store_true", help="also the multi-minute baselines")
     parser.add_argument("--timeout", type=float, default=600.0, help="per case (default 600 s)")
     parser.add_argument("--child", nargs=3, help=argparse.SUPPRESS)
+    parser.add_argument("--only", choices=("data", "recordings"), help="run one section")
     args = parser.parse_args()
     if args.child:
         child(*args.child)
+        return
+    if args.only == "recordings":
+        tmp = Path(os.environ.get("TMPDIR", "/tmp")) / f"harstream-bench-{os.getpid()}"
+        tmp.mkdir(parents=True, exist_ok=True)
+        bench_recordings(tmp)
         return
     plan = [  # (dataset, reference method, baselines)
         ("office-1e4", "harstream", ["exact", "kdtree"]),
@@ -196,6 +202,105 @@ def main() -> None:
                 f"{ratio:>11}  {check}"
             )
         sys.stdout.flush()
+    if args.only is None:
+        bench_recordings(tmp)
+
+
+def bench_recordings(tmp: Path) -> None:
+    """Read + decode throughput of harstream's Recording against plain rosbags (AnyReader +
+    deserialize) on the same files, best of 5 in this process; then simulator speed."""
+    from harstream.sim.recording import simulate_recording
+    from harstream.sources.types import base_store
+
+    print()
+    print("Recordings: read + decode of every LaserScan, messages per second (best of 5)")
+    print(f"{'file':<34} {'scans':>7} {'rosbags/s':>10} {'harstream/s':>12} {'ratio':>6}")
+    files = []
+    for fmt in ("bag", "mcap"):
+        out = tmp / f"scans-{fmt}"
+        files.append(
+            (
+                f"20k scans, ROS1 {fmt}" if fmt == "bag" else "20k scans, ROS2 mcap",
+                _scan_recording(out, fmt, 20_000, base_store(fmt == "bag")),
+            )
+        )
+    real = SHARED.parent / "laser" / "leg_tracker" / "demo_stationary_simple_environment.bag"
+    if real.exists():
+        files.append(("leg_tracker demo bag (real, ROS1)", real))
+    for name, path in files:
+        n, best = _read_rates(path)
+        print(
+            f"{name:<34} {n:>7} {n / best['rosbags']:>10,.0f} {n / best['harstream']:>12,.0f} "
+            f"{best['rosbags'] / best['harstream']:>6.2f}"
+        )
+    print()
+    print("Simulator: simulated seconds per wall-clock second")
+    for fmt in ("bag", "mcap"):
+        t0 = time.perf_counter()
+        sim = simulate_recording(tmp / f"sim-{fmt}.{fmt}", fmt, duration_s=120.0, seed=0)
+        wall = time.perf_counter() - t0
+        print(
+            f"  {fmt:<5} 120 s simulated in {wall:.1f} s ({120 / wall:.1f}x real time, "
+            f"{sum(sim.counts.values()):,} messages)"
+        )
+
+
+def _read_rates(path: Path) -> tuple[int, dict[str, float]]:
+    """Scans in a file and the best of 5 seconds to read + decode them, each way."""
+    from rosbags.highlevel import AnyReader
+
+    from harstream.sources.recording import Recording
+
+    with AnyReader([path]) as r, Recording([path]) as rec:
+        conns = [c for c in r.connections if c.msgtype == "sensor_msgs/msg/LaserScan"]
+        topics = {c.topic for c in conns}
+
+        def plain() -> int:
+            return sum(
+                1
+                for c, _, raw in r.messages(connections=conns)
+                if r.deserialize(raw, c.msgtype) is not None
+            )
+
+        def ours() -> int:
+            return sum(1 for _ in rec.messages(topics))
+
+        n = plain()
+        best: dict[str, float] = {}
+        for label, fn in (("rosbags", plain), ("harstream", ours)) * 5:
+            t0 = time.perf_counter()
+            assert fn() == n
+            best[label] = min(best.get(label, 1e9), time.perf_counter() - t0)
+    return n, best
+
+
+def _scan_recording(out: Path, fmt: str, n: int, store: object) -> Path:
+    """A recording of n 541-beam LaserScans at 10 Hz, written with rosbags' own writers."""
+    from rosbags.rosbag1 import Writer as W1
+    from rosbags.rosbag2 import StoragePlugin
+    from rosbags.rosbag2 import Writer as W2
+
+    from harstream.sim.messages import MessageFactory
+
+    ros1 = fmt == "bag"
+    path = out.with_suffix(".bag") if ros1 else out
+    if path.exists():
+        return path
+    f = MessageFactory(store, ros1)
+    rng = np.random.default_rng(0)
+    writer = W1(path) if ros1 else W2(path, version=9, storage_plugin=StoragePlugin.MCAP)
+    with writer as w:
+        conn = w.add_connection("/scan", "sensor_msgs/msg/LaserScan", typestore=store)
+        for k in range(n):
+            t = 1_700_000_000 * 10**9 + k * 10**8
+            msg = f.scan(t, rng.uniform(0.5, 8, 541).astype(np.float32), 4.71, 0.05, 10.0)
+            data = (
+                store.serialize_ros1(msg, "sensor_msgs/msg/LaserScan")
+                if ros1
+                else store.serialize_cdr(msg, "sensor_msgs/msg/LaserScan")
+            )
+            w.write(conn, t, data)
+    return path
 
 
 if __name__ == "__main__":

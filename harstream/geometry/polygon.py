@@ -12,7 +12,7 @@ from scipy.spatial import ConvexHull, QhullError
 
 from harstream.observation import FloatArray
 
-__all__ = ["area", "centroid", "contains", "convex_hull"]
+__all__ = ["area", "centroid", "contains", "convex_hull", "rectangle"]
 
 DEGENERATE_PAD = 0.05  # metres: half-size of the square put around points that span no area
 
@@ -69,3 +69,15 @@ def contains(poly: FloatArray, xy: FloatArray) -> npt.NDArray[np.bool_]:
         x_cross = x0 + (y - y0) * (x1 - x0) / (y1 - y0)
     crossings = (straddle & (x < x_cross)).sum(axis=1)
     return np.asarray(crossings % 2 == 1)
+
+
+def rectangle(cx: float, cy: float, width: float, height: float) -> FloatArray:
+    """(4, 2) axis-aligned rectangle centred on (cx, cy), counter-clockwise."""
+    return np.array(
+        [
+            [cx - width / 2, cy - height / 2],
+            [cx + width / 2, cy - height / 2],
+            [cx + width / 2, cy + height / 2],
+            [cx - width / 2, cy + height / 2],
+        ]
+    )

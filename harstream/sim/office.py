@@ -14,6 +14,7 @@ import numpy as np
 import numpy.typing as npt
 
 from harstream.geometry.occupancy import OccupancyMap
+from harstream.geometry.polygon import rectangle
 from harstream.observation import FloatArray
 
 WIDTH, DEPTH, WALL_HEIGHT = 30.0, 20.0, 2.6
@@ -150,19 +151,8 @@ def regions() -> list[tuple[str, str, FloatArray]]:
     out: list[tuple[str, str, FloatArray]] = []
     for d in DESKS:
         sx, sy = d.seat
-        out.append((d.name, "har", _rect(sx, sy, 1.6, 1.6)))
-    out.append(("kitchen", "har", _rect(25.0, 4.0, 3.2, 3.2)))
+        out.append((d.name, "har", rectangle(sx, sy, 1.6, 1.6)))
+    out.append(("kitchen", "har", rectangle(25.0, 4.0, 3.2, 3.2)))
     x0, y0, x1, y1 = CORRIDOR
-    out.append(("corridor", "passing", _rect((x0 + x1) / 2, (y0 + y1) / 2, x1 - x0, y1 - y0)))
+    out.append(("corridor", "passing", rectangle((x0 + x1) / 2, (y0 + y1) / 2, x1 - x0, y1 - y0)))
     return out
-
-
-def _rect(cx: float, cy: float, w: float, h: float) -> FloatArray:
-    return np.array(
-        [
-            [cx - w / 2, cy - h / 2],
-            [cx + w / 2, cy - h / 2],
-            [cx + w / 2, cy + h / 2],
-            [cx - w / 2, cy + h / 2],
-        ]
-    )

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
+from harstream.geometry.polygon import rectangle
 from harstream.observation import FloatArray, Observations
 
 FLOOR = (0.0, 0.0, 30.0, 20.0)  # x0, y0, x1, y1 metres
@@ -36,17 +37,6 @@ class SimulatedPositions:
     obs: Observations
     truth: npt.NDArray[np.bool_]
     regions: list[tuple[str, str, FloatArray]]
-
-
-def _rect(cx: float, cy: float, w: float, h: float) -> FloatArray:
-    return np.array(
-        [
-            [cx - w / 2, cy - h / 2],
-            [cx + w / 2, cy - h / 2],
-            [cx + w / 2, cy + h / 2],
-            [cx - w / 2, cy + h / 2],
-        ]
-    )
 
 
 def simulate_positions(
@@ -96,9 +86,11 @@ def simulate_positions(
     robot = np.clip(robot, np.add(FLOOR[:2], 0.5), np.subtract(FLOOR[2:], 0.5))
     obs = Observations.create(np.round(t * 1e9).astype(np.int64), xy, "positions", robot)
     regions: list[tuple[str, str, FloatArray]] = [
-        (f"desk {k + 1}", "har", _rect(cx, cy, 1.6, 1.4)) for k, (cx, cy) in enumerate(DESKS)
+        (f"desk {k + 1}", "har", rectangle(cx, cy, 1.6, 1.4)) for k, (cx, cy) in enumerate(DESKS)
     ]
-    regions.append(("kitchen", "har", _rect(*KITCHEN, 3.0, 3.0)))
+    regions.append(("kitchen", "har", rectangle(*KITCHEN, 3.0, 3.0)))
     x0, y0, x1, y1 = CORRIDOR
-    regions.append(("corridor", "passing", _rect((x0 + x1) / 2, (y0 + y1) / 2, x1 - x0, y1 - y0)))
+    regions.append(
+        ("corridor", "passing", rectangle((x0 + x1) / 2, (y0 + y1) / 2, x1 - x0, y1 - y0))
+    )
     return SimulatedPositions(obs, truth, regions)

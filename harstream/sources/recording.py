@@ -12,11 +12,11 @@ from __future__ import annotations
 import contextlib
 import heapq
 import warnings
-from collections.abc import Iterable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
-from typing import Any, Protocol
+from typing import Any, NamedTuple, Protocol
 
 from rosbags.typesys import get_types_from_idl
 
@@ -74,8 +74,7 @@ class TopicInfo:
     role: str
 
 
-@dataclass(frozen=True)
-class Message:
+class Message(NamedTuple):
     """A decoded message: topic, bag time (receive/log time, int ns), type, rosbags object."""
 
     topic: str
@@ -93,7 +92,7 @@ class _Source(Protocol):
 
     def raw(self, topics: set[str]) -> Iterator[tuple[int, str, bytes]]: ...
 
-    def decode(self, topic: str, raw: bytes) -> Any: ...
+    def decoder(self, topic: str) -> Callable[[bytes], Any]: ...
 
     def close(self) -> None: ...
 
@@ -142,15 +141,12 @@ class _RosbagsSource:
             return
         try:
             for c, t, data in self.reader.messages(connections=conns):
-                yield int(t), c.topic, data
+                yield t, c.topic, data
         except Exception as err:
             raise SourceError(f"{self.path}: {err}") from err
 
-    def decode(self, topic: str, raw: bytes) -> Any:
-        t = self.types[topic]
-        if self.is_ros1:
-            return self.dec.store.deserialize_ros1(raw, t)
-        return self.dec.store.deserialize_cdr(raw, t)
+    def decoder(self, topic: str) -> Callable[[bytes], Any]:
+        return _bind(self.dec.store, self.types[topic], self.is_ros1)
 
     def close(self) -> None:
         self.reader.close()
@@ -223,14 +219,17 @@ class _ScanSource:
     def raw(self, topics: set[str]) -> Iterator[tuple[int, str, bytes]]:
         yield from self._scan(topics)
 
-    def decode(self, topic: str, raw: bytes) -> Any:
-        t = self.types[topic]
-        if self.encodings.get(topic) == "ros1":
-            return self.dec.store.deserialize_ros1(raw, t)
-        return self.dec.store.deserialize_cdr(raw, t)
+    def decoder(self, topic: str) -> Callable[[bytes], Any]:
+        return _bind(self.dec.store, self.types[topic], self.encodings.get(topic) == "ros1")
 
     def close(self) -> None:
         pass
+
+
+def _bind(store: Any, msgtype: str, ros1_encoded: bool) -> Callable[[bytes], Any]:
+    """The deserialiser of one message type."""
+    fn = store.deserialize_ros1 if ros1_encoded else store.deserialize_cdr
+    return lambda raw: fn(raw, msgtype)
 
 
 def _tagged(
@@ -397,19 +396,34 @@ class Recording:
                 f"(the recording has: {', '.join(sorted(known)) or 'none'})"
             )
         streams = []
+        decoders: dict[tuple[int, str], tuple[Callable[[bytes], Any], str]] = {}
         for k, s in enumerate(self._sources):
-            mine = {t for t in wanted if t in s.topics and self._decodable(s, t)}
+            mine = {name for name in wanted if name in s.topics and self._decodable(s, name)}
             if mine:
-                streams.append(_tagged(k, s.raw(mine)))
+                streams.append((k, s.raw(mine)))
+                for name in mine:
+                    decoders[k, name] = (s.decoder(name), s.topics[name][0])
         failed: dict[str, int] = {}
-        for t, k, topic, raw in heapq.merge(*streams, key=lambda x: (x[0], x[1])):
-            src = self._sources[k]
-            try:
-                msg = src.decode(topic, raw)
-            except Exception:
-                failed[topic] = failed.get(topic, 0) + 1
-                continue
-            yield Message(topic, t, src.topics[topic][0], msg)
+        if len(streams) == 1:  # the common case: no merge, no tagging
+            single = {topic: d for (_, topic), d in decoders.items()}
+            for t, topic, raw in streams[0][1]:
+                decode, msgtype = single[topic]
+                try:
+                    msg = decode(raw)
+                except Exception:  # rosbags raises KeyError, SerdeError, ...
+                    failed[topic] = failed.get(topic, 0) + 1
+                    continue
+                yield Message(topic, t, msgtype, msg)
+        else:
+            tagged = [_tagged(k, items) for k, items in streams]
+            for t, k, topic, raw in heapq.merge(*tagged, key=lambda x: (x[0], x[1])):
+                decode, msgtype = decoders[k, topic]
+                try:
+                    msg = decode(raw)
+                except Exception:  # rosbags raises KeyError, SerdeError, ...
+                    failed[topic] = failed.get(topic, 0) + 1
+                    continue
+                yield Message(topic, t, msgtype, msg)
         for topic, n in failed.items():
             warnings.warn(f"{topic}: {n} message(s) did not decode and were skipped", stacklevel=2)
         for line in self.lost:
