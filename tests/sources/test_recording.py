@@ -238,3 +238,21 @@ def test_info_bad_input(tmp_path):
     proc = _cli("info", str(tmp_path / "x.txt"))
     assert proc.returncode == 1 and "not a recording" in proc.stderr
     assert len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_ros2_bag_without_definitions_falls_back_to_humble_and_db3_opens_alone(tmp_path):
+    from rosbags.rosbag2 import StoragePlugin, Writer
+
+    from harstream.sources.types import base_store
+
+    store = base_store(False)
+    with Writer(tmp_path / "humble", version=9, storage_plugin=StoragePlugin.SQLITE3) as w:
+        c = w.add_connection(
+            "/scan", "sensor_msgs/msg/LaserScan", msgdef="", rihs01="RIHS01_" + "0" * 64
+        )
+        for k in range(5):
+            msg = factory.scan(store, factory.T0 + k, k)
+            w.write(c, factory.T0 + k, bytes(store.serialize_cdr(msg, "sensor_msgs/msg/LaserScan")))
+    for path in (tmp_path / "humble", next((tmp_path / "humble").glob("*.db3"))):
+        _, msgs = _read_all([path])
+        assert [round(float(m.msg.ranges[0]), 2) for m in msgs] == [2.0, 2.01, 2.02, 2.03, 2.04]
