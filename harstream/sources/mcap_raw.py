@@ -71,14 +71,29 @@ class McapScan:
         except struct.error as err:
             raise SourceError(f"{self.path}: damaged MCAP record at byte {self.offset}") from err
 
-    def note_truncation(self) -> None:
-        """Call at the end of a finished file: says what a missing end means."""
-        if not self.ended:
-            size = self.path.stat().st_size
-            self.lost.append(
-                f"the file ends at byte {size:,} inside a record or before its end marker; "
-                "every complete record before that was recovered"
-            )
+    def finish(self) -> Iterator[tuple[int, int, bytes]]:
+        """After ``read_new``, on a finished file: the complete messages of a cut-off last
+        chunk, and a line in ``lost`` saying what a missing end cost."""
+        if self.ended:
+            return
+        try:
+            with self.path.open("rb") as fh:
+                size = fh.seek(0, 2)
+                fh.seek(self.offset)
+                head = fh.read(9)
+                body = fh.read()
+        except OSError as err:
+            raise SourceError(f"{self.path}: cannot read ({err.strerror or err})") from err
+        count = 0
+        if len(head) == 9 and head[0] == OP_CHUNK and len(body) > 40:
+            for item in self._chunk(body, partial=True):
+                count += 1
+                yield item
+        self.lost.append(
+            f"the file ends at byte {size:,} inside a record or before its end marker; "
+            f"every complete record before that was recovered ({count} messages from the "
+            "cut-off last chunk)"
+        )
 
     def _record(self, op: int, body: bytes) -> tuple[int, int, bytes] | None:
         if op == OP_SCHEMA:
@@ -99,7 +114,7 @@ class McapScan:
             return cid, log_time, body[22:]
         return None
 
-    def _chunk(self, body: bytes) -> Iterator[tuple[int, int, bytes]]:
+    def _chunk(self, body: bytes, partial: bool = False) -> Iterator[tuple[int, int, bytes]]:
         _, _, usize, _ = struct.unpack_from("<QQQI", body)
         compression, pos = _string(body, 28)
         (rlen,) = struct.unpack_from("<Q", body, pos)
@@ -108,11 +123,20 @@ class McapScan:
             if compression == "zstd":
                 import zstandard
 
-                data = zstandard.ZstdDecompressor().decompress(data, max_output_size=usize)
+                z = zstandard.ZstdDecompressor()
+                data = (
+                    z.decompressobj().decompress(data)
+                    if partial
+                    else z.decompress(data, max_output_size=usize)
+                )
             elif compression == "lz4":
                 import lz4.frame
 
-                data = lz4.frame.decompress(data)
+                data = (
+                    lz4.frame.LZ4FrameDecompressor().decompress(data)
+                    if partial
+                    else lz4.frame.decompress(data)
+                )
             elif compression:
                 self.lost.append(f"a chunk with unknown compression {compression!r}")
                 return
@@ -123,6 +147,8 @@ class McapScan:
         p = 0
         while p + 9 <= len(data):
             op, length = struct.unpack_from("<BQ", data, p)
+            if p + 9 + length > len(data):
+                break  # a cut-off chunk: the rest is lost
             item = self._record(op, data[p + 9 : p + 9 + length])
             p += 9 + length
             if item is not None:

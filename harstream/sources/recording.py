@@ -208,12 +208,12 @@ class _ScanSource:
 
     def _scan_mcap(self) -> Iterator[tuple[int, str, bytes]]:
         scan = mcap_raw.McapScan(self.path)
-        for cid, t, data in scan.read_new():
-            ch = scan.channels[cid]
-            if ch.topic not in self.types:
-                self._channel(ch)
-            yield t, ch.topic, data
-        scan.note_truncation()
+        for part in (scan.read_new, scan.finish):
+            for cid, t, data in part():
+                ch = scan.channels[cid]
+                if ch.topic not in self.types:
+                    self._channel(ch)
+                yield t, ch.topic, data
         self.lost = list(scan.lost)
 
     def raw(self, topics: set[str]) -> Iterator[tuple[int, str, bytes]]:

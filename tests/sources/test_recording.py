@@ -256,3 +256,15 @@ def test_ros2_bag_without_definitions_falls_back_to_humble_and_db3_opens_alone(t
     for path in (tmp_path / "humble", next((tmp_path / "humble").glob("*.db3"))):
         _, msgs = _read_all([path])
         assert [round(float(m.msg.ranges[0]), 2) for m in msgs] == [2.0, 2.01, 2.02, 2.03, 2.04]
+
+
+def test_ros2_mcap_bag_cut_inside_its_only_chunk(tmp_path):
+    bag = factory.write_ros2(tmp_path / "bag", "mcap")
+    mcap = next(bag.glob("*.mcap"))
+    data = mcap.read_bytes()
+    mcap.write_bytes(data[: int(len(data) * 0.6)])
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        rec, msgs = _read_all([bag])
+    assert rec.recovered and 0.4 * TOTAL <= len(msgs) < TOTAL
+    assert any("cut-off last chunk" in str(w.message) for w in caught)
