@@ -10,6 +10,7 @@ recover every complete message and say what was lost. Decoding is rosbags' every
 from __future__ import annotations
 
 import contextlib
+import functools
 import heapq
 import warnings
 from collections.abc import Callable, Iterable, Iterator
@@ -229,7 +230,7 @@ class _ScanSource:
 def _bind(store: Any, msgtype: str, ros1_encoded: bool) -> Callable[[bytes], Any]:
     """The deserialiser of one message type."""
     fn = store.deserialize_ros1 if ros1_encoded else store.deserialize_cdr
-    return lambda raw: fn(raw, msgtype)
+    return functools.partial(fn, typename=msgtype)
 
 
 def _tagged(
