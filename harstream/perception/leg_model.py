@@ -1,0 +1,221 @@
+"""The leg classifier: AdaBoost on the 7 segment features, trained with scikit-learn, shipped
+and run as ONNX (onnxruntime), never as a pickle.
+
+Training data come in the leg_tracker format: a LaserScan topic plus a PoseArray of the labelled
+leg-cluster centres, paired by order (positive bags), and bags where every segment is negative.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from importlib import resources
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from harstream.errors import ParameterError, SourceError
+from harstream.observation import FloatArray
+from harstream.perception.legs import FEATURES, Segments, segment
+from harstream.sources import convert
+from harstream.sources.recording import Recording
+
+LABEL_RADIUS = 0.1  # a segment whose centre is this close to a labelled centre is a leg
+UNLABELLED_FAR = 0.5  # segments of positive scans farther than this from every label: negatives
+MATCH_RADIUS = 0.25  # evaluation: a detection this close to a labelled leg finds it
+THRESHOLD = 0.5
+
+
+def default_model_path() -> Path:
+    """The model that ships inside the package (see models/LEGS_MODEL.md)."""
+    return Path(str(resources.files("harstream.perception") / "models" / "legs.onnx"))
+
+
+class LegClassifier:
+    """Leg probability of segments, from an ONNX model (default: the shipped one)."""
+
+    def __init__(self, path: str | Path | None = None, threads: int = 1) -> None:
+        import onnxruntime as ort
+
+        self.path = Path(path) if path else default_model_path()
+        opts = ort.SessionOptions()
+        opts.intra_op_num_threads = threads
+        opts.inter_op_num_threads = 1
+        try:
+            self.session = ort.InferenceSession(
+                str(self.path), opts, providers=["CPUExecutionProvider"]
+            )
+        except Exception as err:  # onnxruntime raises its own exception types
+            raise SourceError(f"{self.path}: not a usable ONNX leg model ({err})") from err
+        self.input = self.session.get_inputs()[0].name
+        outputs = [o.name for o in self.session.get_outputs()]
+        self.output = next((o for o in outputs if "prob" in o), outputs[-1])
+
+    def scores(self, features: npt.NDArray[np.float32]) -> FloatArray:
+        """(S,) probability that each segment is a leg."""
+        if len(features) == 0:
+            return np.empty(0)
+        out = self.session.run([self.output], {self.input: features.astype(np.float32)})[0]
+        return np.asarray(out, dtype=np.float64)[:, 1]
+
+
+@dataclass
+class LabelledScans:
+    """Scans and, per scan, the labelled leg centres (None: a negative scan, all segments are
+    not legs)."""
+
+    scans: list[convert.Scan]
+    labels: list[FloatArray | None]
+
+
+def read_labelled(
+    path: Path,
+    scan_topic: str | None = None,
+    label_topic: str | None = None,
+    negative: bool = False,
+) -> LabelledScans:
+    """Scans (and for positive bags their PoseArray labels, paired by order) of one bag."""
+    with Recording([path]) as rec:
+        scan_topics = [t.topic for t in rec.topics if t.role == "scan"]
+        if scan_topic:
+            scan_topics = [scan_topic]
+        if not scan_topics:
+            raise SourceError(f"{path}: no LaserScan topic")
+        labels_topics = [t.topic for t in rec.topics if t.msgtype == "geometry_msgs/msg/PoseArray"]
+        lt = label_topic or (labels_topics[0] if labels_topics else None)
+        if not negative and lt is None:
+            raise SourceError(f"{path}: no PoseArray of labelled leg centres (give --negative?)")
+        scans: list[convert.Scan] = []
+        labels: list[FloatArray | None] = []
+        pending: list[FloatArray] = []
+        topics = set(scan_topics) | ({lt} if lt and not negative else set())
+        for m in rec.messages(topics):
+            if m.topic == lt and not negative:
+                pending.append(convert.pose_array(m.msg)[2][:, :2])
+            else:
+                scans.append(convert.laser_scan(m.msg))
+        if not negative:
+            if len(pending) != len(scans):
+                raise SourceError(f"{path}: {len(scans)} scans but {len(pending)} label arrays")
+            labels = [*pending]
+        else:
+            labels = [None] * len(scans)
+    return LabelledScans(scans, labels)
+
+
+def segment_labels(seg: Segments, labels: list[FloatArray | None]) -> npt.NDArray[np.int8]:
+    """Per segment: 1 leg, 0 not a leg, -1 unknown (near a label but not matched)."""
+    out = np.zeros(len(seg.scan), dtype=np.int8)
+    for k in range(len(labels)):
+        lab = labels[k]
+        rows = np.flatnonzero(seg.scan == k)
+        if lab is None or len(rows) == 0:
+            continue
+        if len(lab) == 0:
+            continue
+        d = np.hypot(*(seg.centre[rows, None, :] - lab[None, :, :]).transpose(2, 0, 1)).min(axis=1)
+        out[rows[d <= LABEL_RADIUS]] = 1
+        out[rows[(d > LABEL_RADIUS) & (d <= UNLABELLED_FAR)]] = -1
+    return out
+
+
+def train(
+    features: npt.NDArray[np.float32], y: npt.NDArray[np.int8], estimators: int = 200, seed: int = 0
+) -> Any:
+    """An AdaBoost classifier of decision stumps on the segments with a known label."""
+    from sklearn.ensemble import AdaBoostClassifier
+    from sklearn.tree import DecisionTreeClassifier
+
+    if estimators < 1:
+        raise ParameterError(f"estimators must be >= 1, got {estimators}")
+    known = y >= 0
+    if len(np.unique(y[known])) < 2:
+        raise ParameterError("training needs both leg and non-leg segments")
+    model = AdaBoostClassifier(
+        DecisionTreeClassifier(max_depth=1), n_estimators=estimators, random_state=seed
+    )
+    yk = y[known]
+    # legs are rare: weigh both classes equally, so that probability 0.5 is the natural cut
+    weight = np.where(yk == 1, 0.5 / max((yk == 1).sum(), 1), 0.5 / max((yk == 0).sum(), 1))
+    return model.fit(features[known], yk, sample_weight=weight)
+
+
+def export_onnx(model: Any, path: Path) -> None:
+    """Write the classifier as ONNX (input ``features`` (N, 7) float32, output probabilities)."""
+    from skl2onnx import convert_sklearn
+    from skl2onnx.common.data_types import FloatTensorType
+
+    onx = convert_sklearn(
+        model,
+        initial_types=[("features", FloatTensorType([None, len(FEATURES)]))],
+        options={id(model): {"zipmap": False}},
+        target_opset=17,
+    )
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_bytes(onx.SerializeToString())
+
+
+@dataclass(frozen=True)
+class LegScore:
+    """Leg-level detection counts at MATCH_RADIUS (thesis Table 6.2 style)."""
+
+    tp: int
+    fp: int
+    fn: int
+
+    @property
+    def precision(self) -> float:
+        return self.tp / (self.tp + self.fp) if self.tp + self.fp else float("nan")
+
+    @property
+    def recall(self) -> float:
+        return self.tp / (self.tp + self.fn) if self.tp + self.fn else float("nan")
+
+
+def evaluate(
+    seg: Segments, scores: FloatArray, labels: list[FloatArray | None], threshold: float = THRESHOLD
+) -> LegScore:
+    """Greedy nearest matching per scan of detected legs to labelled legs within MATCH_RADIUS;
+    every detection in a negative scan is a false positive."""
+    tp = fp = fn = 0
+    det = scores >= threshold
+    for k, lab in enumerate(labels):
+        d_xy = seg.centre[(seg.scan == k) & det]
+        if lab is None:
+            fp += len(d_xy)
+            continue
+        if len(lab) == 0 or len(d_xy) == 0:
+            fp += len(d_xy)
+            fn += len(lab)
+            continue
+        dist = np.hypot(*(d_xy[:, None, :] - lab[None, :, :]).transpose(2, 0, 1))
+        used_d, used_l = set(), set()
+        for flat in np.argsort(dist, axis=None).tolist():
+            i, j = divmod(flat, len(lab))
+            if dist[i, j] > MATCH_RADIUS:
+                break
+            if i in used_d or j in used_l:
+                continue
+            used_d.add(i)
+            used_l.add(j)
+        tp += len(used_l)
+        fp += len(d_xy) - len(used_d)
+        fn += len(lab) - len(used_l)
+    return LegScore(tp, fp, fn)
+
+
+def split(data: LabelledScans, test_fraction: float) -> tuple[LabelledScans, LabelledScans]:
+    """The first (1 - f) of the scans for training, the rest held out (time order: no leaks
+    between neighbouring scans)."""
+    cut = round(len(data.scans) * (1 - test_fraction))
+    return (
+        LabelledScans(data.scans[:cut], data.labels[:cut]),
+        LabelledScans(data.scans[cut:], data.labels[cut:]),
+    )
+
+
+def features_of(data: LabelledScans) -> tuple[Segments, npt.NDArray[np.int8]]:
+    """Segments of the scans and their training labels."""
+    seg = segment(data.scans)
+    return seg, segment_labels(seg, data.labels)

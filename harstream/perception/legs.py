@@ -1,0 +1,180 @@
+"""Laser leg detection (thesis 4.2): segments at range jumps, 7 features each, legs paired.
+
+Everything is vectorised over a batch of scans: the valid points of all scans are concatenated,
+split into segments where consecutive points are farther apart than ``jump`` (or a new scan
+starts), and every per-segment sum is a ``reduceat``. The features (Arras et al., thesis 4.2):
+
+0. jump distance from the preceding segment (its last point to this one's first; range_max if none)
+1. jump distance to the succeeding segment
+2. standard deviation: sqrt(sum |p - mean|^2 / (n - 1))
+3. mean average deviation from the median: mean |p - median| (coordinate-wise median)
+4. width: |first - last|
+5. radius of the least-squares (Kasa) circle through the points (capped at 10 m)
+6. circularity: sum (radius - |p - centre|)^2
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from harstream.observation import FloatArray, IntArray
+from harstream.sources.convert import Scan
+
+JUMP = 0.13  # metres between consecutive points that starts a new segment (leg_tracker's value)
+MIN_POINTS = 3
+MAX_RADIUS = 10.0
+FEATURES = ("jump_prev", "jump_next", "std", "mad_median", "width", "radius", "circularity")
+
+
+@dataclass(frozen=True)
+class Segments:
+    """Segments of a batch of scans.
+
+    Attributes:
+        scan: (S,) index of the scan each segment belongs to.
+        centre: (S, 2) centroid of its points, laser frame, metres.
+        features: (S, 7) float32, see the module docstring.
+        n_points: (S,) points per segment.
+    """
+
+    scan: IntArray
+    centre: FloatArray
+    features: npt.NDArray[np.float32]
+    n_points: IntArray
+
+
+def segment(
+    scans: list[Scan], jump: float = JUMP, min_points: int = MIN_POINTS, range_max: float = 30.0
+) -> Segments:
+    """Segments with at least ``min_points`` points of every scan, with their features."""
+    pts_list, sid_list = [], []
+    for k, s in enumerate(scans):
+        ok = np.isfinite(s.ranges)
+        pts_list.append(s.points[ok])
+        sid_list.append(np.full(int(ok.sum()), k, dtype=np.int64))
+    if not pts_list or sum(len(p) for p in pts_list) == 0:
+        return Segments(
+            np.empty(0, np.int64),
+            np.empty((0, 2)),
+            np.empty((0, 7), np.float32),
+            np.empty(0, np.int64),
+        )
+    pts = np.concatenate(pts_list)
+    sid = np.concatenate(sid_list)
+    n = len(pts)
+    step = np.hypot(*np.diff(pts, axis=0).T)
+    new = np.r_[True, (step > jump) | (sid[1:] != sid[:-1])]
+    start = np.flatnonzero(new)
+    end = np.r_[start[1:], n]  # exclusive
+    count = end - start
+    # jumps to neighbouring segments of the same scan (before dropping small segments)
+    first, last = pts[start], pts[end - 1]
+    same_prev = np.r_[False, sid[start[1:]] == sid[start[:-1]]]
+    same_next = np.r_[sid[start[:-1]] == sid[start[1:]], False]
+    jump_prev = np.full(len(start), range_max)
+    jump_next = np.full(len(start), range_max)
+    jump_prev[same_prev] = np.hypot(*(first[same_prev] - last[np.flatnonzero(same_prev) - 1]).T)
+    jump_next[same_next] = np.hypot(*(last[same_next] - first[np.flatnonzero(same_next) + 1]).T)
+    keep = count >= min_points
+    p = pts[np.repeat(keep, count)]
+    start, end, count = start[keep], end[keep], count[keep]
+    jump_prev, jump_next = jump_prev[keep], jump_next[keep]
+    seg_of = np.repeat(np.arange(len(start)), count)
+    offsets = np.r_[0, np.cumsum(count)[:-1]]
+    cnt = count.astype(np.float64)
+    mean = np.add.reduceat(p, offsets, axis=0) / cnt[:, None] if len(p) else np.empty((0, 2))
+    d = p - mean[seg_of]
+    std = (
+        np.sqrt(np.add.reduceat((d * d).sum(axis=1), offsets) / np.maximum(cnt - 1, 1))
+        if len(p)
+        else np.empty(0)
+    )
+    median = (
+        np.column_stack([_segment_median(p[:, c], seg_of, offsets, count) for c in (0, 1)])
+        if len(p)
+        else np.empty((0, 2))
+    )
+    mad = (
+        np.add.reduceat(np.hypot(*(p - median[seg_of]).T), offsets) / cnt if len(p) else np.empty(0)
+    )
+    width = np.hypot(*(pts[start] - pts[end - 1]).T)
+    radius, centre_c = _kasa(d, seg_of, offsets, cnt)
+    circ = (
+        np.add.reduceat((radius[seg_of] - np.hypot(*(d - centre_c[seg_of]).T)) ** 2, offsets)
+        if len(p)
+        else np.empty(0)
+    )
+    feats = np.column_stack([jump_prev, jump_next, std, mad, width, radius, circ]).astype(
+        np.float32
+    )
+    return Segments(sid[start], mean, feats, count.astype(np.int64))
+
+
+def _segment_median(
+    v: FloatArray, seg_of: IntArray, offsets: IntArray, count: IntArray
+) -> FloatArray:
+    """Median of v within each segment: one sort of (segment * 1000 + v + 500) keys."""
+    s = np.sort(seg_of * 1000.0 + (np.clip(v, -499.0, 499.0) + 500.0))
+    s -= seg_of * 1000.0 + 500.0  # seg_of is sorted, so it lines up with the sorted keys
+    lo = offsets + (count - 1) // 2
+    hi = offsets + count // 2
+    return np.asarray(0.5 * (s[lo] + s[hi]))
+
+
+def _kasa(
+    d: FloatArray, seg_of: IntArray, offsets: IntArray, cnt: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Least-squares circle per segment (points already centred): radius (S,), centre (S, 2)."""
+    if len(d) == 0:
+        return np.empty(0), np.empty((0, 2))
+    x, y = d[:, 0], d[:, 1]
+    z = x * x + y * y
+
+    def s(v: FloatArray) -> FloatArray:
+        return np.asarray(np.add.reduceat(v, offsets))
+
+    sxx, sxy, syy, sx, sy = s(x * x), s(x * y), s(y * y), s(x), s(y)
+    a = np.stack(
+        [np.stack([sxx, sxy, sx], -1), np.stack([sxy, syy, sy], -1), np.stack([sx, sy, cnt], -1)],
+        axis=1,
+    )
+    b = -np.stack([s(x * z), s(y * z), s(z)], axis=-1)
+    a = a + np.eye(3)[None] * 1e-12  # collinear points: a huge, capped radius instead of an error
+    sol = np.linalg.solve(a, b[..., None])[..., 0]
+    centre = -0.5 * sol[:, :2]
+    r2 = (centre * centre).sum(axis=1) - sol[:, 2]
+    radius = np.sqrt(np.clip(r2, 0, MAX_RADIUS**2))
+    return np.minimum(radius, MAX_RADIUS), centre
+
+
+def pair_legs(
+    legs: FloatArray, scores: FloatArray, max_gap: float = 0.5, lone: bool = False
+) -> tuple[FloatArray, FloatArray]:
+    """People from leg candidates of one scan: nearest pairs closer than ``max_gap`` become a
+    person at their midpoint (score = mean); with ``lone``, unpaired legs count as people too.
+
+    Returns ((P, 2) positions, (P,) scores)."""
+    n = len(legs)
+    if n == 0:
+        return np.empty((0, 2)), np.empty(0)
+    d = np.hypot(*(legs[:, None, :] - legs[None, :, :]).transpose(2, 0, 1))
+    d[np.arange(n), np.arange(n)] = np.inf
+    used = np.zeros(n, dtype=bool)
+    out, sc = [], []
+    for flat in np.argsort(d, axis=None).tolist():
+        i, j = divmod(flat, n)
+        if d[i, j] > max_gap:
+            break
+        if used[i] or used[j]:
+            continue
+        used[i] = used[j] = True
+        out.append((legs[i] + legs[j]) / 2)
+        sc.append((scores[i] + scores[j]) / 2)
+    if lone:
+        for i in np.flatnonzero(~used).tolist():
+            out.append(legs[i])
+            sc.append(scores[i])
+    return np.array(out).reshape(-1, 2), np.array(sc)

@@ -1,0 +1,144 @@
+"""Leg segments, their 7 features, pairing, and the classifier's training/ONNX plumbing."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from harstream.perception import leg_model as L
+from harstream.perception.legs import FEATURES, pair_legs, segment
+from harstream.sources.convert import Scan
+
+
+def scan_of(points: np.ndarray, n: int = 721) -> Scan:
+    """A scan (0.25 degree beams over 180 degrees) seeing exactly the given points' beams."""
+    angles = np.linspace(-math.pi / 2, math.pi / 2, n)
+    ranges = np.full(n, np.nan)
+    for x, y in points:
+        k = round((math.atan2(y, x) + math.pi / 2) / (math.pi / (n - 1)))
+        ranges[k] = math.hypot(x, y)
+    return Scan(0, "laser", angles, ranges)
+
+
+def arc(cx: float, cy: float, r: float, n: int) -> np.ndarray:
+    """Points on the laser-facing half of a circle (what a scanner sees of a leg)."""
+    face = math.atan2(-cy, -cx)
+    a = face + np.linspace(-1.2, 1.2, n)
+    return np.column_stack([cx + r * np.cos(a), cy + r * np.sin(a)])
+
+
+def test_features_of_a_leg_and_a_wall():
+    leg = arc(2.0, 0.0, 0.06, 9)
+    wall = np.column_stack([np.full(40, 3.0), np.linspace(0.6, 1.5, 40)])
+    s = scan_of(np.vstack([leg, wall]))
+    seg = segment([s])
+    assert len(seg.scan) == 2
+    f = dict(zip(FEATURES, seg.features[0], strict=True))  # the leg comes first (lower angle)
+    assert f["radius"] == pytest.approx(0.06, abs=0.01)
+    assert f["circularity"] < 1e-3
+    pts = s.points[np.isfinite(s.ranges)][:9]  # the leg as the beams saw it
+    assert f["width"] == pytest.approx(np.hypot(*(pts[0] - pts[-1])), rel=1e-4)
+    assert f["std"] == pytest.approx(np.sqrt(((pts - pts.mean(0)) ** 2).sum(1).sum() / 8), rel=1e-4)
+    med = np.median(pts, axis=0)
+    assert f["mad_median"] == pytest.approx(np.hypot(*(pts - med).T).mean(), rel=1e-4)
+    assert f["jump_prev"] == 30.0  # nothing before it in the scan
+    assert f["jump_next"] == pytest.approx(
+        np.hypot(*(pts[-1] - s.points[np.isfinite(s.ranges)][9])), rel=1e-4
+    )
+    w = dict(zip(FEATURES, seg.features[1], strict=True))
+    assert w["radius"] > 1.0  # a (nearly) straight wall: a huge radius, 10 m at most
+    assert w["width"] == pytest.approx(np.hypot(0.9, 0.0), abs=0.05)
+
+
+def test_segments_split_at_jumps_and_drop_tiny_ones():
+    a = arc(2.0, -0.5, 0.06, 8)
+    b = arc(2.0, 0.5, 0.06, 8)
+    lone = np.array([[4.0, 0.0], [4.0, 0.01]])  # two points only
+    seg = segment([scan_of(np.vstack([a, lone, b]))])
+    assert len(seg.scan) == 2 and seg.n_points.tolist() == [8, 8]
+    assert np.allclose(seg.centre[0], a.mean(0), atol=0.01)
+
+
+def test_batches_equal_one_scan_at_a_time():
+    scans = [scan_of(arc(1.5 + 0.3 * k, 0.2 * k, 0.06, 7 + k)) for k in range(5)]
+    batch = segment(scans)
+    single = [segment([s]) for s in scans]
+    assert batch.scan.tolist() == list(range(5))
+    assert np.allclose(batch.features, np.vstack([s.features for s in single]))
+
+
+def test_empty_scans():
+    s = Scan(0, "laser", np.zeros(3), np.full(3, np.nan))
+    assert len(segment([s]).scan) == 0 and len(segment([]).scan) == 0
+
+
+def test_pairing_legs_into_people():
+    legs = np.array([[1.0, 0.0], [1.2, 0.1], [3.0, 3.0]])
+    people, scores = pair_legs(legs, np.array([0.9, 0.7, 0.8]))
+    assert people.tolist() == [[1.1, 0.05]] and scores.tolist() == pytest.approx([0.8])
+    people, _ = pair_legs(legs, np.array([0.9, 0.7, 0.8]), lone=True)
+    assert len(people) == 2
+    assert len(pair_legs(np.empty((0, 2)), np.empty(0))[0]) == 0
+
+
+def test_training_exports_onnx_that_matches_sklearn(tmp_path, rng):
+    legs = [
+        scan_of(
+            np.vstack(
+                [
+                    arc(2 + rng.uniform(-0.5, 0.5), rng.uniform(-1, 1), 0.06, 8),
+                    np.column_stack([np.full(30, 4.0), np.linspace(1.5, 2.5, 30)]),
+                ]
+            )
+        )
+        for _ in range(40)
+    ]
+    labels = []
+    for s in legs:
+        seg = segment([s])
+        labels.append(seg.centre[:1])
+    data = L.LabelledScans(legs, labels)
+    seg, y = L.features_of(data)
+    assert (y == 1).sum() == 40 and (y == 0).sum() == 40
+    model = L.train(seg.features, y, estimators=10)
+    path = tmp_path / "legs.onnx"
+    L.export_onnx(model, path)
+    clf = L.LegClassifier(path)
+    assert np.allclose(clf.scores(seg.features), model.predict_proba(seg.features)[:, 1], atol=1e-5)
+    scores = clf.scores(seg.features)
+    assert (scores[y == 1] >= 0.5).all() and (scores[y == 0] < 0.5).all()
+    score = L.evaluate(seg, scores, data.labels)
+    assert score.tp == 40 and score.fn == 0
+
+
+def test_evaluate_counts_negative_scans_as_false_positives():
+    seg = segment([scan_of(arc(2.0, 0.0, 0.06, 8)), scan_of(arc(2.0, 1.0, 0.06, 8))])
+    res = L.evaluate(seg, np.array([0.9, 0.9]), [np.array([[2.0, 0.05]]), None])
+    assert (res.tp, res.fp, res.fn) == (1, 1, 0)
+    res = L.evaluate(seg, np.array([0.1, 0.9]), [np.array([[2.0, 0.05]]), None])
+    assert (res.tp, res.fp, res.fn) == (0, 1, 1)
+
+
+def test_bad_model_file(tmp_path):
+    bad = tmp_path / "x.onnx"
+    bad.write_bytes(b"not onnx")
+    from harstream.errors import SourceError
+
+    with pytest.raises(SourceError, match="not a usable ONNX"):
+        L.LegClassifier(bad)
+
+
+def test_labelled_leg_tracker_bags_line_up_with_our_segments():
+    from tests.conftest import shared
+
+    pos = L.read_labelled(shared("laser/leg_tracker/positive_2_extracted.bag"))
+    neg = L.read_labelled(shared("laser/leg_tracker/negative_2.bag"), negative=True)
+    assert len(pos.scans) == 83 and all(lab is not None for lab in pos.labels)
+    assert len(neg.scans) == 1304 and all(lab is None for lab in neg.labels)
+    _seg, y = L.features_of(pos)
+    n_labels = sum(len(lab) for lab in pos.labels)
+    assert (y == 1).sum() >= 0.95 * n_labels  # leg_tracker's clusters are our segments
+    _, y_neg = L.features_of(L.LabelledScans(neg.scans[:50], neg.labels[:50]))
+    assert (y_neg == 0).all()
