@@ -158,7 +158,9 @@ def main() -> None:
     parser.add_argument("--full", action="store_true", help="also the multi-minute baselines")
     parser.add_argument("--timeout", type=float, default=600.0, help="per case (default 600 s)")
     parser.add_argument("--child", nargs=3, help=argparse.SUPPRESS)
-    parser.add_argument("--only", choices=("data", "recordings"), help="run one section")
+    parser.add_argument(
+        "--only", choices=("data", "recordings", "perception"), help="run one section"
+    )
     args = parser.parse_args()
     if args.child:
         child(*args.child)
@@ -167,6 +169,9 @@ def main() -> None:
         tmp = Path(os.environ.get("TMPDIR", "/tmp")) / f"harstream-bench-{os.getpid()}"
         tmp.mkdir(parents=True, exist_ok=True)
         bench_recordings(tmp)
+        return
+    if args.only == "perception":
+        bench_perception()
         return
     plan = [  # (dataset, reference method, baselines)
         ("office-1e4", "harstream", ["exact", "kdtree"]),
@@ -204,6 +209,7 @@ def main() -> None:
         sys.stdout.flush()
     if args.only is None:
         bench_recordings(tmp)
+        bench_perception()
 
 
 def bench_recordings(tmp: Path) -> None:
@@ -243,6 +249,115 @@ def bench_recordings(tmp: Path) -> None:
             f"  {fmt:<5} 120 s simulated in {wall:.1f} s ({120 / wall:.1f}x real time, "
             f"{sum(sim.counts.values()):,} messages)"
         )
+
+
+def bench_perception() -> None:
+    """Detector speed per backend, the depth detector's precision/recall on simulated frames,
+    and leg segmentation + classification throughput."""
+    import cv2
+
+    from harstream.evaluation.boxes import match
+    from harstream.evaluation.metrics import Confusion
+    from harstream.perception.depth import DepthDetector
+    from harstream.perception.image import HogDetector, OnnxDetector
+    from harstream.sim import sensors as S
+    from harstream.sim.office import build_office
+    from harstream.sim.world import simulate_world
+
+    print()
+    print("Perception: image detectors, frames per second (best of 5, 1 thread + onnxruntime's 2)")
+    images = SHARED.parent / "images"
+    models = SHARED.parent / "models"
+    if images.exists():
+        frames = [
+            cv2.cvtColor(cv2.imread(str(images / n)), cv2.COLOR_BGR2RGB)
+            for n in ("basketball1.png", "coco_val2017_000000009400.jpg", "messi5.jpg")
+        ]
+        dets = {
+            "onnx yolox_nano 416": OnnxDetector(models / "yolox_nano" / "yolox_nano.onnx"),
+            "onnx FastestDet 352": OnnxDetector(models / "fastestdet" / "FastestDet.onnx"),
+            "hog (OpenCV)": HogDetector(),
+        }
+        for name, det in dets.items():
+            best = min(_timed(lambda d=det: [d.detect(f) for f in frames]) for _ in range(5))
+            print(f"  {name:<22} {len(frames) / best:6.1f} fps  (640x480-class photos)")
+    # the depth detector on simulated frames, against the truth boxes
+    office, cam = build_office(), S.Pinhole()
+    total = Confusion(0, 0, 0, 0)
+    spent, n_frames = 0.0, 0
+    for seed in (0, 1):
+        world = simulate_world(300.0, seed)
+        rng = np.random.default_rng(seed)
+        xy = np.stack([p.xy for p in world.people], axis=1)
+        hd = np.stack([p.heading for p in world.people], axis=1)
+        st = np.stack([p.state for p in world.people], axis=1)
+        ids = np.array([p.id for p in world.people])
+        shirts = rng.integers(40, 220, (len(ids), 3)).astype(float)
+        det = DepthDetector(cam.K)
+        for k in range(5, len(world.t_ns), 10):
+            fr = S.render(
+                office, cam, world.robot[k], xy[k], hd[k], st[k], ids, shirts, k * 0.05, rng
+            )
+            depth = fr.depth_mm.astype(np.float32) / 1000.0
+            depth[fr.depth_mm == 0] = np.nan
+            t0 = time.perf_counter()
+            boxes = det.detect_depth(depth)
+            spent += time.perf_counter() - t0
+            n_frames += 1
+            # people a head-and-shoulders detector can be asked for: >= 400 visible pixels,
+            # >= 20 px wide, not cut by the image border; the others are neither missed nor false
+            fair = [
+                b
+                for b, px in fr.boxes.values()
+                if px >= 400 and b[2] - b[0] >= 20 and b[1] > 0 and b[0] > 0 and b[2] < cam.width
+            ]
+            other = [b for b, px in fr.boxes.values() if list(b) not in [list(f) for f in fair]]
+            c = match(
+                boxes, np.array(fair, float).reshape(-1, 4), np.array(other, float).reshape(-1, 4)
+            )
+            total = Confusion(total.tp + c.tp, total.fp + c.fp, 0, total.fn + c.fn)
+    print(f"  {'depth (weight-free)':<22} {n_frames / spent:6.1f} fps  (320x240 simulated depth)")
+    print(
+        f"Depth detector on {n_frames} simulated frames (2 x 300 s), IoU >= 0.5: "
+        f"TP {total.tp} FP {total.fp} FN {total.fn}, precision {total.precision:.3f}, "
+        f"recall {total.recall:.3f}"
+    )
+    _bench_legs()
+
+
+def _timed(fn: object) -> float:
+    t0 = time.perf_counter()
+    fn()  # type: ignore[operator]
+    return time.perf_counter() - t0
+
+
+def _bench_legs() -> None:
+    """Segments + 7 features + AdaBoost (ONNX) over batches of real scans."""
+    from pathlib import Path as _P
+
+    from harstream.perception import leg_model as L
+    from harstream.perception.legs import segment
+
+    bag = SHARED.parent / "laser" / "leg_tracker" / "positive_1_extracted.bag"
+    neg = SHARED.parent / "laser" / "leg_tracker" / "negative_2.bag"
+    if not bag.exists():
+        return
+    pos, negs = L.read_labelled(bag), L.read_labelled(neg, negative=True)
+    data = L.LabelledScans(pos.scans + negs.scans[:200], pos.labels + negs.labels[:200])
+    seg, y = L.features_of(data)
+    tmp = _P(os.environ.get("TMPDIR", "/tmp")) / f"harstream-legs-{os.getpid()}.onnx"
+    L.export_onnx(L.train(seg.features, y, estimators=100), tmp)
+    clf = L.LegClassifier(tmp)
+    scans = pos.scans * 20
+    best_seg = min(_timed(lambda: segment(scans)) for _ in range(3))
+    feats = segment(scans).features
+    best_clf = min(_timed(lambda: clf.scores(feats)) for _ in range(3))
+    print(
+        f"Legs: {len(scans)} real 768-beam scans in one batch: segments + features "
+        f"{len(scans) / best_seg:,.0f} scans/s, + AdaBoost-100 (ONNX) "
+        f"{len(scans) / (best_seg + best_clf):,.0f} scans/s"
+    )
+    tmp.unlink(missing_ok=True)
 
 
 def _read_rates(path: Path) -> tuple[int, dict[str, float]]:

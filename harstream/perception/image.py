@@ -20,6 +20,7 @@ import numpy as np
 import numpy.typing as npt
 
 from harstream.errors import ParameterError, SourceError
+from harstream.geometry.boxes import iou_matrix
 from harstream.observation import FloatArray
 
 LAYOUTS = ("yolox", "yolov5", "yolov8", "fastestdet")
@@ -40,18 +41,12 @@ def nms(boxes: FloatArray, iou: float = 0.45) -> FloatArray:
         return boxes.reshape(0, 5)
     order = np.argsort(-boxes[:, 4], kind="stable")
     b = boxes[order]
-    area = (b[:, 2] - b[:, 0]).clip(0) * (b[:, 3] - b[:, 1]).clip(0)
+    overlap = iou_matrix(b, b)
     keep = np.ones(len(b), dtype=bool)
     for i in range(len(b)):
-        if not keep[i]:
-            continue
-        rest = np.flatnonzero(keep[i + 1 :]) + i + 1
-        if len(rest) == 0:
-            break
-        w = (np.minimum(b[i, 2], b[rest, 2]) - np.maximum(b[i, 0], b[rest, 0])).clip(0)
-        h = (np.minimum(b[i, 3], b[rest, 3]) - np.maximum(b[i, 1], b[rest, 1])).clip(0)
-        inter = w * h
-        keep[rest[inter / (area[i] + area[rest] - inter + 1e-12) > iou]] = False
+        if keep[i]:
+            later = np.arange(len(b)) > i
+            keep[later & (overlap[i] > iou)] = False
     return np.asarray(b[keep])
 
 

@@ -50,3 +50,17 @@ def test_read_truth(tmp_path):
     f.write_text("t,x\n0,1\n")
     with pytest.raises(SourceError, match="no 'truth' column"):
         read_truth(f, 1)
+
+
+def test_box_matching():
+    from harstream.evaluation.boxes import match
+    from harstream.geometry.boxes import iou_matrix
+
+    truth = np.array([[0, 0, 10, 10], [20, 0, 30, 10]], dtype=float)
+    pred = np.array([[1, 0, 11, 10, 0.9], [50, 50, 60, 60, 0.8], [21, 1, 31, 11, 0.7]])
+    assert iou_matrix(pred, truth)[0, 0] == pytest.approx(90 / 110)
+    c = match(pred, truth)
+    assert (c.tp, c.fp, c.fn) == (2, 1, 0)
+    c = match(pred, truth[:1], ignore=np.array([[50, 50, 60, 60.0]]))
+    assert (c.tp, c.fp, c.fn) == (1, 1, 0)  # the third box overlaps nothing: still false
+    assert (match(np.empty((0, 5)), truth).fn, match(pred, np.empty((0, 4))).fp) == (2, 3)

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 
+from harstream.geometry.boxes import iou_matrix
 from harstream.perception.depth import DepthDetector, box_positions
 from harstream.sim import sensors as S
 from harstream.sim.office import build_office
@@ -39,19 +40,13 @@ def frame_with(people: list[tuple[float, float, int]], robot=(4.5, 6.0, -math.pi
     return frame, depth, cam
 
 
-def iou(a, b) -> float:
-    w = max(0.0, min(a[2], b[2]) - max(a[0], b[0]))
-    h = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
-    return w * h / ((a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - w * h)
-
-
 @pytest.mark.parametrize(("dist", "state"), [(2.5, STANDING), (4.0, STANDING), (3.0, SITTING)])
 def test_finds_a_person_in_front_of_the_robot(dist, state):
     frame, depth, cam = frame_with([(4.5, 6.0 - dist, state)])
     boxes = DepthDetector(cam.K).detect_depth(depth)
     ((truth, _),) = frame.boxes.values()
     assert len(boxes) == 1
-    assert iou(boxes[0], truth) > 0.6
+    assert iou_matrix(boxes[0], truth)[0, 0] > 0.6
 
 
 def test_two_people_apart_and_an_empty_room():
@@ -59,7 +54,7 @@ def test_two_people_apart_and_an_empty_room():
     boxes = DepthDetector(cam.K).detect_depth(depth)
     assert len(boxes) == 2
     for truth, _ in frame.boxes.values():
-        assert max(iou(b, truth) for b in boxes) > 0.5
+        assert max(iou_matrix(b, truth)[0, 0] for b in boxes) > 0.5
     _, empty, cam = frame_with([(0.0, 0.0, ABSENT)])
     assert len(DepthDetector(cam.K).detect_depth(empty)) == 0  # desks and walls are not people
 

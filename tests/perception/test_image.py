@@ -11,19 +11,13 @@ import numpy as np
 import pytest
 
 from harstream.errors import SourceError
+from harstream.geometry.boxes import iou_matrix
 from harstream.perception.image import HogDetector, OnnxDetector, nms, recognise_layout
 from tests.conftest import shared
 
 
 def rgb(name: str) -> np.ndarray:
     return cv2.cvtColor(cv2.imread(str(shared(f"images/{name}"))), cv2.COLOR_BGR2RGB)
-
-
-def iou(a: np.ndarray, b: np.ndarray) -> float:
-    w = max(0.0, min(a[2], b[2]) - max(a[0], b[0]))
-    h = max(0.0, min(a[3], b[3]) - max(a[1], b[1]))
-    union = (a[2] - a[0]) * (a[3] - a[1]) + (b[2] - b[0]) * (b[3] - b[1]) - w * h
-    return w * h / union
 
 
 @pytest.fixture(scope="module")
@@ -55,7 +49,7 @@ def test_yolox_finds_the_two_men_and_agrees_with_fastestdet(yolox):
     assert len(a) == 2 and (a[:, 4] > 0.7).all()
     assert a[:, 0].min() < 100 and a[:, 2].max() > 600  # one at each side of the frame
     for box in a:  # a second model, another layout, the same people
-        assert max(iou(box, other) for other in b) > 0.6
+        assert max(iou_matrix(box, other)[0, 0] for other in b) > 0.6
 
 
 def test_yolox_counts_people_in_real_photos(yolox):
