@@ -190,31 +190,16 @@ class _ScanSource:
 
     def _scan(self, topics: set[str] | None) -> Iterator[tuple[int, str, bytes]]:
         """(t, topic, raw) of every complete message, registering topics as they appear."""
-        items = self._scan_ros1() if self.kind == "ros1" else self._scan_mcap()
-        for t, topic, data in items:
-            if topics is None or topic in topics:
-                yield t, topic, data
-
-    def _scan_ros1(self) -> Iterator[tuple[int, str, bytes]]:
-        scan = ros1.Ros1Scan(self.path)
+        scan: ros1.Ros1Scan | mcap_raw.McapScan = (
+            ros1.Ros1Scan(self.path) if self.kind == "ros1" else mcap_raw.McapScan(self.path)
+        )
         for part in (scan.read_new, scan.finish):
             for cid, t, data in part():
-                c = scan.connections[cid]
-                if c.topic not in self.types:
-                    self.types[c.topic] = normalise_type(c.msgtype)
-                    self.encodings[c.topic] = "ros1"
-                    self.dec.add(self.types[c.topic], c.msgdef)
-                yield t, c.topic, data
-        self.lost = list(scan.lost)
-
-    def _scan_mcap(self) -> Iterator[tuple[int, str, bytes]]:
-        scan = mcap_raw.McapScan(self.path)
-        for part in (scan.read_new, scan.finish):
-            for cid, t, data in part():
-                ch = scan.channels[cid]
+                ch = _channel_of(scan, cid)
                 if ch.topic not in self.types:
                     self._channel(ch)
-                yield t, ch.topic, data
+                if topics is None or ch.topic in topics:
+                    yield t, ch.topic, data
         self.lost = list(scan.lost)
 
     def raw(self, topics: set[str]) -> Iterator[tuple[int, str, bytes]]:
@@ -225,6 +210,14 @@ class _ScanSource:
 
     def close(self) -> None:
         pass
+
+
+def _channel_of(scan: ros1.Ros1Scan | mcap_raw.McapScan, cid: int) -> mcap_raw.McapChannel:
+    """A scan's channel; a ROS1 connection reads as a ros1-encoded channel."""
+    if isinstance(scan, mcap_raw.McapScan):
+        return scan.channels[cid]
+    c = scan.connections[cid]
+    return mcap_raw.McapChannel(cid, c.topic, "ros1", c.msgtype, "ros1msg", c.msgdef)
 
 
 def _bind(store: Any, msgtype: str, ros1_encoded: bool) -> Callable[[bytes], Any]:
