@@ -398,6 +398,8 @@ class Recording:
                 for name in mine:
                     decoders[k, name] = (s.decoder(name), s.topics[name][0])
         failed: dict[str, int] = {}
+        # Two loops on purpose: one shared loop (a lookup table over both cases) measured ~3 %
+        # slower on the hot path, against a goal of 0.9 of plain rosbags' rate.
         if len(streams) == 1:  # the common case: no merge, no tagging
             single = {topic: d for (_, topic), d in decoders.items()}
             for t, topic, raw in streams[0][1]:
