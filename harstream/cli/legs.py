@@ -1,0 +1,137 @@
+"""``harstream train-legs`` and ``harstream legs``: the laser leg detector."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from harstream.cli.common import count, fraction
+from harstream.errors import ParameterError
+
+
+def register(sub: Any) -> None:
+    """Add both subcommands."""
+    t = sub.add_parser(
+        "train-legs",
+        help="train the leg classifier, report held-out P/R",
+        description="Train AdaBoost on the 7 segment features from leg_tracker-"
+        "format bags (LaserScan + PoseArray of leg-cluster centres) "
+        "and bags where every segment is negative; export ONNX.",
+    )
+    t.add_argument("--positive", nargs="+", type=Path, default=[], metavar="BAG")
+    t.add_argument("--negative", nargs="*", type=Path, default=[], metavar="BAG")
+    t.add_argument("--out", type=Path, required=True, metavar="legs.onnx")
+    t.add_argument(
+        "--test-fraction",
+        type=fraction,
+        default=0.3,
+        help="last part of each bag held out for the report (default 0.3)",
+    )
+    t.add_argument("--estimators", type=count, default=200)
+    t.add_argument("--threshold", type=fraction, default=0.5)
+    t.set_defaults(run=run_train)
+    p = sub.add_parser(
+        "legs",
+        help="legs and people per scan (laser frame)",
+        description="Detect legs in every LaserScan of a recording and pair them "
+        "into people; positions in the laser frame.",
+    )
+    p.add_argument("recording", type=Path, metavar="RECORDING")
+    p.add_argument("--topic", help="LaserScan topic (default: every scan topic)")
+    p.add_argument("--model", type=Path, required=True, help="ONNX leg model (from train-legs)")
+    p.add_argument("--threshold", type=fraction, default=0.5)
+    p.add_argument("--lone-legs", action="store_true", help="count unpaired legs as people")
+    p.add_argument("--json", action="store_true", help="print JSON")
+    p.set_defaults(run=run_legs)
+
+
+def run_train(args: argparse.Namespace) -> int:
+    """Train, report, export."""
+    from harstream.perception import leg_model as L
+
+    if not args.positive:
+        raise ParameterError("--positive needs at least one labelled bag")
+    train_parts, test_parts = [], []
+    for path in args.positive:
+        a, b = L.split(L.read_labelled(path), args.test_fraction)
+        train_parts.append(a)
+        test_parts.append(b)
+    for path in args.negative:
+        a, b = L.split(L.read_labelled(path, negative=True), args.test_fraction)
+        train_parts.append(a)
+        test_parts.append(b)
+
+    def joined(parts: list[Any]) -> Any:
+        return L.LabelledScans(
+            [s for p in parts for s in p.scans], [lab for p in parts for lab in p.labels]
+        )
+
+    train = joined(train_parts)
+    seg_tr, y_tr = L.features_of(train)
+    test = joined(test_parts)
+    seg_te, _ = L.features_of(test)
+    model = L.train(seg_tr.features, y_tr, args.estimators)
+    L.export_onnx(model, args.out)
+    scores = L.LegClassifier(args.out).scores(seg_te.features)
+    res = L.evaluate(seg_te, scores, test.labels, args.threshold)
+    print(
+        f"trained on {len(train.scans):,} scans: {int((y_tr == 1).sum()):,} leg and "
+        f"{int((y_tr == 0).sum()):,} other segments"
+    )
+    print(
+        f"held out ({args.test_fraction:g} of each bag, {len(test.scans):,} scans), legs matched "
+        f"within {L.MATCH_RADIUS} m at p >= {args.threshold:g}:"
+    )
+    print("     TP      FP      FN  precision  recall")
+    print(f"{res.tp:7d} {res.fp:7d} {res.fn:7d}     {res.precision:6.3f}  {res.recall:6.3f}")
+    print(f"model: {args.out}")
+    return 0
+
+
+def run_legs(args: argparse.Namespace) -> int:
+    """Detect legs and people per scan."""
+    from harstream.perception.leg_model import LegClassifier
+    from harstream.perception.legs import pair_legs, segment
+    from harstream.sources import convert
+    from harstream.sources.recording import Recording
+
+    clf = LegClassifier(args.model)
+    out: list[dict[str, Any]] = []
+    with Recording([args.recording]) as rec:
+        topics = [args.topic] if args.topic else [t.topic for t in rec.topics if t.role == "scan"]
+        if not topics:
+            raise ParameterError(f"{args.recording}: no LaserScan topic")
+        scans = [convert.laser_scan(m.msg) for m in rec.messages(set(topics))]
+    seg = segment(scans)
+    scores = clf.scores(seg.features)
+    order = np.argsort(seg.scan, kind="stable")
+    bounds = np.searchsorted(seg.scan[order], np.arange(len(scans) + 1))
+    for k, s in enumerate(scans):
+        rows = order[bounds[k] : bounds[k + 1]]
+        legs = rows[scores[rows] >= args.threshold]
+        people, pscore = pair_legs(seg.centre[legs], scores[legs], lone=args.lone_legs)
+        out.append(
+            {
+                "t": s.t_ns,
+                "frame": s.frame,
+                "legs": [
+                    [round(float(x), 4), round(float(y), 4), round(float(c), 4)]
+                    for (x, y), c in zip(seg.centre[legs], scores[legs], strict=True)
+                ],
+                "people": [
+                    [round(float(x), 4), round(float(y), 4), round(float(c), 4)]
+                    for (x, y), c in zip(people, pscore, strict=True)
+                ],
+            }
+        )
+    if args.json:
+        print(json.dumps(out))
+    else:
+        n_legs = sum(len(o["legs"]) for o in out)
+        n_people = sum(len(o["people"]) for o in out)
+        print(f"{len(out):,} scans: {n_legs:,} legs, {n_people:,} people")
+    return 0
