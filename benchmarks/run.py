@@ -332,32 +332,24 @@ def _timed(fn: object) -> float:
 
 
 def _bench_legs() -> None:
-    """Segments + 7 features + AdaBoost (ONNX) over batches of real scans."""
-    from pathlib import Path as _P
-
+    """Segments + 16 features + the shipped AdaBoost (ONNX) over a batch of real scans."""
     from harstream.perception import leg_model as L
     from harstream.perception.legs import segment
 
     bag = SHARED.parent / "laser" / "leg_tracker" / "positive_1_extracted.bag"
-    neg = SHARED.parent / "laser" / "leg_tracker" / "negative_2.bag"
     if not bag.exists():
         return
-    pos, negs = L.read_labelled(bag), L.read_labelled(neg, negative=True)
-    data = L.LabelledScans(pos.scans + negs.scans[:200], pos.labels + negs.labels[:200])
-    seg, y = L.features_of(data)
-    tmp = _P(os.environ.get("TMPDIR", "/tmp")) / f"harstream-legs-{os.getpid()}.onnx"
-    L.export_onnx(L.train(seg.features, y, estimators=100), tmp)
-    clf = L.LegClassifier(tmp)
+    pos = L.read_labelled(bag)
+    clf = L.LegClassifier()  # the shipped model: AdaBoost, 200 depth-3 trees, 16 features
     scans = pos.scans * 20
     best_seg = min(_timed(lambda: segment(scans)) for _ in range(3))
     feats = segment(scans).features
     best_clf = min(_timed(lambda: clf.scores(feats)) for _ in range(3))
     print(
-        f"Legs: {len(scans)} real 768-beam scans in one batch: segments + features "
-        f"{len(scans) / best_seg:,.0f} scans/s, + AdaBoost-100 (ONNX) "
+        f"Legs: {len(scans)} real 768-beam scans in one batch: segments + 16 features "
+        f"{len(scans) / best_seg:,.0f} scans/s, + the shipped AdaBoost (ONNX) "
         f"{len(scans) / (best_seg + best_clf):,.0f} scans/s"
     )
-    tmp.unlink(missing_ok=True)
 
 
 def _read_rates(path: Path) -> tuple[int, dict[str, float]]:

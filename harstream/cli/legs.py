@@ -32,6 +32,13 @@ def register(sub: Any) -> None:
         help="last part of each bag held out for the report (default 0.3)",
     )
     t.add_argument("--estimators", type=count, default=200)
+    t.add_argument(
+        "--classifier",
+        choices=("adaboost", "forest"),
+        default="adaboost",
+        help="AdaBoost over small trees (the thesis's) or a random forest",
+    )
+    t.add_argument("--depth", type=count, default=3, help="AdaBoost tree depth (default 3)")
     t.add_argument("--threshold", type=fraction, default=0.5)
     t.set_defaults(run=run_train)
     p = sub.add_parser(
@@ -42,7 +49,11 @@ def register(sub: Any) -> None:
     )
     p.add_argument("recording", type=Path, metavar="RECORDING")
     p.add_argument("--topic", help="LaserScan topic (default: every scan topic)")
-    p.add_argument("--model", type=Path, required=True, help="ONNX leg model (from train-legs)")
+    p.add_argument(
+        "--model",
+        type=Path,
+        help="ONNX leg model from train-legs (default: the one shipped, LEGS_MODEL.md)",
+    )
     p.add_argument("--threshold", type=fraction, default=0.5)
     p.add_argument("--lone-legs", action="store_true", help="count unpaired legs as people")
     p.add_argument("--json", action="store_true", help="print JSON")
@@ -74,20 +85,28 @@ def run_train(args: argparse.Namespace) -> int:
     seg_tr, y_tr = L.features_of(train)
     test = joined(test_parts)
     seg_te, _ = L.features_of(test)
-    model = L.train(seg_tr.features, y_tr, args.estimators)
+    model = L.train(seg_tr.features, y_tr, args.estimators, kind=args.classifier, depth=args.depth)
     L.export_onnx(model, args.out)
     scores = L.LegClassifier(args.out).scores(seg_te.features)
-    res = L.evaluate(seg_te, scores, test.labels, args.threshold)
+    negative = np.array([lab is None for lab in test.labels])[seg_te.scan]
+    res = L.evaluate(seg_te, np.where(negative, 0.0, scores), test.labels, args.threshold)
+    fp_negative = int(((scores >= args.threshold) & negative).sum())
+    n_negative = sum(lab is None for lab in test.labels)
     print(
         f"trained on {len(train.scans):,} scans: {int((y_tr == 1).sum()):,} leg and "
         f"{int((y_tr == 0).sum()):,} other segments"
     )
     print(
-        f"held out ({args.test_fraction:g} of each bag, {len(test.scans):,} scans), legs matched "
-        f"within {L.MATCH_RADIUS} m at p >= {args.threshold:g}:"
+        f"held out ({args.test_fraction:g} of each bag), labelled scans, legs matched within "
+        f"{L.MATCH_RADIUS} m at p >= {args.threshold:g}:"
     )
     print("     TP      FP      FN  precision  recall")
     print(f"{res.tp:7d} {res.fp:7d} {res.fn:7d}     {res.precision:6.3f}  {res.recall:6.3f}")
+    if n_negative:
+        print(
+            f"negative scans held out: {n_negative:,}, false legs {fp_negative:,} "
+            f"({fp_negative / n_negative:.2f} per scan)"
+        )
     print(f"model: {args.out}")
     return 0
 

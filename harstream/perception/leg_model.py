@@ -17,7 +17,7 @@ import numpy.typing as npt
 
 from harstream.errors import ParameterError, SourceError
 from harstream.observation import FloatArray
-from harstream.perception.legs import FEATURES, Segments, segment
+from harstream.perception.legs import Segments, segment
 from harstream.sources import convert
 from harstream.sources.recording import Recording
 
@@ -120,35 +120,51 @@ def segment_labels(seg: Segments, labels: list[FloatArray | None]) -> npt.NDArra
     return out
 
 
+CLASSIFIERS = ("adaboost", "forest")
+
+
 def train(
-    features: npt.NDArray[np.float32], y: npt.NDArray[np.int8], estimators: int = 200, seed: int = 0
+    features: npt.NDArray[np.float32],
+    y: npt.NDArray[np.int8],
+    estimators: int = 200,
+    seed: int = 0,
+    kind: str = "adaboost",
+    depth: int = 3,
 ) -> Any:
-    """An AdaBoost classifier of decision stumps on the segments with a known label."""
-    from sklearn.ensemble import AdaBoostClassifier
+    """A classifier on the segments with a known label: AdaBoost over depth-``depth`` trees (the
+    thesis's learner) or a random forest; both weigh the rare legs as much as the rest."""
+    from sklearn.ensemble import AdaBoostClassifier, RandomForestClassifier
     from sklearn.tree import DecisionTreeClassifier
 
     if estimators < 1:
         raise ParameterError(f"estimators must be >= 1, got {estimators}")
+    if kind not in CLASSIFIERS:
+        raise ParameterError(f"classifier must be one of {', '.join(CLASSIFIERS)}, got {kind!r}")
     known = y >= 0
     if len(np.unique(y[known])) < 2:
         raise ParameterError("training needs both leg and non-leg segments")
-    model = AdaBoostClassifier(
-        DecisionTreeClassifier(max_depth=1), n_estimators=estimators, random_state=seed
-    )
     yk = y[known]
+    if kind == "forest":
+        forest = RandomForestClassifier(
+            estimators, min_samples_leaf=2, class_weight="balanced", n_jobs=2, random_state=seed
+        )
+        return forest.fit(features[known], yk)
+    model = AdaBoostClassifier(
+        DecisionTreeClassifier(max_depth=depth), n_estimators=estimators, random_state=seed
+    )
     # legs are rare: weigh both classes equally, so that probability 0.5 is the natural cut
     weight = np.where(yk == 1, 0.5 / max((yk == 1).sum(), 1), 0.5 / max((yk == 0).sum(), 1))
     return model.fit(features[known], yk, sample_weight=weight)
 
 
 def export_onnx(model: Any, path: Path) -> None:
-    """Write the classifier as ONNX (input ``features`` (N, 7) float32, output probabilities)."""
+    """Write the classifier as ONNX (input ``features`` (N, F) float32, output probabilities)."""
     from skl2onnx import convert_sklearn
     from skl2onnx.common.data_types import FloatTensorType
 
     onx = convert_sklearn(
         model,
-        initial_types=[("features", FloatTensorType([None, len(FEATURES)]))],
+        initial_types=[("features", FloatTensorType([None, int(model.n_features_in_)]))],
         options={id(model): {"zipmap": False}},
         target_opset=17,
     )

@@ -11,6 +11,12 @@ starts), and every per-segment sum is a ``reduceat``. The features (Arras et al.
 4. width: |first - last|
 5. radius of the least-squares (Kasa) circle through the points (capped at 10 m)
 6. circularity: sum (radius - |p - centre|)^2
+
+and nine more (leg_tracker's spirit), since on real scans the seven do not tell a leg from a chair
+leg: 7. points, 8. range of the centroid, 9. linearity (smallest variance of the points),
+10. boundary length and 11. regularity (sum and std of the gaps between consecutive points),
+12./13. range difference to the neighbouring points before and after (occlusion), 14. the smallest
+range and 15. the spread of ranges.
 """
 
 from __future__ import annotations
@@ -26,7 +32,20 @@ from harstream.sources.convert import Scan
 JUMP = 0.13  # metres between consecutive points that starts a new segment (leg_tracker's value)
 MIN_POINTS = 3
 MAX_RADIUS = 10.0
-FEATURES = ("jump_prev", "jump_next", "std", "mad_median", "width", "radius", "circularity")
+THESIS_FEATURES = ("jump_prev", "jump_next", "std", "mad_median", "width", "radius", "circularity")
+# leg_tracker-style additions: the thesis's 7 alone do not separate legs from furniture legs
+EXTRA_FEATURES = (
+    "n_points",
+    "range",
+    "linearity",
+    "boundary_length",
+    "boundary_regularity",
+    "occlusion_prev",
+    "occlusion_next",
+    "range_min",
+    "range_spread",
+)
+FEATURES = THESIS_FEATURES + EXTRA_FEATURES
 
 
 @dataclass(frozen=True)
@@ -59,7 +78,7 @@ def segment(
         return Segments(
             np.empty(0, np.int64),
             np.empty((0, 2)),
-            np.empty((0, 7), np.float32),
+            np.empty((0, len(FEATURES)), np.float32),
             np.empty(0, np.int64),
         )
     pts = np.concatenate(pts_list)
@@ -78,10 +97,21 @@ def segment(
     jump_next = np.full(len(start), range_max)
     jump_prev[same_prev] = np.hypot(*(first[same_prev] - last[np.flatnonzero(same_prev) - 1]).T)
     jump_next[same_next] = np.hypot(*(last[same_next] - first[np.flatnonzero(same_next) + 1]).T)
+    rng_all = np.hypot(pts[:, 0], pts[:, 1])
+    occl_prev = np.zeros(len(start))
+    occl_next = np.zeros(len(start))
+    occl_prev[same_prev] = (
+        rng_all[start[same_prev]] - rng_all[end[np.flatnonzero(same_prev) - 1] - 1]
+    )
+    occl_next[same_next] = (
+        rng_all[end[same_next] - 1] - rng_all[start[np.flatnonzero(same_next) + 1]]
+    )
     keep = count >= min_points
     p = pts[np.repeat(keep, count)]
+    rp = rng_all[np.repeat(keep, count)]
     start, end, count = start[keep], end[keep], count[keep]
     jump_prev, jump_next = jump_prev[keep], jump_next[keep]
+    occl_prev, occl_next = occl_prev[keep], occl_next[keep]
     seg_of = np.repeat(np.arange(len(start)), count)
     offsets = np.r_[0, np.cumsum(count)[:-1]]
     cnt = count.astype(np.float64)
@@ -107,10 +137,53 @@ def segment(
         if len(p)
         else np.empty(0)
     )
-    feats = np.column_stack([jump_prev, jump_next, std, mad, width, radius, circ]).astype(
-        np.float32
+    extra = _extra_features(p, rp, d, seg_of, offsets, count, mean, occl_prev, occl_next)
+    feats = np.column_stack([jump_prev, jump_next, std, mad, width, radius, circ, extra])
+    return Segments(sid[start], mean, feats.astype(np.float32), count.astype(np.int64))
+
+
+def _extra_features(
+    p: FloatArray,
+    rp: FloatArray,
+    d: FloatArray,
+    seg_of: IntArray,
+    offsets: IntArray,
+    count: IntArray,
+    mean: FloatArray,
+    occl_prev: FloatArray,
+    occl_next: FloatArray,
+) -> FloatArray:
+    """(S, 9) EXTRA_FEATURES of segments (points p, their ranges rp, centred d)."""
+    if len(p) == 0:
+        return np.empty((0, len(EXTRA_FEATURES)))
+    cnt = count.astype(np.float64)
+    sxx = np.add.reduceat(d[:, 0] * d[:, 0], offsets)
+    syy = np.add.reduceat(d[:, 1] * d[:, 1], offsets)
+    sxy = np.add.reduceat(d[:, 0] * d[:, 1], offsets)
+    linearity = 0.5 * ((sxx + syy) - np.sqrt((sxx - syy) ** 2 + 4 * sxy * sxy)) / cnt
+    gaps = np.r_[np.hypot(*np.diff(p, axis=0).T), 0.0]
+    gaps[offsets + count - 1] = 0.0  # the step out of a segment is not part of it
+    n_gaps = np.maximum(cnt - 1, 1)
+    boundary = np.add.reduceat(gaps, offsets)
+    mean_gap = boundary / n_gaps
+    regularity = np.sqrt(
+        np.clip(np.add.reduceat(gaps * gaps, offsets) / n_gaps - mean_gap**2, 0, None)
     )
-    return Segments(sid[start], mean, feats, count.astype(np.int64))
+    rmin = np.minimum.reduceat(rp, offsets)
+    rmax = np.maximum.reduceat(rp, offsets)
+    return np.column_stack(
+        [
+            cnt,
+            np.hypot(mean[:, 0], mean[:, 1]),
+            linearity,
+            boundary,
+            regularity,
+            occl_prev,
+            occl_next,
+            rmin,
+            rmax - rmin,
+        ]
+    )
 
 
 def _segment_median(

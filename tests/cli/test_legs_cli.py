@@ -44,6 +44,12 @@ def test_train_then_detect(tmp_path):
     assert all(len(p) == 3 for s in scans for p in s["people"])
 
 
+def test_legs_with_the_shipped_model():
+    proc = _run("legs", str(shared("laser/leg_tracker/positive_1_extracted.bag")))
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.startswith("197 scans:")
+
+
 def test_bad_input(tmp_path):
     proc = _run("legs", str(tmp_path / "none.bag"), "--model", str(tmp_path / "m.onnx"))
     assert proc.returncode == 1 and len(proc.stderr.strip().splitlines()) == 1

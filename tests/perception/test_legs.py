@@ -142,3 +142,35 @@ def test_labelled_leg_tracker_bags_line_up_with_our_segments():
     assert (y == 1).sum() >= 0.95 * n_labels  # leg_tracker's clusters are our segments
     _, y_neg = L.features_of(L.LabelledScans(neg.scans[:50], neg.labels[:50]))
     assert (y_neg == 0).all()
+
+
+def test_extra_features_of_a_leg_and_a_wall():
+    leg = arc(2.0, 0.0, 0.06, 9)
+    wall = np.column_stack([np.full(40, 3.0), np.linspace(0.6, 1.5, 40)])
+    s = scan_of(np.vstack([leg, wall]))
+    seg = segment([s])
+    pts = s.points[np.isfinite(s.ranges)]
+    f = dict(zip(FEATURES, seg.features[0], strict=True))
+    assert f["n_points"] == 9
+    assert f["range"] == pytest.approx(np.hypot(*pts[:9].mean(0)), rel=1e-5)
+    gaps = np.hypot(*np.diff(pts[:9], axis=0).T)
+    assert f["boundary_length"] == pytest.approx(gaps.sum(), rel=1e-5)
+    assert f["boundary_regularity"] == pytest.approx(gaps.std(), rel=1e-3, abs=1e-6)
+    r = np.hypot(*pts.T)
+    assert f["range_min"] == pytest.approx(r[:9].min(), rel=1e-5)
+    assert f["occlusion_next"] == pytest.approx(r[8] - r[9], rel=1e-5)  # the wall is behind it
+    assert f["occlusion_prev"] == 0.0
+    w = dict(zip(FEATURES, seg.features[1], strict=True))
+    assert w["linearity"] < f["linearity"] * 10 and w["linearity"] < 1e-4  # a line: tiny variance
+
+
+def test_the_shipped_model_on_held_out_real_scans():
+    from tests.conftest import shared
+
+    clf = L.LegClassifier()  # harstream/perception/models/legs.onnx
+    assert clf.path.name == "legs.onnx"
+    data = L.read_labelled(shared("laser/leg_tracker/positive_3_extracted.bag"))
+    _, held_out = L.split(data, 0.3)  # the part the shipped model never saw (LEGS_MODEL.md)
+    seg, _ = L.features_of(held_out)
+    score = L.evaluate(seg, clf.scores(seg.features), held_out.labels)
+    assert score.precision >= 0.7 and score.recall >= 0.8, score
