@@ -129,7 +129,7 @@ def params_from(args: argparse.Namespace) -> RegionParams:
         eps=args.eps,
         min_pts=args.min_pts,
         max_range=None if args.no_range_limit else args.max_range,
-        peak_quantile=args.peak_quantile if args.peak_quantile > 0 else 1.0,
+        peak_quantile=args.peak_quantile,
     )
 
 

@@ -86,17 +86,12 @@ def evaluate(
     return {
         "filter": [{"theta": th, **c.as_dict()} for th, c in sweep],
         "clustering": {
-            "theta": result_theta(result),
+            "theta": float(result.params.theta),
             "eps": result.eps,
             "n_regions": len(regions),
             **clus.as_dict(),
         },
     }
-
-
-def result_theta(result: RegionsResult) -> float:
-    """The theta the result was filtered with."""
-    return float(result.params.theta)
 
 
 def _pct(v: float) -> str:

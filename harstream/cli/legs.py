@@ -127,11 +127,9 @@ def run_legs(args: argparse.Namespace) -> int:
         scans = [convert.laser_scan(m.msg) for m in rec.messages(set(topics))]
     seg = segment(scans)
     scores = clf.scores(seg.features)
-    order = np.argsort(seg.scan, kind="stable")
-    bounds = np.searchsorted(seg.scan[order], np.arange(len(scans) + 1))
-    for k, s in enumerate(scans):
-        rows = order[bounds[k] : bounds[k + 1]]
-        legs = rows[scores[rows] >= args.threshold]
+    for rows, s in zip(seg.of_scan(len(scans)), scans, strict=True):
+        idx = np.arange(rows.start, rows.stop)
+        legs = idx[scores[rows] >= args.threshold]
         people, pscore = pair_legs(seg.centre[legs], scores[legs], lone=args.lone_legs)
         out.append(
             {

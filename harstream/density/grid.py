@@ -151,10 +151,6 @@ class GridDensity:
         """Occupied cells: (C, 2) int64 cell indices and (C,) weights at the latest time."""
         return self._cells[: self._size].copy(), self._weight[: self._size] * self._now_factor()
 
-    def total_weight(self) -> float:
-        """Sum of all weights at the latest inserted time."""
-        return float(self._weight[: self._size].sum() * self._now_factor())
-
     def nbytes(self) -> int:
         """Bytes held by the state arrays."""
         return int(self._moments.nbytes + self._cells.nbytes + self._weight.nbytes)
@@ -300,13 +296,6 @@ class GridDensity:
         self._weight = self._weight[keep].copy()
         self._size = len(keep)
         self._index = dict(zip(_keys(self._cells).tolist(), range(self._size), strict=True))
-
-    def decay_to(self, t_ns: int) -> None:
-        """Advance the state's clock to ``t_ns`` (bag time) and prune what has faded."""
-        if self.half_life_ns is None:
-            return
-        self._rebase(int(t_ns))
-        self._t_last = int(t_ns) if self._t_last is None else max(self._t_last, int(t_ns))
 
     # ------------------------------------------------------------------ query
     def density(

@@ -211,14 +211,6 @@ class TfBuffer:
             target_to_common = self._edge_at(child, t_ns) @ target_to_common
         return target_to_common.inverse() @ to_common
 
-    def can_transform(self, target: str, source: str, t_ns: int) -> bool:
-        """Whether ``lookup`` would succeed."""
-        try:
-            self.lookup(target, source, t_ns)
-        except TfError:
-            return False
-        return True
-
     def world_frame(self) -> str:
         """``map`` when the tree has it, else ``odom`` (with a warning, once)."""
         if "map" in self.frames:

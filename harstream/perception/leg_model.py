@@ -107,16 +107,13 @@ def read_labelled(
 def segment_labels(seg: Segments, labels: list[FloatArray | None]) -> npt.NDArray[np.int8]:
     """Per segment: 1 leg, 0 not a leg, -1 unknown (near a label but not matched)."""
     out = np.zeros(len(seg.scan), dtype=np.int8)
-    for k in range(len(labels)):
-        lab = labels[k]
-        rows = np.flatnonzero(seg.scan == k)
-        if lab is None or len(rows) == 0:
-            continue
-        if len(lab) == 0:
+    for rows, lab in zip(seg.of_scan(len(labels)), labels, strict=True):
+        if lab is None or len(lab) == 0 or rows.stop == rows.start:
             continue
         d = np.hypot(*(seg.centre[rows, None, :] - lab[None, :, :]).transpose(2, 0, 1)).min(axis=1)
-        out[rows[d <= LABEL_RADIUS]] = 1
-        out[rows[(d > LABEL_RADIUS) & (d <= UNLABELLED_FAR)]] = -1
+        sub = out[rows]
+        sub[d <= LABEL_RADIUS] = 1
+        sub[(d > LABEL_RADIUS) & (d <= UNLABELLED_FAR)] = -1
     return out
 
 
@@ -196,8 +193,8 @@ def evaluate(
     every detection in a negative scan is a false positive."""
     tp = fp = fn = 0
     det = scores >= threshold
-    for k, lab in enumerate(labels):
-        d_xy = seg.centre[(seg.scan == k) & det]
+    for rows, lab in zip(seg.of_scan(len(labels)), labels, strict=True):
+        d_xy = seg.centre[rows][det[rows]]
         if lab is None:
             fp += len(d_xy)
             continue

@@ -21,6 +21,7 @@ range and 15. the spread of ranges.
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass
 
 import numpy as np
@@ -50,10 +51,10 @@ FEATURES = THESIS_FEATURES + EXTRA_FEATURES
 
 @dataclass(frozen=True)
 class Segments:
-    """Segments of a batch of scans.
+    """Segments of a batch of scans, in scan order.
 
     Attributes:
-        scan: (S,) index of the scan each segment belongs to.
+        scan: (S,) index of the scan each segment belongs to (non-decreasing).
         centre: (S, 2) centroid of its points, laser frame, metres.
         features: (S, 7) float32, see the module docstring.
         n_points: (S,) points per segment.
@@ -63,6 +64,11 @@ class Segments:
     centre: FloatArray
     features: npt.NDArray[np.float32]
     n_points: IntArray
+
+    def of_scan(self, n_scans: int) -> list[slice]:
+        """The rows of each scan's segments (segments come in scan order)."""
+        bounds = np.searchsorted(self.scan, np.arange(n_scans + 1)).tolist()
+        return [slice(a, b) for a, b in itertools.pairwise(bounds)]
 
 
 def segment(

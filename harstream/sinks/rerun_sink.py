@@ -29,7 +29,7 @@ def open_recording(path: str | Path, recording_id: str) -> rr.RecordingStream:
     """A RecordingStream saving to ``path``, with bag time as its only timeline."""
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     rec = rr.RecordingStream("harstream", recording_id=recording_id, send_properties=False)
-    rec.set_log_time_enabled(False) if hasattr(rec, "set_log_time_enabled") else None
+    rec.set_log_time_enabled(False)
     rec.save(str(path))
     return rec
 

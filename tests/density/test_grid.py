@@ -158,13 +158,15 @@ def test_decay_matches_exactly_weighted_sum(times, seed):
     assert np.all(np.abs(got.values - expected) <= got.bound + 1e-12)
 
 
-def test_decay_forgets_old_cells():
+def test_decay_forgets_old_cells_and_bounds_what_it_forgot():
     hl = 10**9
     grid = GridDensity(0.5, half_life_ns=hl, prune_weight=1e-6)
     grid.add(np.array([[0.0, 0.0]]), t_ns=np.array([0]))
-    grid.add(np.array([[50.0, 50.0]]), t_ns=np.array([100 * hl]))  # 2^-100 later
-    assert grid.n_cells == 1
-    assert grid.density(np.array([[0.0, 0.0]])).bound[0] >= 0
+    grid.add(np.array([[50.0, 50.0]]), t_ns=np.array([70 * hl]))  # the first now weighs 2^-70
+    assert grid.n_cells == 1  # its cell was pruned
+    res = grid.density(np.array([[0.0, 0.0]]))
+    assert res.values[0] == 0.0
+    assert res.bound[0] >= 0.999 * 2.0**-70  # the forgotten weight is part of the bound
 
 
 def test_save_and_load_round_trip(tmp_path, rng):
