@@ -148,9 +148,11 @@ def same(a: Path, b: Path) -> str:
     """Do two results agree (densities within 1e-4 of the peak, same kept set and labels)?"""
     ra, rb = np.load(a), np.load(b)
     da, db = ra["density"], rb["density"]
-    ok_d = np.nanmax(np.abs(da - db)) <= 1e-4 * np.nanmax(db)
+    err = float(np.nanmax(np.abs(da - db)) / np.nanmax(db)) if np.nanmax(db) > 0 else 0.0
     ok_l = np.array_equal(ra["labels"], rb["labels"])
-    return "same" if ok_d and ok_l else f"DIFFERS (density {ok_d}, labels {ok_l})"
+    if err <= 1e-4 and ok_l:
+        return f"same (density error {err:.1e} of peak)" if np.nanmax(db) > 0 else "same"
+    return f"DIFFERS (density error {err:.1e} of peak, labels equal: {ok_l})"
 
 
 def main() -> None:
@@ -207,9 +209,35 @@ def main() -> None:
                 f"{ratio:>11}  {check}"
             )
         sys.stdout.flush()
+    bench_sigma()
     if args.only is None:
         bench_recordings(tmp)
         bench_perception()
+
+
+def bench_sigma() -> None:
+    """The sigma that sigma=auto (LSCV) picks on every real position set and the demo's."""
+    import warnings
+
+    from harstream.density.bandwidth import lscv_sigma
+    from harstream.sim.positions import simulate_positions
+    from harstream.sources.positions import read_positions
+
+    print()
+    print("sigma=auto (LSCV): metres; * = minimum on the lowest candidate (a warning)")
+    files = [
+        *sorted((SHARED / "eth_ucy").glob("*.txt")),
+        SHARED / "edinburgh_forum" / "tracks.01Jul.txt",
+    ]
+    sets = [
+        (f.stem, read_positions(f)[0].xy) for f in files if f.name != "SOURCE.txt" and f.exists()
+    ]
+    sets.append(("demo (simulated, 1 h)", simulate_positions(3600.0, 0).obs.xy))
+    for name, xy in sets:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            sigma = lscv_sigma(xy)
+        print(f"  {name:<24} {len(xy):>7,}  {sigma:.4f}{' *' if caught else ''}")
 
 
 def bench_recordings(tmp: Path) -> None:
