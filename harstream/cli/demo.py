@@ -1,75 +1,92 @@
-"""``harstream demo``: simulate an office's positions, find its HARs, write the evidence."""
+"""``harstream demo``: simulate an office recording (camera, depth, laser, TF, map), run it,
+write ``recordings/demo.rrd`` and ``recordings/demo.hars.geojson``, and check the HARs against
+the simulator's truth."""
 
 from __future__ import annotations
 
 import argparse
 import json
+import shutil
+import sys
 from pathlib import Path
 from typing import Any
 
-from harstream.cli.common import summary
-from harstream.cli.evaluate import evaluate, format_tables
-from harstream.cli.regions import meta_of
-from harstream.engine.regions import RegionParams, find_regions
-from harstream.evaluation.metrics import in_regions
-from harstream.sim.positions import simulate_positions
-from harstream.sinks.geojson import regions_to_geojson, write_hars
-from harstream.sinks.table import ns_to_seconds_text, write_points
+import numpy as np
+
+from harstream.engine.config import RunConfig
+from harstream.engine.regions import RegionParams
+
+DEMO_PARAMS = RegionParams(sigma=0.5, theta=0.4, eps=1.4, min_pts=3)
 
 
 def register(sub: Any) -> None:
     """Add the subcommand."""
     p = sub.add_parser(
         "demo",
-        help="simulate an office, find its HARs, write recordings/demo.*",
-        description="Simulate an hour of human positions in an office, run the "
-        "data-handling pipeline and write the results.",
+        help="simulate an office bag, run it, write recordings/demo.rrd",
+        description="Simulate a small office recording with camera, depth and laser, "
+        "stream it through the pipeline and write recordings/demo.rrd, "
+        "recordings/demo.hars.geojson, a positions table and a summary.",
     )
     p.add_argument("--out-dir", type=Path, default=Path("recordings"), help="default: recordings/")
-    p.add_argument(
-        "--duration", type=float, default=3600.0, help="simulated seconds (default 3600)"
-    )
+    p.add_argument("--duration", type=float, default=300.0, help="simulated seconds (300)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--format", choices=("bag", "mcap", "db3"), default="bag")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand."""
-    from harstream.sinks.rerun_sink import write_regions_rrd  # rerun is slow to import
+    from harstream.cli.run import Progress, report, run_to
+    from harstream.sim.recording import simulate_recording, truth_path
+    from harstream.sinks.rerun_sink import RerunSink
 
     out: Path = args.out_dir
-    sim = simulate_positions(args.duration, args.seed)
-    out.mkdir(parents=True, exist_ok=True)
-    positions = out / "demo.positions.csv"
-    t = ns_to_seconds_text(sim.obs.t_ns)
-    rows = ["t,x,y,robot_x,robot_y,truth"] + [
-        f"{a},{x:.4f},{y:.4f},{rx:.4f},{ry:.4f},{int(tr)}"
-        for a, (x, y), (rx, ry), tr in zip(
-            t, sim.obs.xy.tolist(), sim.obs.robot_xy.tolist(), sim.truth.tolist(), strict=True
-        )
-    ]
-    positions.write_text("\n".join(rows) + "\n")
-    marked = out / "demo.regions.geojson"
-    marked.write_text(json.dumps(regions_to_geojson(sim.regions), indent=1) + "\n")
-
-    params = RegionParams(sigma=0.5)
-    result = find_regions(sim.obs, params)
-    hars_path, points_path, rrd_path = (
-        out / "demo.hars.geojson",
-        out / "demo.points.csv",
-        out / "demo.rrd",
-    )
-    write_hars(hars_path, result.hars, meta_of(result))
-    write_points(points_path, result)
-    write_regions_rrd(rrd_path, result, recording_id="harstream-demo")
-
-    print(summary(result))
-    har_regions = [(n, p) for n, k, p in sim.regions if k == "har"]
+    bag = out / ("demo.bag" if args.format == "bag" else "demo")
+    for old in (bag, truth_path(bag)):
+        if old.is_dir():
+            shutil.rmtree(old)
+        elif old.exists():
+            old.unlink()
+    sys.stderr.write(f"harstream demo: simulating {args.duration:g} s of an office into {bag}\n")
+    sim = simulate_recording(bag, args.format, args.duration, args.seed)
+    paths = {
+        "rrd": out / "demo.rrd",
+        "hars": out / "demo.hars.geojson",
+        "positions": out / "demo.positions.csv",
+        "summary": out / "demo.summary.json",
+    }
+    cfg = RunConfig(regions=DEMO_PARAMS)
+    result, sink = run_to([sim.path], cfg, paths, Progress(args.quiet), RerunSink)
+    print(report(result, paths, sink.counts))
     print()
-    print(format_tables(evaluate(result, sim.truth, har_regions, [0.1, 0.2, 0.3, 0.4, 0.5])))
-    corridor = [(n, p) for n, k, p in sim.regions if k == "passing"]
-    in_corridor = sum(bool(in_regions(h.centroid[None, :], corridor)[0]) for h in result.hars)
-    print(f"\nHARs centred in the corridor: {in_corridor}")
-    print(f"\nwrote {positions}, {marked}, {hars_path}, {points_path}")
-    print(f"recording: {rrd_path}   (open it with: rerun {rrd_path})")
+    print(check_against_truth(result.regions.hars, sim.truth))
+    print(f"\nrecording: {paths['rrd']}   (open it with: rerun {paths['rrd']})")
     return 0
+
+
+def check_against_truth(hars: list[Any], truth_file: Path) -> str:
+    """Which marked places got a HAR, and whether any HAR sits in the corridor."""
+    from harstream.geometry.polygon import contains
+
+    truth = json.loads(Path(truth_file).read_text())
+    lines = ["marked place      HAR"]
+    found = 0
+    marked = [r for r in truth["regions"] if r["kind"] == "har"]
+    for r in marked:
+        poly = np.asarray(r["polygon"], dtype=np.float64)
+        ids = [h.id for h in hars if contains(poly, h.centroid[None, :])[0]]
+        found += bool(ids)
+        lines.append(f"{r['name']:<16}  {', '.join(map(str, ids)) or '-'}")
+    corridor = [
+        np.asarray(r["polygon"], dtype=np.float64)
+        for r in truth["regions"]
+        if r["kind"] == "passing"
+    ]
+    in_corridor = [h.id for h in hars if any(contains(c, h.centroid[None, :])[0] for c in corridor)]
+    lines.append(
+        f"{found} of {len(marked)} marked places have a HAR; HARs in the corridor: "
+        f"{', '.join(map(str, in_corridor)) or 'none'}"
+    )
+    return "\n".join(lines)

@@ -3,9 +3,22 @@
 TIMELINE = "bag_time"
 
 WORLD = "world"
-POSITIONS = "world/positions"
+MAP = "world/map"  # static GridMap of the occupancy grid
+DENSITY = "world/density"  # GridMap heatmap, at each re-clustering
+SCAN = "world/scan"  # laser points in the world frame
+ROBOT = "world/robot"  # Arrows3D: position and heading
+ROBOT_PATH = "world/robot/path"  # Points3D, one row per sample (shown as history)
+POSITIONS = "world/positions"  # annotation context: status class ids
 POSITIONS_KEPT = "world/positions/kept"
 POSITIONS_FILTERED = "world/positions/filtered"
 POSITIONS_REJECTED = "world/positions/rejected"
-HARS = "world/hars"
-EVENTS = "events"
+HARS = "world/hars"  # LineStrips3D outlines labelled "HAR <id>"
+CAMERA = "camera"
+IMAGE = "camera/image"  # EncodedImage (JPEG)
+BOXES = "camera/image/boxes"  # Boxes2D, scores as labels
+METRICS = "metrics"
+METRIC_RATE = "metrics/positions_per_s"  # new positions per second of bag time
+METRIC_KEPT = "metrics/kept_fraction"
+METRIC_HARS = "metrics/hars"
+EVENTS = "events"  # TextLog of HAR events
+HAR_TABLE = "hars_table"  # TextDocument (markdown) at each re-clustering

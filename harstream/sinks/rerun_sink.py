@@ -1,83 +1,348 @@
-"""Regions and positions to a Rerun ``.rrd`` keyed by bag time (rerun-sdk 0.41).
+"""Runs and regions to a Rerun ``.rrd`` keyed by bag time (rerun-sdk 0.41).
 
 One explicit RecordingStream, no wall-clock timeline and no start-time property, so the same
-input gives the same file content. Positions go by ``send_columns`` in blocks of 1,000 rows.
+input gives the same file content. Bulk rows (positions, scans, robot samples) go by
+``send_columns`` in blocks of about 1,000 rows; the entity paths live in :mod:`entities`.
 """
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
+import numpy.typing as npt
 import rerun as rr
+import rerun.blueprint as rrb
 
 from harstream.clustering.hars import Har
-from harstream.engine.regions import FILTERED, RegionsResult
+from harstream.engine.regions import RegionsResult
+from harstream.engine.store import FILTERED_CODE, KEPT_CODE, STATUS_CODE, STATUS_NAMES
+from harstream.engine.stream import Clustering
 from harstream.errors import SinkError
-from harstream.preprocess.reject import KEPT
+from harstream.geometry.occupancy import OccupancyMap
+from harstream.observation import FloatArray, IntArray
 from harstream.sinks import entities as E
 
 BLOCK = 1000
-COLORS = {
-    E.POSITIONS_KEPT: (40, 170, 70),
-    E.POSITIONS_FILTERED: (230, 150, 30),
-    E.POSITIONS_REJECTED: (140, 140, 140),
+STATUS_COLORS = {
+    "kept": (40, 170, 70),
+    "filtered": (230, 150, 30),
+    "non_finite": (120, 120, 120),
+    "out_of_range": (150, 150, 150),
+    "outside_map": (110, 110, 140),
+    "occupied": (140, 110, 110),
+    "no_depth": (90, 90, 90),
+    "no_tf": (90, 90, 90),
 }
+HAR_COLOR = (220, 40, 40)
+SCAN_COLOR = (60, 120, 230)
 
 
-def open_recording(path: str | Path, recording_id: str) -> rr.RecordingStream:
+def open_recording(
+    path: str | Path, recording_id: str, blueprint: rrb.Blueprint | None = None
+) -> rr.RecordingStream:
     """A RecordingStream saving to ``path``, with bag time as its only timeline."""
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     rec = rr.RecordingStream("harstream", recording_id=recording_id, send_properties=False)
     rec.set_log_time_enabled(False)
-    rec.save(str(path))
+    rec.save(str(path), default_blueprint=blueprint)
     return rec
 
 
-def log_positions(rec: rr.RecordingStream, result: RegionsResult) -> None:
-    """Every position at its bag time, under kept / filtered / rejected."""
+def _time(t_ns: IntArray) -> rr.TimeColumn:
+    return rr.TimeColumn(E.TIMELINE, timestamp=np.asarray(t_ns, np.int64).astype("datetime64[ns]"))
+
+
+def _at(rec: rr.RecordingStream, t_ns: int) -> None:
+    rec.set_time(E.TIMELINE, timestamp=np.datetime64(int(t_ns), "ns"))
+
+
+def log_status_context(rec: rr.RecordingStream) -> None:
+    """Class id -> label and colour of every position status (static, on world/positions)."""
+    rec.log(
+        E.POSITIONS,
+        rr.AnnotationContext(
+            [
+                rr.AnnotationInfo(id=k, label=name, color=STATUS_COLORS[name])
+                for k, name in enumerate(STATUS_NAMES)
+            ]
+        ),
+        static=True,
+    )
+    for path in (E.POSITIONS_KEPT, E.POSITIONS_FILTERED, E.POSITIONS_REJECTED):
+        rec.log(path, rr.Points3D.from_fields(radii=[0.05]), static=True)
+
+
+def send_positions(
+    rec: rr.RecordingStream, t_ns: IntArray, xy: FloatArray, codes: npt.NDArray[np.int8]
+) -> None:
+    """Each drawable position at its own bag time, under kept / filtered / rejected, with its
+    status as class id (rejected positions with no coordinates cannot be drawn)."""
+    finite = np.isfinite(xy).all(axis=1)
     groups = {
-        E.POSITIONS_KEPT: result.status == KEPT,
-        E.POSITIONS_FILTERED: result.status == FILTERED,
-        E.POSITIONS_REJECTED: (result.status != KEPT) & (result.status != FILTERED),
+        E.POSITIONS_KEPT: codes == KEPT_CODE,
+        E.POSITIONS_FILTERED: codes == FILTERED_CODE,
+        E.POSITIONS_REJECTED: (codes != KEPT_CODE) & (codes != FILTERED_CODE),
     }
     for path, mask in groups.items():
-        idx = np.flatnonzero(mask & np.isfinite(result.obs.xy).all(axis=1))
-        rec.log(path, rr.Points3D.from_fields(colors=[COLORS[path]], radii=[0.05]), static=True)
+        idx = np.flatnonzero(mask & finite)
         for s in range(0, len(idx), BLOCK):
             block = idx[s : s + BLOCK]
-            xyz = np.column_stack([result.obs.xy[block], np.zeros(len(block))])
+            xyz = np.column_stack([xy[block], np.zeros(len(block))])
             rec.send_columns(
                 path,
-                indexes=[
-                    rr.TimeColumn(
-                        E.TIMELINE, timestamp=result.obs.t_ns[block].astype("datetime64[ns]")
-                    )
-                ],
-                columns=rr.Points3D.columns(positions=xyz).partition(np.ones(len(block), int)),
+                indexes=[_time(t_ns[block])],
+                columns=rr.Points3D.columns(
+                    positions=xyz, class_ids=codes[block].astype(np.uint16)
+                ).partition(np.ones(len(block), int)),
             )
 
 
 def log_hars(rec: rr.RecordingStream, hars: list[Har], t_ns: int) -> None:
-    """HAR outlines (closed, at z = 0) with their ids as labels, at bag time ``t_ns``."""
-    rec.set_time(E.TIMELINE, timestamp=np.datetime64(int(t_ns), "ns"))
+    """HAR outlines (closed, at z = 0) labelled with their ids, and a markdown table, at bag
+    time ``t_ns`` (an empty list clears the outlines)."""
+    _at(rec, t_ns)
     strips = [
-        np.column_stack([np.vstack([h.polygon, h.polygon[:1]]), np.zeros(len(h.polygon) + 1)])
+        np.column_stack([np.vstack([h.polygon, h.polygon[:1]]), np.full(len(h.polygon) + 1, 0.02)])
         for h in hars
     ]
     rec.log(
         E.HARS,
         rr.LineStrips3D(
-            strips, labels=[f"HAR {h.id}" for h in hars], colors=[(220, 40, 40)], radii=[0.04]
+            strips, labels=[f"HAR {h.id}" for h in hars], colors=[HAR_COLOR], radii=[0.04]
         ),
     )
+    rows = [
+        "| id | centroid x (m) | centroid y (m) | area (m²) | positions | first seen | last seen |",
+        "|---:|---:|---:|---:|---:|---|---|",
+    ]
+    rows += [
+        f"| {h.id} | {h.centroid[0]:.2f} | {h.centroid[1]:.2f} | {h.area_m2:.2f} | "
+        f"{h.n_positions} | {_iso(h.first_seen_ns)} | {_iso(h.last_seen_ns)} |"
+        for h in hars
+    ]
     rec.log(
-        E.EVENTS,
-        rr.TextLog(
-            f"{len(hars)} HARs: "
-            + ", ".join(f"{h.id} ({h.n_positions} positions, {h.area_m2:.1f} m2)" for h in hars)
+        E.HAR_TABLE,
+        rr.TextDocument(
+            f"### {len(hars)} HARs at {_iso(t_ns)}\n\n" + "\n".join(rows),
+            media_type=rr.MediaType.MARKDOWN,
         ),
     )
+
+
+def _iso(t_ns: int) -> str:
+    return str(np.datetime64(int(t_ns), "ns").astype("datetime64[ms]")).replace("T", " ")
+
+
+def default_blueprint() -> rrb.Blueprint:
+    """Camera view, top-down map view (positions and robot path as history), metrics, events
+    and the HAR table."""
+    history = rrb.VisibleTimeRanges(
+        timeline=E.TIMELINE,
+        start=rrb.TimeRangeBoundary.infinite(),
+        end=rrb.TimeRangeBoundary.cursor_relative(),
+    )
+    world = rrb.Spatial3DView(
+        origin=E.WORLD,
+        name="map (top-down)",
+        overrides={
+            E.POSITIONS_KEPT: history,
+            E.POSITIONS_FILTERED: history,
+            E.POSITIONS_REJECTED: history,
+            E.ROBOT_PATH: history,
+        },
+        eye_controls=rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital),
+    )
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Vertical(
+                rrb.Spatial2DView(origin=E.CAMERA, name="camera"),
+                rrb.TimeSeriesView(origin=E.METRICS, name="metrics"),
+                row_shares=[3, 2],
+            ),
+            rrb.Vertical(
+                world,
+                rrb.Horizontal(
+                    rrb.TextLogView(origin=E.EVENTS, name="HAR events"),
+                    rrb.TextDocumentView(origin=E.HAR_TABLE, name="HARs"),
+                ),
+                row_shares=[3, 1],
+            ),
+            column_shares=[2, 3],
+        ),
+        collapse_panels=False,
+    )
+
+
+class RerunSink:
+    """The streaming engine's evidence as an ``.rrd`` (see :class:`harstream.engine.stream.Sink`).
+
+    Args:
+        path: the ``.rrd`` to write.
+        recording_id: fixed id (same input -> same file content).
+        scan_hz: at most this many scans per second of bag time are logged.
+    """
+
+    def __init__(
+        self,
+        path: str | Path,
+        recording_id: str = "harstream",
+        scan_hz: float = 5.0,
+    ) -> None:
+        self.path = Path(path)
+        try:
+            self.rec = open_recording(self.path, recording_id, default_blueprint())
+        except (OSError, RuntimeError, ValueError) as err:
+            raise SinkError(f"cannot write {path}: {err}") from err
+        self._scan_gap = int(1e9 / scan_hz) if scan_hz > 0 else None
+        self._last_scan = -(1 << 62)
+        self.counts: dict[str, int] = {}
+        log_status_context(self.rec)
+        self.rec.log(
+            E.SCAN, rr.Points3D.from_fields(colors=[SCAN_COLOR], radii=[0.02]), static=True
+        )
+        self.rec.log(
+            E.ROBOT_PATH, rr.Points3D.from_fields(colors=[(90, 90, 200)], radii=[0.03]), static=True
+        )
+        self.rec.log(E.BOXES, rr.Boxes2D.from_fields(colors=[(255, 60, 60)]), static=True)
+        for path_, name in (
+            (E.METRIC_RATE, "positions per second (bag time)"),
+            (E.METRIC_KEPT, "kept fraction"),
+            (E.METRIC_HARS, "HARs"),
+        ):
+            self.rec.log(path_, rr.SeriesLines(names=name), static=True)
+
+    def _count(self, what: str, n: int = 1) -> None:
+        self.counts[what] = self.counts.get(what, 0) + n
+
+    def map(self, t_ns: int, occupancy: OccupancyMap) -> None:
+        """The occupancy grid, static (a newer map replaces it)."""
+        h, w = occupancy.data.shape
+        ox, oy, yaw = occupancy.origin
+        self.rec.log(
+            E.MAP,
+            rr.GridMap(
+                data=np.ascontiguousarray(occupancy.data).view(np.uint8).tobytes(),
+                format=rr.components.ImageFormat(
+                    width=w, height=h, color_model="L", channel_datatype="U8"
+                ),
+                cell_size=occupancy.resolution,
+                translation=[ox, oy, -0.01],
+                rotation_axis_angle=rr.RotationAxisAngle(axis=[0, 0, 1], angle=yaw),
+                colormap=rr.components.Colormap.RvizMap,
+            ),
+            static=True,
+        )
+        self._count("map")
+
+    def image(self, t_ns: int, jpeg: bytes) -> None:
+        """One camera frame as JPEG."""
+        _at(self.rec, t_ns)
+        self.rec.log(E.IMAGE, rr.EncodedImage(contents=jpeg, media_type="image/jpeg"))
+        self._count("image")
+
+    def boxes(self, t_ns: int, boxes: FloatArray) -> None:
+        """The person boxes of a frame (pixels), scores as labels; none clears the last ones."""
+        _at(self.rec, t_ns)
+        b = np.asarray(boxes, dtype=np.float64).reshape(-1, 5)
+        self.rec.log(
+            E.BOXES,
+            rr.Boxes2D(
+                array=b[:, :4],
+                array_format=rr.Box2DFormat.XYXY,
+                labels=[f"{s:.2f}" for s in b[:, 4].tolist()],
+            ),
+        )
+        self._count("boxes")
+
+    def scans(self, t_ns: IntArray, points: list[FloatArray]) -> None:
+        """Scans as world-frame points, at most ``scan_hz`` per second of bag time."""
+        if self._scan_gap is None:
+            return
+        keep = []
+        for k, t in enumerate(t_ns.tolist()):
+            if t - self._last_scan >= self._scan_gap:
+                keep.append(k)
+                self._last_scan = t
+        if not keep:
+            return
+        pts = [points[k] for k in keep]
+        xyz = np.concatenate([np.column_stack([p, np.full(len(p), 0.3)]) for p in pts])
+        self.rec.send_columns(
+            E.SCAN,
+            indexes=[_time(t_ns[keep])],
+            columns=rr.Points3D.columns(positions=xyz).partition([len(p) for p in pts]),
+        )
+        self._count("scan", len(keep))
+
+    def robot(self, t_ns: IntArray, poses: FloatArray) -> None:
+        """Robot (x, y, yaw) samples: heading arrow and path."""
+        p, t = poses, t_ns
+        keep = t_ns
+        origin = np.column_stack([p[:, :2], np.zeros(len(p))])
+        vec = np.column_stack([0.6 * np.cos(p[:, 2]), 0.6 * np.sin(p[:, 2]), np.zeros(len(p))])
+        ones = np.ones(len(p), int)
+        self.rec.send_columns(
+            E.ROBOT,
+            indexes=[_time(t)],
+            columns=rr.Arrows3D.columns(origins=origin, vectors=vec).partition(ones),
+        )
+        self.rec.send_columns(
+            E.ROBOT_PATH,
+            indexes=[_time(t)],
+            columns=rr.Points3D.columns(positions=origin).partition(ones),
+        )
+        self._count("robot", len(keep))
+
+    def positions(self, t_ns: IntArray, xy: FloatArray, status: npt.NDArray[np.int8]) -> None:
+        """Positions with the status they had at the re-clustering that followed them."""
+        send_positions(self.rec, t_ns, xy, status)
+        self._count("positions", len(t_ns))
+
+    def regions(self, t_ns: int, c: Clustering) -> None:
+        """A re-clustering: outlines, table, heatmap, events and metrics at bag time ``t_ns``."""
+        log_hars(self.rec, c.hars, t_ns)
+        if c.heatmap is not None:
+            h = c.heatmap
+            u8 = (np.clip(h.values, 0.0, 1.0) * 255).astype(np.uint8)
+            hh, ww = u8.shape
+            self.rec.log(
+                E.DENSITY,
+                rr.GridMap(
+                    data=u8.tobytes(),
+                    format=rr.components.ImageFormat(
+                        width=ww, height=hh, color_model="L", channel_datatype="U8"
+                    ),
+                    cell_size=h.cell,
+                    translation=[h.origin[0], h.origin[1], 0.0],
+                    colormap=rr.components.Colormap.Viridis,
+                    opacity=0.55,
+                ),
+            )
+        for ev in c.events:
+            self.rec.log(E.EVENTS, rr.TextLog(ev.describe(), level=rr.TextLogLevel.INFO))
+        self.rec.log(
+            E.EVENTS,
+            rr.TextLog(
+                f"re-clustered: {len(c.hars)} HARs, {c.n_kept:,} of {c.n_positions:,} positions "
+                f"kept",
+                level=rr.TextLogLevel.DEBUG,
+            ),
+        )
+        self.rec.log(E.METRIC_RATE, rr.Scalars(c.positions_per_s))
+        frac = c.n_kept / c.n_valid if c.n_valid else math.nan
+        self.rec.log(E.METRIC_KEPT, rr.Scalars(frac))
+        self.rec.log(E.METRIC_HARS, rr.Scalars(float(len(c.hars))))
+        self._count("regions")
+
+    def close(self) -> None:
+        """Flush and close the file (it stays valid if the run stopped early)."""
+        try:
+            self.rec.flush()
+            self.rec.disconnect()
+        except (OSError, RuntimeError) as err:
+            raise SinkError(f"cannot write {self.path}: {err}") from err
 
 
 def write_regions_rrd(
@@ -86,7 +351,9 @@ def write_regions_rrd(
     """The positions and final HARs of a regions run, as one ``.rrd`` file."""
     try:
         rec = open_recording(path, recording_id)
-        log_positions(rec, result)
+        log_status_context(rec)
+        codes = np.array([STATUS_CODE[s] for s in result.status.tolist()], np.int8)
+        send_positions(rec, result.obs.t_ns, result.obs.xy, codes)
         if len(result.obs):
             log_hars(rec, result.hars, int(result.obs.t_ns.max()))
         rec.flush()

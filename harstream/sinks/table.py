@@ -49,3 +49,40 @@ def write_points(path: str | Path, result: RegionsResult) -> None:
         tmp.replace(target)
     except OSError as err:
         raise SinkError(f"cannot write {path}: {err.strerror or err}") from err
+
+
+POSITIONS_COLUMNS = ("t", "x", "y", "source", "status", "density", "cluster", "score")
+
+
+def write_positions(path: str | Path, result: RegionsResult) -> None:
+    """The positions table of a run: one row per position in the order they were seen.
+
+    ``t,x,y,source,status,density,cluster,score``: t in seconds (bag time), x/y map-frame
+    metres (empty when a detection could not be placed), status ``kept``, ``filtered`` or the
+    rejection reason, density NaN where not computed, cluster -1 when not kept or noise.
+    """
+    t = ns_to_seconds_text(result.obs.t_ns)
+    xy = result.obs.xy
+    x = ["" if not np.isfinite(v) else repr(v) for v in xy[:, 0].tolist()]
+    y = ["" if not np.isfinite(v) else repr(v) for v in xy[:, 1].tolist()]
+    rows = zip(
+        t,
+        x,
+        y,
+        result.obs.source.tolist(),
+        result.status.tolist(),
+        result.density.tolist(),
+        result.cluster.tolist(),
+        result.obs.score.tolist(),
+        strict=True,
+    )
+    lines = [",".join(POSITIONS_COLUMNS)]
+    lines += [f"{a},{b},{c},{d},{e},{f:.12g},{g},{h:.4g}" for a, b, c, d, e, f, g, h in rows]
+    target = Path(path)
+    tmp = target.with_name(target.name + ".tmp")
+    try:
+        target.parent.mkdir(parents=True, exist_ok=True)
+        tmp.write_text("\n".join(lines) + "\n")
+        tmp.replace(target)
+    except OSError as err:
+        raise SinkError(f"cannot write {path}: {err.strerror or err}") from err

@@ -171,14 +171,19 @@ def test_main_returns_exit_code_in_process(positions, capsys):
 
 
 def test_demo_writes_everything(tmp_path):
-    proc = _run("demo", "--out-dir", str(tmp_path / "rec"), "--duration", "1200")
+    """The default demo (a 5-minute simulated bag) leaves an .rrd with images, boxes, map,
+    points and HAR outlines, and finds no HAR in the corridor."""
+    from tests.engine.test_stream import read_rrd
+
+    proc = _run("demo", "--out-dir", str(tmp_path / "rec"), "--quiet")
     assert proc.returncode == 0, proc.stderr
-    for name in (
-        "demo.rrd",
-        "demo.hars.geojson",
-        "demo.points.csv",
-        "demo.positions.csv",
-        "demo.regions.geojson",
-    ):
-        assert (tmp_path / "rec" / name).stat().st_size > 0
-    assert "rerun " in proc.stdout and "HARs centred in the corridor: 0" in proc.stdout
+    rec = tmp_path / "rec"
+    for name in ("demo.rrd", "demo.hars.geojson", "demo.positions.csv", "demo.summary.json"):
+        assert (rec / name).stat().st_size > 0
+    rrd = read_rrd(rec / "demo.rrd")
+    for entity in ("camera/image", "camera/image/boxes", "world/scan", "world/hars"):
+        assert rrd["rows"]["/" + entity] > 0, entity
+    assert rrd["static"]["/world/map"] == 1
+    assert rrd["rows"]["/world/positions/kept"] > 0
+    assert rrd["strips"] and len(rrd["strips"][-1][1]) > 0
+    assert "rerun " in proc.stdout and "HARs in the corridor: none" in proc.stdout

@@ -1,0 +1,263 @@
+"""``harstream run``: stream recordings into an ``.rrd``, HARs, a positions table and a summary."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from harstream.cli.common import count, fraction, number_or_auto, positive
+from harstream.cli.regions import meta_of
+from harstream.engine.config import DETECTORS, KEYS, RunConfig, build_config, read_toml
+from harstream.errors import ParameterError
+
+NS = 1_000_000_000
+
+
+def register(sub: Any) -> None:
+    """Add the subcommand."""
+    p = sub.add_parser(
+        "run",
+        help="stream recordings into recordings/<name>.rrd and HARs",
+        description="Stream one or more recordings once in bag-time order: detect people "
+        "(camera + depth, laser legs, given positions), place them in the map, filter by "
+        "density, re-cluster into HARs every --recluster-every s, and write an .rrd keyed "
+        "by bag time, HARs as GeoJSON, a positions table and a summary JSON. Options may "
+        "also come from --config FILE.toml (same names, '_' for '-'); flags win.",
+    )
+    p.add_argument("recordings", nargs="+", type=Path, metavar="RECORDING")
+    p.add_argument("--out", type=Path, metavar="FILE.rrd", help="default recordings/<name>.rrd")
+    p.add_argument("--config", type=Path, metavar="FILE.toml")
+    p.add_argument("--hars-out", type=Path, metavar="F.geojson")
+    p.add_argument("--positions-out", type=Path, metavar="F.csv")
+    p.add_argument("--summary-out", type=Path, metavar="F.json")
+    g = p.add_argument_group("pipeline (defaults: the thesis's)")
+    g.add_argument("--sigma", type=number_or_auto, help="kernel width m, or auto (default)")
+    g.add_argument("--theta", type=fraction, help="keep density > theta * peak (0.4)")
+    g.add_argument("--eps", type=number_or_auto, help="DBSCAN radius m, or auto (1.4)")
+    g.add_argument("--min-pts", type=count, help="DBSCAN MinPts (3)")
+    g.add_argument("--max-range", type=positive, help="reject farther from the robot (5 m)")
+    g.add_argument("--no-range-limit", action="store_true", default=None)
+    g.add_argument(
+        "--no-map-limit", action="store_true", default=None, help="keep positions off the map"
+    )
+    g.add_argument("--map", type=Path, metavar="MAP.yaml", help="map_server map to use")
+    g.add_argument("--peak-quantile", type=fraction, help="filter peak quantile (1 = max)")
+    g.add_argument("--recluster-every", type=positive, help="seconds of bag time (30)")
+    s = p.add_argument_group("perception")
+    s.add_argument(
+        "--sources", help="comma-separated: camera,laser,positions (default: all there are)"
+    )
+    s.add_argument(
+        "--detector",
+        choices=DETECTORS,
+        help="image backend (default: onnx with --model, else depth when there is depth)",
+    )
+    s.add_argument("--model", type=Path, help="ONNX image detector")
+    s.add_argument("--leg-model", type=Path, help="ONNX leg classifier (default: shipped)")
+    s.add_argument("--leg-threshold", type=fraction)
+    s.add_argument("--lone-legs", action="store_true", default=None)
+    s.add_argument("--camera-every", type=count, help="detect on every n-th frame (1)")
+    s.add_argument("--scan-every", type=count, help="detect on every n-th scan (1)")
+    s.add_argument("--image-every", type=int, help="log every n-th image to the .rrd (1; 0 = none)")
+    s.add_argument(
+        "--topic",
+        action="append",
+        default=[],
+        metavar="ROLE=TOPIC",
+        help="name a topic for a role (camera, depth, camera_info, scan, positions, map)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(run=run)
+
+
+def config_from(args: argparse.Namespace) -> RunConfig:
+    """The config file's keys, overridden by the flags given."""
+    values: dict[str, Any] = read_toml(args.config) if args.config else {}
+    for key in KEYS:
+        v = getattr(args, key, None)
+        if v is not None and key != "topics":
+            values[key] = v
+    topics = dict(values.get("topics", {}))
+    for item in args.topic:
+        role, sep, topic = item.partition("=")
+        if not sep or not topic:
+            raise ParameterError(f"--topic wants ROLE=TOPIC, got {item!r}")
+        topics[role.strip()] = topic.strip()
+    if topics:
+        values["topics"] = topics
+    return build_config(values)
+
+
+def default_paths(args: argparse.Namespace) -> dict[str, Path]:
+    """Where the outputs go: next to ``--out`` or in recordings/ under the first input's name."""
+    first = args.recordings[0]
+    stem = first.name if first.is_dir() else first.stem
+    rrd = args.out or Path("recordings") / f"{stem}.rrd"
+    base = rrd.with_suffix("")
+    return {
+        "rrd": rrd,
+        "hars": args.hars_out or base.with_name(base.name + ".hars.geojson"),
+        "positions": args.positions_out or base.with_name(base.name + ".positions.csv"),
+        "summary": args.summary_out or base.with_name(base.name + ".summary.json"),
+    }
+
+
+class Progress:
+    """A progress bar in bag time on stderr (a line per 10 % when stderr is not a terminal)."""
+
+    def __init__(self, quiet: bool) -> None:
+        self.quiet = quiet
+        self.tty = sys.stderr.isatty()
+        self.wall = time.perf_counter()
+        self._last_decile = -1
+
+    def __call__(self, now: int, start: int, end: int, n_positions: int) -> None:
+        if self.quiet:
+            return
+        span = max(end - start, 1)
+        f = min(max((now - start) / span, 0.0), 1.0)
+        wall = time.perf_counter() - self.wall
+        text = (
+            f"{_clock(now - start)} / {_clock(end - start)} bag time  {f:4.0%}  "
+            f"{n_positions:,} positions  {wall:.0f} s"
+        )
+        if self.tty:
+            bar = "#" * int(f * 30)
+            sys.stderr.write(f"\r[{bar:<30}] {text}")
+            if f >= 1.0:
+                sys.stderr.write("\n")
+        elif int(f * 10) > self._last_decile:
+            self._last_decile = int(f * 10)
+            sys.stderr.write(f"harstream run: {text}\n")
+        sys.stderr.flush()
+
+
+def _clock(ns: int) -> str:
+    s = max(ns, 0) // NS
+    return f"{s // 3600:d}:{s // 60 % 60:02d}:{s % 60:02d}"
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the subcommand."""
+    from harstream.sinks.rerun_sink import RerunSink  # rerun is slow to import
+
+    cfg = config_from(args)
+    for path in args.recordings:
+        if not path.exists():
+            raise ParameterError(f"{path}: no such recording")
+    out = default_paths(args)
+    result, sink = run_to(args.recordings, cfg, out, Progress(args.quiet), RerunSink)
+    print(report(result, out, sink.counts))
+    return 130 if result.stats.interrupted else 0
+
+
+def run_to(
+    recordings: list[Path], cfg: RunConfig, out: dict[str, Path], progress: Any, sink_cls: Any
+) -> tuple[Any, Any]:
+    """Run the engine into a Rerun sink and write the other outputs (also on an early stop)."""
+    from harstream.engine.stream import Engine
+    from harstream.sinks.geojson import write_hars
+    from harstream.sinks.table import write_positions
+
+    stem = out["rrd"].stem
+    sink = sink_cls(out["rrd"], recording_id=f"harstream-{stem}")
+    try:
+        result = Engine(cfg, sink, progress).run(recordings)
+    finally:
+        sink.close()
+    write_hars(out["hars"], result.regions.hars, meta_of(result.regions))
+    write_positions(out["positions"], result.regions)
+    out["summary"].write_text(json.dumps(summary_json(result, out), indent=1) + "\n")
+    return result, sink
+
+
+def summary_json(result: Any, out: dict[str, Path]) -> dict[str, Any]:
+    """The run's summary as JSON-ready data."""
+    r = result.regions
+    status, n_status = np.unique(r.status, return_counts=True)
+    source, n_source = np.unique(r.obs.source, return_counts=True)
+    p = r.params
+    return {
+        "start_ns": result.start_ns,
+        "end_ns": result.end_ns,
+        "duration_s": (result.end_ns - result.start_ns) / NS,
+        "world_frame": result.stats.world_frame,
+        "topics": result.topics,
+        "params": {
+            "sigma_m": r.sigma,
+            "theta": p.theta,
+            "eps_m": r.eps,
+            "min_pts": p.min_pts,
+            "max_range_m": p.max_range,
+            "peak_quantile": p.peak_quantile,
+        },
+        "peak_density": r.peak,
+        "positions": len(r.obs),
+        "by_status": {str(k): int(v) for k, v in zip(status, n_status, strict=True)},
+        "by_source": {str(k): int(v) for k, v in zip(source, n_source, strict=True)},
+        "frames": result.stats.frames,
+        "scans": result.stats.scans,
+        "messages": result.stats.messages,
+        "reclusterings": result.stats.reclusterings,
+        "hars": [
+            {
+                "id": h.id,
+                "centroid": [round(float(v), 4) for v in h.centroid],
+                "area_m2": round(h.area_m2, 4),
+                "n_positions": h.n_positions,
+                "first_seen_ns": h.first_seen_ns,
+                "last_seen_ns": h.last_seen_ns,
+            }
+            for h in r.hars
+        ],
+        "events": [
+            {"t_ns": e.t_ns, "kind": e.kind, "har": e.har_id, "other": e.other}
+            for e in result.events
+        ],
+        "wall_s": round(result.stats.seconds, 3),
+        "interrupted": result.stats.interrupted,
+        "outputs": {k: str(v) for k, v in out.items()},
+    }
+
+
+def report(result: Any, out: dict[str, Path], counts: dict[str, int]) -> str:
+    """The summary a user reads at the end of a run."""
+    r = result.regions
+    st = result.stats
+    bag_s = (result.end_ns - result.start_ns) / NS
+    status, n_status = np.unique(r.status, return_counts=True)
+    by_status = ", ".join(f"{k} {v:,}" for k, v in zip(status, n_status, strict=True)) or "none"
+    source, n_source = np.unique(r.obs.source, return_counts=True)
+    by_source = ", ".join(f"{k} {v:,}" for k, v in zip(source, n_source, strict=True)) or "none"
+    n_msgs = sum(st.messages.values())
+    lines = [
+        f"read      {n_msgs:>10,} messages, {bag_s:,.1f} s of bag time in {st.seconds:.1f} s "
+        f"({bag_s / max(st.seconds, 1e-9):.1f}x real time, {n_msgs / max(st.seconds, 1e-9):,.0f} "
+        "msgs/s)",
+        f"perceived {st.frames:>10,} camera frames, {st.scans:,} scans",
+        f"positions {len(r.obs):>10,}   by source: {by_source}",
+        f"status                by status: {by_status}",
+        f"HARs      {len(r.hars):>10,}   sigma {r.sigma:.4g} m, theta {r.params.theta:g}, "
+        f"eps {r.eps:.4g} m, MinPts {r.params.min_pts}; {st.reclusterings} re-clusterings",
+    ]
+    if r.hars:
+        lines.append("  id  centroid x  centroid y   area m2  positions")
+        lines += [
+            f"{h.id:>4}  {h.centroid[0]:>10.2f}  {h.centroid[1]:>10.2f}  {h.area_m2:>8.2f}"
+            f"  {h.n_positions:>9,}"
+            for h in r.hars
+        ]
+    if st.interrupted:
+        lines.append("interrupted: the outputs hold what was read until then")
+    logged = ", ".join(f"{k} {v:,}" for k, v in sorted(counts.items()))
+    lines += [
+        f"wrote {out['hars']}, {out['positions']}, {out['summary']}",
+        f"recording: {out['rrd']}   ({logged}; open it with: rerun {out['rrd']})",
+    ]
+    return "\n".join(lines)

@@ -1,0 +1,142 @@
+"""What ``harstream run`` is asked to do: one frozen config, from flags and/or a TOML file.
+
+The TOML file takes the same keys as the command line's long options, with ``_`` for ``-``
+(``min_pts = 3``, ``no_map_limit = true``, ``sources = ["laser"]``); flags given on the command
+line win over the file.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, fields, replace
+from pathlib import Path
+from typing import Any
+
+from harstream.engine.regions import RegionParams
+from harstream.errors import ParameterError, SourceError
+from harstream.preprocess.reject import DEFAULT_MAX_RANGE
+
+SOURCES = ("camera", "laser", "positions")
+DETECTORS = ("depth", "onnx", "hog")
+TOPIC_ROLES = ("camera", "depth", "camera_info", "scan", "positions", "map")
+
+
+@dataclass(frozen=True)
+class RunConfig:
+    """Parameters of one streaming run (defaults: the SPEC's).
+
+    Attributes:
+        regions: density filter and clustering parameters.
+        recluster_every: seconds of bag time between re-clusterings (and once at the end).
+        sources: which detections become positions.
+        detector: image backend; None = ``onnx`` with a model, else ``depth`` when the recording
+            has depth, else ``hog``.
+        model: ONNX image detector; leg_model: ONNX leg classifier (None = the shipped one).
+        leg_threshold: leg probability for a segment to count as a leg; lone_legs: unpaired
+            legs count as people.
+        camera_every / scan_every: run perception on every n-th frame / scan.
+        image_every: log every n-th camera image to the ``.rrd`` (0: none).
+        map_limit: reject positions outside the map's known area or in occupied cells.
+        map_file: a map_server YAML map used instead of (or without) a map topic.
+        topics: role -> topic name, overriding detection by type.
+        latency: seconds of bag time a sensor message waits for the TF that places it.
+        heatmap: log the density heatmap at each re-clustering.
+    """
+
+    regions: RegionParams = field(default_factory=lambda: RegionParams(sigma="auto"))
+    recluster_every: float = 30.0
+    sources: tuple[str, ...] = SOURCES
+    detector: str | None = None
+    model: Path | None = None
+    leg_model: Path | None = None
+    leg_threshold: float = 0.5
+    lone_legs: bool = False
+    camera_every: int = 1
+    scan_every: int = 1
+    image_every: int = 1
+    map_limit: bool = True
+    map_file: Path | None = None
+    topics: dict[str, str] = field(default_factory=dict)
+    latency: float = 0.3
+    heatmap: bool = True
+
+    def __post_init__(self) -> None:
+        if not (math.isfinite(self.recluster_every) and self.recluster_every > 0):
+            raise ParameterError(f"recluster_every must be > 0 s, got {self.recluster_every!r}")
+        bad = set(self.sources) - set(SOURCES)
+        if bad or not self.sources:
+            raise ParameterError(
+                f"sources must be some of {', '.join(SOURCES)}, got {', '.join(self.sources)!r}"
+            )
+        if self.detector is not None and self.detector not in DETECTORS:
+            raise ParameterError(
+                f"detector must be one of {', '.join(DETECTORS)}, got {self.detector!r}"
+            )
+        if self.detector == "onnx" and self.model is None:
+            raise ParameterError("the onnx detector needs --model")
+        for name in ("camera_every", "scan_every"):
+            if getattr(self, name) < 1:
+                raise ParameterError(f"{name} must be >= 1, got {getattr(self, name)!r}")
+        if self.image_every < 0:
+            raise ParameterError(f"image_every must be >= 0, got {self.image_every!r}")
+        if not 0.0 <= self.leg_threshold <= 1.0:
+            raise ParameterError(f"leg_threshold must be in [0, 1], got {self.leg_threshold!r}")
+        unknown = set(self.topics) - set(TOPIC_ROLES)
+        if unknown:
+            raise ParameterError(
+                f"topics can name {', '.join(TOPIC_ROLES)}; unknown: {', '.join(sorted(unknown))}"
+            )
+
+
+# option name -> (RegionParams field or RunConfig field, converter)
+_REGION_KEYS = ("sigma", "theta", "eps", "min_pts", "max_range", "peak_quantile")
+_RUN_KEYS = tuple(f.name for f in fields(RunConfig) if f.name not in ("regions", "topics"))
+KEYS = (*_REGION_KEYS, *_RUN_KEYS, "no_map_limit", "no_range_limit", "map", "topics")
+
+
+def read_toml(path: str | Path) -> dict[str, Any]:
+    """The keys of a TOML config, checked against KEYS (``[topics]`` may name topics by role)."""
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text())
+    except FileNotFoundError as err:
+        raise SourceError(f"{p}: no such config file") from err
+    except (OSError, UnicodeDecodeError) as err:
+        raise SourceError(f"{p}: cannot read ({err})") from err
+    except tomllib.TOMLDecodeError as err:
+        raise SourceError(f"{p}: not valid TOML ({err})") from err
+    flat = {k.replace("-", "_"): v for k, v in data.items()}
+    unknown = set(flat) - set(KEYS)
+    if unknown:
+        raise ParameterError(
+            f"{p}: unknown key(s) {', '.join(sorted(unknown))} (known: {', '.join(KEYS)})"
+        )
+    return flat
+
+
+def build_config(values: dict[str, Any]) -> RunConfig:
+    """A RunConfig from option values (the keys of KEYS; missing ones take the defaults)."""
+    v = dict(values)
+    region_kw: dict[str, Any] = {k: v.pop(k) for k in _REGION_KEYS if k in v}
+    if v.pop("no_range_limit", False):
+        region_kw["max_range"] = None
+    region_kw.setdefault("max_range", DEFAULT_MAX_RANGE)
+    if v.pop("no_map_limit", False):
+        v["map_limit"] = False
+    if "map" in v:
+        v["map_file"] = v.pop("map")
+    for key in ("model", "leg_model", "map_file"):
+        if v.get(key) is not None:
+            v[key] = Path(v[key])
+    if isinstance(v.get("sources"), str):
+        v["sources"] = tuple(s.strip() for s in v["sources"].split(",") if s.strip())
+    elif "sources" in v:
+        v["sources"] = tuple(v["sources"])
+    if "topics" in v and not isinstance(v["topics"], dict):
+        raise ParameterError("topics must be a table of role = topic")
+    try:
+        cfg = RunConfig(regions=RegionParams(**region_kw), **v)
+    except TypeError as err:
+        raise ParameterError(f"bad configuration: {err}") from err
+    return replace(cfg)

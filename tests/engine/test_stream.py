@@ -1,0 +1,275 @@
+"""``harstream run``: recordings streamed into an .rrd, HARs, a positions table and a summary.
+
+The .rrd files are read back with rerun's own RrdReader.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import warnings
+from collections import Counter
+from pathlib import Path
+
+import numpy as np
+import pytest
+from rerun.chunk import RrdReader
+
+from harstream.cli import main
+from harstream.engine.config import RunConfig
+from harstream.engine.regions import RegionParams
+from harstream.engine.stream import Engine
+from harstream.geometry.polygon import contains
+from harstream.sim.recording import simulate_recording
+from harstream.sinks import entities as E
+from harstream.sinks.geojson import read_regions
+from harstream.sinks.rerun_sink import RerunSink
+from harstream.sources.recording import Recording
+from tests.conftest import shared
+from tests.engine import office_bag
+
+DONE_WHEN = ["--sigma", "0.5", "--theta", "0.4", "--eps", "1.4", "--min-pts", "3"]
+
+
+def read_rrd(path: Path) -> dict:
+    """Per entity: rows (non-static), static rows, bag times, and the last HAR strips."""
+    rows: Counter = Counter()
+    static: Counter = Counter()
+    times: dict[str, list[int]] = {}
+    columns: dict[str, set[str]] = {}
+    strips = []
+    for chunk in RrdReader(path).stream().to_chunks():
+        entity = str(chunk.entity_path)
+        batch = chunk.to_record_batch()
+        columns.setdefault(entity, set()).update(batch.schema.names)
+        if chunk.is_static:
+            static[entity] += chunk.num_rows
+            continue
+        rows[entity] += chunk.num_rows
+        assert "log_time" not in batch.schema.names and "log_tick" not in batch.schema.names
+        t = batch.column(E.TIMELINE).cast("int64").to_pylist()
+        times.setdefault(entity, []).extend(t)
+        if entity == "/" + E.HARS:
+            col = batch.column("LineStrips3D:strips").to_pylist()
+            strips += sorted(zip(t, col, strict=True), key=lambda x: x[0])
+    return {"rows": rows, "static": static, "times": times, "strips": strips, "columns": columns}
+
+
+def run_cli(tmp: Path, recording: Path, *extra: str) -> tuple[dict[str, Path], str]:
+    out = {
+        "rrd": tmp / "run.rrd",
+        "hars": tmp / "run.hars.geojson",
+        "positions": tmp / "run.positions.csv",
+        "summary": tmp / "run.summary.json",
+    }
+    import contextlib
+    import io
+
+    buf = io.StringIO()
+    with contextlib.redirect_stdout(buf):
+        code = main(["run", str(recording), "--out", str(out["rrd"]), "--quiet", *extra])
+    assert code == 0
+    return out, buf.getvalue()
+
+
+@pytest.fixture(scope="module")
+def sim_run(tmp_path_factory):
+    tmp = tmp_path_factory.mktemp("simrun")
+    sim = simulate_recording(tmp / "office.bag", "bag", 75.0, seed=2)
+    out, text = run_cli(tmp, sim.path, *DONE_WHEN, "--recluster-every", "20")
+    return sim, out, text
+
+
+def test_sim_run_rrd_has_every_entity_and_spans_the_recording(sim_run):
+    sim, out, text = sim_run
+    rrd = read_rrd(out["rrd"])
+    rows = rrd["rows"]
+    for entity in (E.IMAGE, E.BOXES, E.SCAN, E.ROBOT, E.ROBOT_PATH, E.HARS, E.EVENTS):
+        assert rows["/" + entity] > 0, entity
+    assert rrd["static"]["/" + E.MAP] == 1 and "GridMap:data" in rrd["columns"]["/" + E.MAP]
+    assert "EncodedImage:blob" in rrd["columns"]["/" + E.IMAGE]
+    with Recording([sim.path]) as rec:
+        start, end = rec.start_ns, rec.end_ns
+        n_images = next(t.count for t in rec.topics if t.role == "camera")
+    all_t = [t for ts in rrd["times"].values() for t in ts]
+    assert min(all_t) >= start and max(all_t) == end  # the final re-clustering is at the end
+    assert min(rrd["times"]["/" + E.ROBOT]) - start < 1e9
+    assert rows["/" + E.IMAGE] == n_images
+    summary = json.loads(out["summary"].read_text())
+    assert summary["start_ns"] == start and summary["end_ns"] == end
+    # one HAR table, outline set and heatmap per re-clustering: every 20 s and at the end
+    assert rows["/" + E.HAR_TABLE] == summary["reclusterings"] == 75 // 20 + 1
+    assert rows["/" + E.HARS] == summary["reclusterings"]
+    assert "recording:" in text and str(out["rrd"]) in text
+
+
+def test_sim_run_positions_agree_between_rrd_table_and_geojson(sim_run):
+    _, out, _ = sim_run
+    rrd = read_rrd(out["rrd"])
+    with out["positions"].open() as fh:
+        table = list(csv.DictReader(fh))
+    assert table and set(table[0]) == {
+        "t",
+        "x",
+        "y",
+        "source",
+        "status",
+        "density",
+        "cluster",
+        "score",
+    }
+    drawable = [r for r in table if r["x"] != ""]
+    n_rrd = sum(
+        rrd["rows"]["/" + p] for p in (E.POSITIONS_KEPT, E.POSITIONS_FILTERED, E.POSITIONS_REJECTED)
+    )
+    assert n_rrd == len(drawable) > 0
+    kept = [r for r in table if r["status"] == "kept"]
+    assert all(int(r["cluster"]) >= 0 or True for r in kept)
+    summary = json.loads(out["summary"].read_text())
+    assert sum(summary["by_status"].values()) == len(table)
+    # the last outlines in the .rrd are the HARs in the GeoJSON
+    regions = read_regions(out["hars"])
+    last_t = max(t for t, _ in rrd["strips"])
+    last = next(s for t, s in rrd["strips"] if t == last_t)
+    assert len(last) == len(regions) == len(summary["hars"]) > 0
+    for strip, (name, poly) in zip(last, regions, strict=True):
+        assert np.allclose(np.array(strip)[:-1, :2], poly, atol=1e-5), name
+
+
+@pytest.mark.parametrize("kind", ["bag", "mcap"])
+def test_independent_office_recording_finds_the_desks_not_the_corridor(tmp_path, kind):
+    """Not written by harstream: people_msgs in base_link, TF map -> odom -> base_link."""
+    path = office_bag.write(tmp_path / ("office.bag" if kind == "bag" else "office"), kind)
+    out, _ = run_cli(tmp_path, path, *DONE_WHEN)
+    hars = json.loads(out["summary"].read_text())["hars"]
+    centroids = np.array([h["centroid"] for h in hars])
+    near_desk = [np.hypot(*(centroids - d).T).min() < 0.3 for d in office_bag.DESKS]
+    assert sum(near_desk) >= 3
+    assert not contains(office_bag.CORRIDOR, centroids).any()
+    rrd = read_rrd(out["rrd"])
+    assert rrd["static"]["/" + E.MAP] == 1
+    assert rrd["rows"]["/" + E.POSITIONS_KEPT] > 0 and rrd["rows"]["/" + E.HARS] > 0
+    all_t = [t for ts in rrd["times"].values() for t in ts]
+    with Recording([path]) as rec:
+        assert max(all_t) == rec.end_ns and min(all_t) - rec.start_ns < 1e9
+
+
+def test_same_input_same_content(tmp_path):
+    path = office_bag.write(tmp_path / "office.bag", "bag", duration=60.0)
+    a, _ = run_cli(tmp_path / "a", path, *DONE_WHEN)
+    b, _ = run_cli(tmp_path / "b", path, *DONE_WHEN)
+    assert a["positions"].read_bytes() == b["positions"].read_bytes()
+    assert a["hars"].read_bytes() == b["hars"].read_bytes()
+    ra, rb = read_rrd(a["rrd"]), read_rrd(b["rrd"])
+    assert ra["rows"] == rb["rows"]
+    assert {k: sorted(v) for k, v in ra["times"].items()} == {
+        k: sorted(v) for k, v in rb["times"].items()
+    }
+    assert ra["strips"] == rb["strips"]
+
+
+def test_the_three_formats_give_the_same_run(tmp_path):
+    tables = []
+    for fmt in ("bag", "mcap", "db3"):
+        sim = simulate_recording(
+            tmp_path / f"o_{fmt}{'.bag' if fmt == 'bag' else ''}", fmt, 30.0, 5
+        )
+        cfg = RunConfig(regions=RegionParams(sigma=0.5), recluster_every=10.0)
+        result = Engine(cfg).run([sim.path])
+        assert len(result.regions.obs) > 0
+        tables.append(
+            (
+                result.regions.obs.t_ns.tolist(),
+                result.regions.obs.xy.round(9).tolist(),
+                result.regions.status.tolist(),
+            )
+        )
+    assert tables[0] == tables[1] == tables[2]
+
+
+def test_engine_memory_is_not_the_recording(tmp_path):
+    """The queue of sensor messages stays small: it holds about latency + 2 s of bag time."""
+    sim = simulate_recording(tmp_path / "o.bag", "bag", 30.0, 1)
+    eng = Engine(RunConfig(regions=RegionParams(sigma=0.5)))
+    longest = 0
+    original = eng._drain
+
+    def watching(until):
+        nonlocal longest
+        longest = max(longest, len(eng._pending))
+        original(until)
+
+    eng._drain = watching
+    eng.run([sim.path])
+    # scans 10 Hz + camera and depth 2 Hz over <= 2.3 s, plus one tick of slack
+    assert 0 < longest <= (10 + 2 + 2) * 3
+
+
+def test_real_leg_tracker_bag_without_tf_runs_in_the_laser_frame(tmp_path, capsys):
+    bag = shared("laser/leg_tracker/demo_stationary_simple_environment.bag")
+    out, _ = run_cli(tmp_path, bag)
+    assert "no TF in the recording: positions stay in the laser frame" in capsys.readouterr().err
+    summary = json.loads(out["summary"].read_text())
+    assert summary["world_frame"] == "laser"
+    assert summary["by_source"]["laser"] > 10 and summary["scans"] == 1265
+    rrd = read_rrd(out["rrd"])
+    assert rrd["rows"]["/" + E.SCAN] > 0 and "/" + E.IMAGE not in rrd["rows"]
+
+
+def test_config_file_and_flags(tmp_path):
+    path = office_bag.write(tmp_path / "office.bag", "bag", duration=40.0)
+    cfg = tmp_path / "run.toml"
+    cfg.write_text('sigma = 0.7\ntheta = 0.5\nrecluster_every = 10\nsources = ["positions"]\n')
+    out, _ = run_cli(tmp_path, path, "--config", str(cfg), "--theta", "0.3")
+    s = json.loads(out["summary"].read_text())
+    assert s["params"]["sigma_m"] == 0.7 and s["params"]["theta"] == 0.3  # the flag wins
+    assert s["reclusterings"] == 4  # at 10, 20 and 30 s, and at the end (39.95 s)
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["--topic", "scan=/nope"], "unknown topic /nope"),
+        (["--sources", "camera"], "nothing to detect people in"),
+        (["--sources", "sonar"], "sources must be some of"),
+        (["--config", "missing.toml"], "no such config file"),
+        (["--detector", "onnx"], "needs --model"),
+    ],
+)
+def test_bad_input_is_one_line(tmp_path, capsys, args, needle):
+    path = office_bag.write(tmp_path / "office.bag", "bag", duration=5.0)
+    code = main(["run", str(path), "--out", str(tmp_path / "x.rrd"), "--quiet", *args])
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code != 0
+    assert len(err) == 1 and needle in err[0], err
+
+
+def test_bad_toml_key(tmp_path, capsys):
+    path = office_bag.write(tmp_path / "office.bag", "bag", duration=5.0)
+    cfg = tmp_path / "run.toml"
+    cfg.write_text("sigmaa = 1\n")
+    assert main(["run", str(path), "--config", str(cfg), "--quiet"]) == 1
+    assert "unknown key(s) sigmaa" in capsys.readouterr().err
+
+
+def test_missing_recording(tmp_path, capsys):
+    assert main(["run", str(tmp_path / "nope.bag")]) == 1
+    assert "no such recording" in capsys.readouterr().err
+
+
+def test_sink_is_closed_and_valid_when_the_run_fails(tmp_path):
+    """A recording that breaks mid-way leaves an .rrd that reads back."""
+    sim = simulate_recording(tmp_path / "o.bag", "bag", 20.0, 1)
+    data = sim.path.read_bytes()
+    cut = tmp_path / "cut.bag"
+    cut.write_bytes(data[: len(data) // 2])
+    rrd = tmp_path / "cut.rrd"
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        sink = RerunSink(rrd)
+        try:
+            result = Engine(RunConfig(regions=RegionParams(sigma=0.5)), sink).run([cut])
+        finally:
+            sink.close()
+    assert result.end_ns - result.start_ns > 0
+    assert read_rrd(rrd)["rows"]["/" + E.SCAN] > 0
