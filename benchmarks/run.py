@@ -28,6 +28,9 @@ from pathlib import Path
 
 import numpy as np
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from engine import bench_engine
+
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared" / "data" / "positions"
 SIGMA, THETA, EPS, MIN_PTS = 0.5, 0.4, 1.4, 3
@@ -161,8 +164,11 @@ def main() -> None:
     parser.add_argument("--timeout", type=float, default=600.0, help="per case (default 600 s)")
     parser.add_argument("--child", nargs=3, help=argparse.SUPPRESS)
     parser.add_argument(
-        "--only", choices=("data", "recordings", "perception"), help="run one section"
+        "--only",
+        choices=("data", "recordings", "perception", "engine"),
+        help="run one section",
     )
+    parser.add_argument("--no-memory", action="store_true", help="engine: skip the 60-min run")
     args = parser.parse_args()
     if args.child:
         child(*args.child)
@@ -174,6 +180,11 @@ def main() -> None:
         return
     if args.only == "perception":
         bench_perception()
+        return
+    if args.only == "engine":
+        tmp = Path(os.environ.get("TMPDIR", "/tmp")) / "harstream-bench-engine"
+        tmp.mkdir(parents=True, exist_ok=True)
+        bench_engine(tmp, SHARED.parent / "laser", with_memory=not args.no_memory)
         return
     plan = [  # (dataset, reference method, baselines)
         ("office-1e4", "harstream", ["exact", "kdtree"]),
@@ -213,6 +224,7 @@ def main() -> None:
     if args.only is None:
         bench_recordings(tmp)
         bench_perception()
+        bench_engine(tmp, SHARED.parent / "laser", with_memory=not args.no_memory)
 
 
 def bench_sigma() -> None:

@@ -114,7 +114,7 @@ def run_train(args: argparse.Namespace) -> int:
 def run_legs(args: argparse.Namespace) -> int:
     """Detect legs and people per scan."""
     from harstream.perception.leg_model import LegClassifier
-    from harstream.perception.legs import pair_legs, segment
+    from harstream.perception.legs import MAX_LEG_WIDTH, pair_legs, segment
     from harstream.sources import convert
     from harstream.sources.recording import Recording
 
@@ -125,7 +125,7 @@ def run_legs(args: argparse.Namespace) -> int:
         if not topics:
             raise ParameterError(f"{args.recording}: no LaserScan topic")
         scans = [convert.laser_scan(m.msg) for m in rec.messages(set(topics))]
-    seg = segment(scans)
+    seg = segment(scans, max_width=MAX_LEG_WIDTH)
     scores = clf.scores(seg.features)
     for rows, s in zip(seg.of_scan(len(scans)), scans, strict=True):
         idx = np.arange(rows.start, rows.stop)

@@ -37,6 +37,7 @@ class RunConfig:
             legs count as people.
         camera_every / scan_every: run perception on every n-th frame / scan.
         image_every: log every n-th camera image to the ``.rrd`` (0: none).
+        scan_log_hz: scans per second of bag time logged to the ``.rrd`` (0: none).
         map_limit: reject positions outside the map's known area or in occupied cells.
         map_file: a map_server YAML map used instead of (or without) a map topic.
         topics: role -> topic name, overriding detection by type.
@@ -55,6 +56,7 @@ class RunConfig:
     camera_every: int = 1
     scan_every: int = 1
     image_every: int = 1
+    scan_log_hz: float = 5.0
     map_limit: bool = True
     map_file: Path | None = None
     topics: dict[str, str] = field(default_factory=dict)
@@ -78,6 +80,8 @@ class RunConfig:
         for name in ("camera_every", "scan_every"):
             if getattr(self, name) < 1:
                 raise ParameterError(f"{name} must be >= 1, got {getattr(self, name)!r}")
+        if not (math.isfinite(self.scan_log_hz) and self.scan_log_hz >= 0):
+            raise ParameterError(f"scan_log_hz must be >= 0, got {self.scan_log_hz!r}")
         if self.image_every < 0:
             raise ParameterError(f"image_every must be >= 0, got {self.image_every!r}")
         if not 0.0 <= self.leg_threshold <= 1.0:

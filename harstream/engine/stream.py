@@ -182,6 +182,8 @@ class Engine:
         self._images_seen = 0
         self._scans_seen = 0
         self._next_robot: int | None = None
+        self._next_scan_log = -(1 << 62)
+        self._scan_log_gap = int(NS / config.scan_log_hz) if config.scan_log_hz > 0 else 1 << 62
         self._sensor_world: str | None = None
         self._warned: set[str] = set()
         self._detectors: dict[str, Any] = {}
@@ -413,7 +415,7 @@ class Engine:
         return self._legs
 
     def _on_scans(self, msgs: list[Any]) -> None:
-        from harstream.perception.legs import pair_legs, segment
+        from harstream.perception.legs import MAX_LEG_WIDTH, pair_legs, segment
 
         scans = []
         for msg in msgs:
@@ -423,7 +425,7 @@ class Engine:
         if not scans:
             return
         self.stats.scans += len(scans)
-        seg = segment(scans)
+        seg = segment(scans, max_width=MAX_LEG_WIDTH)
         scores = self._leg_classifier().scores(seg.features)
         ts, xys, scs, reasons = [], [], [], []
         log_t, log_pts = [], []
@@ -432,10 +434,10 @@ class Engine:
             legs = sc >= self.cfg.leg_threshold
             people, pscore = pair_legs(seg.centre[rows][legs], sc[legs], lone=self.cfg.lone_legs)
             tr = self._transform(s.frame, s.t_ns)
-            if tr is not None:
-                pts = s.points[np.isfinite(s.ranges)]
+            if tr is not None and self.sink is not None and s.t_ns >= self._next_scan_log:
+                self._next_scan_log = s.t_ns + self._scan_log_gap
                 log_t.append(s.t_ns)
-                log_pts.append(_apply2(tr, pts))
+                log_pts.append(_apply2(tr, s.points[np.isfinite(s.ranges)]))
             if len(people) == 0:
                 continue
             ts.append(np.full(len(people), s.t_ns, np.int64))

@@ -11,6 +11,7 @@ Memory: dynamic history older than ``cache_ns`` before the newest transform is d
 from __future__ import annotations
 
 import bisect
+import math
 import warnings
 from dataclasses import dataclass, field
 from typing import Any
@@ -36,7 +37,9 @@ def frame(name: str) -> str:
 
 def quat_to_matrix(q: FloatArray) -> FloatArray:
     """(3, 3) rotation of a unit quaternion (x, y, z, w)."""
-    x, y, z, w = np.asarray(q, dtype=np.float64) / np.linalg.norm(q)
+    x, y, z, w = (float(v) for v in q)  # four floats: plain Python beats numpy here
+    n = math.sqrt(x * x + y * y + z * z + w * w)
+    x, y, z, w = x / n, y / n, z / n, w / n
     return np.array(
         [
             [1 - 2 * (y * y + z * z), 2 * (x * y - z * w), 2 * (x * z + y * w)],

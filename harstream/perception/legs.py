@@ -33,6 +33,7 @@ from harstream.sources.convert import Scan
 JUMP = 0.13  # metres between consecutive points that starts a new segment (leg_tracker's value)
 MIN_POINTS = 3
 MAX_RADIUS = 10.0
+MAX_LEG_WIDTH = 1.0  # metres: labelled legs are at most 0.46 m wide end to end
 THESIS_FEATURES = ("jump_prev", "jump_next", "std", "mad_median", "width", "radius", "circularity")
 # leg_tracker-style additions: the thesis's 7 alone do not separate legs from furniture legs
 EXTRA_FEATURES = (
@@ -72,9 +73,17 @@ class Segments:
 
 
 def segment(
-    scans: list[Scan], jump: float = JUMP, min_points: int = MIN_POINTS, range_max: float = 30.0
+    scans: list[Scan],
+    jump: float = JUMP,
+    min_points: int = MIN_POINTS,
+    range_max: float = 30.0,
+    max_width: float | None = None,
 ) -> Segments:
-    """Segments with at least ``min_points`` points of every scan, with their features."""
+    """Segments with at least ``min_points`` points of every scan, with their features.
+
+    ``max_width`` (metres, end to end) drops wider segments before their features are
+    computed: detection passes MAX_LEG_WIDTH, which no labelled leg comes near, so walls
+    (most of a scan's points) cost nothing; training keeps every segment."""
     pts_list, sid_list = [], []
     for k, s in enumerate(scans):
         ok = np.isfinite(s.ranges)
@@ -113,6 +122,8 @@ def segment(
         rng_all[end[same_next] - 1] - rng_all[start[np.flatnonzero(same_next) + 1]]
     )
     keep = count >= min_points
+    if max_width is not None:
+        keep &= np.hypot(*(first - last).T) <= max_width
     p = pts[np.repeat(keep, count)]
     rp = rng_all[np.repeat(keep, count)]
     start, end, count = start[keep], end[keep], count[keep]

@@ -181,22 +181,18 @@ class RerunSink:
     Args:
         path: the ``.rrd`` to write.
         recording_id: fixed id (same input -> same file content).
-        scan_hz: at most this many scans per second of bag time are logged.
     """
 
     def __init__(
         self,
         path: str | Path,
         recording_id: str = "harstream",
-        scan_hz: float = 5.0,
     ) -> None:
         self.path = Path(path)
         try:
             self.rec = open_recording(self.path, recording_id, default_blueprint())
         except (OSError, RuntimeError, ValueError) as err:
             raise SinkError(f"cannot write {path}: {err}") from err
-        self._scan_gap = int(1e9 / scan_hz) if scan_hz > 0 else None
-        self._last_scan = -(1 << 62)
         self.counts: dict[str, int] = {}
         log_status_context(self.rec)
         self.rec.log(
@@ -257,16 +253,10 @@ class RerunSink:
         self._count("boxes")
 
     def scans(self, t_ns: IntArray, points: list[FloatArray]) -> None:
-        """Scans as world-frame points, at most ``scan_hz`` per second of bag time."""
-        if self._scan_gap is None:
+        """Scans as world-frame points (the engine decimates them)."""
+        if not points:
             return
-        keep = []
-        for k, t in enumerate(t_ns.tolist()):
-            if t - self._last_scan >= self._scan_gap:
-                keep.append(k)
-                self._last_scan = t
-        if not keep:
-            return
+        keep = list(range(len(points)))
         pts = [points[k] for k in keep]
         xyz = np.concatenate([np.column_stack([p, np.full(len(p), 0.3)]) for p in pts])
         self.rec.send_columns(

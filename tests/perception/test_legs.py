@@ -10,6 +10,7 @@ import pytest
 from harstream.perception import leg_model as L
 from harstream.perception.legs import FEATURES, pair_legs, segment
 from harstream.sources.convert import Scan
+from tests.conftest import shared
 
 
 def scan_of(points: np.ndarray, n: int = 721) -> Scan:
@@ -174,3 +175,28 @@ def test_the_shipped_model_on_held_out_real_scans():
     seg, _ = L.features_of(held_out)
     score = L.evaluate(seg, clf.scores(seg.features), held_out.labels)
     assert score.precision >= 0.7 and score.recall >= 0.8, score
+
+
+def test_compact_adaboost_onnx_is_sklearn_on_real_scans(tmp_path):
+    """The single tree-ensemble export gives scikit-learn's probabilities on real features."""
+    data = L.read_labelled(shared("laser/leg_tracker/positive_1_extracted.bag"))
+    seg, y = L.features_of(data)
+    model = L.train(seg.features, y, estimators=60)
+    L.export_onnx(model, tmp_path / "legs.onnx")
+    ours = L.LegClassifier(tmp_path / "legs.onnx").scores(seg.features)
+    theirs = model.predict_proba(seg.features)[:, 1]
+    assert np.abs(ours - theirs).max() < 1e-5
+    assert ((ours >= 0.5) == (theirs >= 0.5)).all()
+
+
+def test_the_width_gate_keeps_every_detection():
+    """Dropping segments wider than MAX_LEG_WIDTH before features changes no detection."""
+    from harstream.perception.legs import MAX_LEG_WIDTH
+
+    data = L.read_labelled(shared("laser/leg_tracker/negative_2.bag"), negative=True)
+    clf = L.LegClassifier()
+    full = segment(data.scans)
+    gated = segment(data.scans, max_width=MAX_LEG_WIDTH)
+    assert len(gated.scan) < 0.95 * len(full.scan)
+    a, b = clf.scores(full.features) >= 0.5, clf.scores(gated.features) >= 0.5
+    assert np.array_equal(full.centre[a], gated.centre[b])

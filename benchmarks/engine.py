@@ -1,0 +1,186 @@
+"""End-to-end ``harstream run`` throughput and memory (issue 5), for ``benchmarks/run.py``.
+
+Throughput, best of 3 in this process, against two baselines on the same file:
+  * read-only: plain rosbags (AnyReader + deserialize) of the topics the run reads, and of
+    every topic of the bag;
+  * detector-only: the detector over frames/scans already decoded in memory.
+Memory: peak resident memory of a child process running a full simulated recording of 10 and
+of 60 minutes (all sources, the .rrd written), to show it does not grow with the recording.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+SIGMA = 0.5
+
+
+def _best(fn: Any, n: int = 3) -> float:
+    best = 1e9
+    for _ in range(n):
+        t0 = time.perf_counter()
+        fn()
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def _rosbags_read(path: Path, topics: set[str] | None) -> float:
+    from rosbags.highlevel import AnyReader
+
+    from harstream.sources.types import base_store
+
+    def go() -> None:
+        with AnyReader([path], default_typestore=base_store(path.suffix == ".bag")) as r:
+            conns = [c for c in r.connections if topics is None or c.topic in topics]
+            for c, _, raw in r.messages(connections=conns):
+                r.deserialize(raw, c.msgtype)
+
+    return _best(go)
+
+
+def _engine(path: Path, sources: tuple[str, ...], rrd: Path, n: int = 3) -> tuple[float, Any]:
+    from harstream.engine.config import RunConfig
+    from harstream.engine.regions import RegionParams
+    from harstream.engine.stream import Engine
+    from harstream.sinks.rerun_sink import RerunSink
+
+    out: list[Any] = []
+
+    def go() -> None:
+        sink = RerunSink(rrd)
+        try:
+            cfg = RunConfig(regions=RegionParams(sigma=SIGMA), sources=sources)
+            out.append(Engine(cfg, sink).run([path]))
+        finally:
+            sink.close()
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return _best(go, n), out[-1]
+
+
+def _legs_only(path: Path) -> float:
+    from harstream.perception.leg_model import LegClassifier
+    from harstream.perception.legs import MAX_LEG_WIDTH, segment
+    from harstream.sources import convert
+    from harstream.sources.recording import Recording
+
+    with Recording([path]) as rec:
+        topics = {t.topic for t in rec.topics if t.role == "scan"}
+        scans = [convert.laser_scan(m.msg) for m in rec.messages(topics)]
+    clf = LegClassifier()
+
+    def go() -> None:
+        for i in range(0, len(scans), 20):  # the engine's batches: about 2 s of scans
+            clf.scores(segment(scans[i : i + 20], max_width=MAX_LEG_WIDTH).features)
+
+    return _best(go)
+
+
+def _depth_only(path: Path) -> float:
+    from harstream.perception.depth import DepthDetector
+    from harstream.sources import convert
+    from harstream.sources.recording import Recording
+
+    with Recording([path]) as rec:
+        info = next(
+            m.msg for m in rec.messages({t.topic for t in rec.topics if t.role == "camera_info"})
+        )
+        depth_topics = {t.topic for t in rec.topics if t.role == "depth"}
+        frames = [convert.depth_m(m.msg) for m in rec.messages(depth_topics)]
+    det = DepthDetector(convert.camera_info(info).K)
+    return _best(lambda: [det.detect_depth(f) for f in frames], 1)
+
+
+def bench_engine(tmp: Path, shared_laser: Path, with_memory: bool = True) -> None:
+    """Print the end-to-end table and, optionally, the memory table."""
+    from harstream.sim.recording import simulate_recording
+
+    sim = tmp / "engine-office-300s.bag"
+    if not sim.exists():
+        simulate_recording(sim, "bag", 300.0, seed=0)
+    cases = [
+        ("simulated office, 5 min", sim, ("laser",)),
+        ("simulated office, 5 min", sim, ("camera",)),
+    ]
+    real = shared_laser / "leg_tracker" / "demo_stationary_simple_environment.bag"
+    if real.exists():
+        cases.append(("leg_tracker demo bag (real)", real, ("laser",)))
+    print()
+    print(
+        "End to end: harstream run (sigma 0.5, .rrd written) against reading the same bag "
+        "with plain rosbags, best of 3"
+    )
+    print(
+        f"{'recording':<28} {'sources':<7} {'units':>12} {'run s':>7} {'read s':>7} "
+        f"{'ratio':>6} {'all-topics read s':>17} {'detector-only s':>15}"
+    )
+    for name, path, sources in cases:
+        seconds, result = _engine(path, sources, tmp / "engine.rrd")
+        topics = {t for ts in result.topics.values() for t in ts}
+        read = _rosbags_read(path, topics)
+        read_all = _rosbags_read(path, None)
+        if sources == ("laser",):
+            units, det = f"{result.stats.scans:,} scans", _legs_only(path)
+        else:
+            units, det = f"{result.stats.frames:,} frames", _depth_only(path)
+        print(
+            f"{name:<28} {sources[0]:<7} {units:>12} {seconds:>7.2f} {read:>7.3f} "
+            f"{seconds / read:>5.1f}x {read_all:>17.3f} {det:>15.2f}"
+        )
+        sys.stdout.flush()
+    if with_memory:
+        bench_memory(tmp)
+
+
+def bench_memory(tmp: Path) -> None:
+    """Peak memory of full runs on 10- and 60-minute simulated recordings (child processes)."""
+    print()
+    print("Memory: full run (camera + laser, .rrd written) in a child process")
+    print(f"{'recording':<24} {'messages':>9} {'positions':>9} {'run s':>7} {'peak MB':>8}")
+    for minutes in (10, 60):
+        bag = tmp / f"engine-office-{minutes}min.bag"
+        if not bag.exists():
+            from harstream.sim.recording import simulate_recording
+
+            t0 = time.perf_counter()
+            simulate_recording(bag, "bag", minutes * 60.0, seed=0)
+            sys.stderr.write(f"(simulated {minutes} min in {time.perf_counter() - t0:.0f} s)\n")
+        proc = subprocess.Popen(
+            [sys.executable, __file__, str(bag), str(tmp / f"mem-{minutes}.rrd")],
+            stdout=subprocess.PIPE,
+            text=True,
+        )
+        _, status, usage = os.wait4(proc.pid, 0)
+        out = json.loads(proc.stdout.read() if proc.stdout else "{}") if status == 0 else {}
+        print(
+            f"simulated office {minutes:>2} min {out.get('messages', 0):>9,} "
+            f"{out.get('positions', 0):>9,} {out.get('seconds', float('nan')):>7.1f} "
+            f"{usage.ru_maxrss / 1024:>8.0f}"
+        )
+        sys.stdout.flush()
+
+
+def _child(bag: str, rrd: str) -> None:
+    seconds, result = _engine(Path(bag), ("camera", "laser", "positions"), Path(rrd), n=1)
+    print(
+        json.dumps(
+            {
+                "seconds": seconds,
+                "messages": sum(result.stats.messages.values()),
+                "positions": len(result.regions.obs),
+            }
+        )
+    )
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    _child(sys.argv[1], sys.argv[2])
