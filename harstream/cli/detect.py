@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from harstream.cli.common import fraction
 from harstream.errors import ParameterError, SourceError
@@ -20,14 +21,29 @@ def register(sub: Any) -> None:
         "detect",
         help="people in images (boxes, pixels)",
         description="Run an image person detector: onnx (YOLOX, YOLOv5/v8, "
-        "FastestDet models) or hog (OpenCV's HOG people detector).",
+        "FastestDet models), depth (head and shoulders in registered depth images, no "
+        "weights) or hog (OpenCV's HOG people detector).",
     )
     p.add_argument("images", nargs="+", type=Path, metavar="IMAGE")
     p.add_argument(
         "--detector",
-        choices=("onnx", "hog"),
+        choices=("onnx", "depth", "hog"),
         default=None,
-        help="default: onnx when --model is given, else hog",
+        help="default: onnx with --model, else depth with --depth, else hog",
+    )
+    p.add_argument(
+        "--depth",
+        nargs="+",
+        type=Path,
+        default=[],
+        metavar="D",
+        help="registered depth images, one per IMAGE: 16-bit PNG in mm, float TIFF in m, "
+        "or .npy in m",
+    )
+    p.add_argument(
+        "--intrinsics",
+        metavar="FX,FY,CX,CY",
+        help="depth camera intrinsics in pixels (default: a 58 x 45 degree Kinect-like view)",
     )
     p.add_argument("--model", type=Path, help="ONNX detector (e.g. yolox_nano.onnx)")
     p.add_argument("--layout", choices=LAYOUTS, help="output layout (default: from the model)")
@@ -40,23 +56,37 @@ def run(args: argparse.Namespace) -> int:
     """Run the subcommand."""
     import cv2
 
+    from harstream.perception.depth import DepthDetector
     from harstream.perception.image import HogDetector, OnnxDetector
 
-    kind = args.detector or ("onnx" if args.model else "hog")
+    kind = args.detector or ("onnx" if args.model else "depth" if args.depth else "hog")
     if kind == "onnx":
         if not args.model:
             raise ParameterError("--detector onnx needs --model M.onnx")
         det: Any = OnnxDetector(args.model, args.layout, args.score)
+    elif kind == "depth":
+        if len(args.depth) != len(args.images):
+            raise ParameterError(
+                f"--detector depth needs one --depth image per IMAGE "
+                f"({len(args.images)} images, {len(args.depth)} depth images)"
+            )
     else:
         det = HogDetector() if args.score is None else HogDetector(score=args.score)
     out = []
-    for path in args.images:
+    for k, path in enumerate(args.images):
         if not path.is_file():
             raise SourceError(f"{path}: no such file")
-        bgr = cv2.imdecode(np.fromfile(path, dtype=np.uint8), cv2.IMREAD_COLOR)  # no OpenCV warning
-        if bgr is None:
-            raise SourceError(f"{path}: not an image OpenCV can read")
-        boxes = det.detect(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB))
+        if kind == "depth":
+            depth = read_depth(args.depth[k])
+            K = intrinsics(args.intrinsics, depth.shape)
+            boxes = DepthDetector(K).detect_depth(depth)
+            if args.score is not None:
+                boxes = boxes[boxes[:, 4] >= args.score]
+        else:
+            bgr = cv2.imdecode(np.fromfile(path, dtype=np.uint8), cv2.IMREAD_COLOR)
+            if bgr is None:
+                raise SourceError(f"{path}: not an image OpenCV can read")
+            boxes = det.detect(cv2.cvtColor(bgr, cv2.COLOR_BGR2RGB))
         out.append(
             {
                 "image": str(path),
@@ -74,3 +104,48 @@ def run(args: argparse.Namespace) -> int:
             for b in item["boxes"]:
                 print(f"  ({b[0]:.0f}, {b[1]:.0f}) - ({b[2]:.0f}, {b[3]:.0f})  score {b[4]:.2f}")
     return 0
+
+
+def read_depth(path: Path) -> npt.NDArray[np.float32]:
+    """A depth image in metres, NaN where there is none (16-bit = mm, float = m, .npy = m)."""
+    import cv2
+
+    if not path.is_file():
+        raise SourceError(f"{path}: no such file")
+    if path.suffix.lower() == ".npy":
+        try:
+            arr = np.load(path, allow_pickle=False)
+        except ValueError as err:
+            raise SourceError(f"{path}: not a depth array ({err})") from err
+    else:
+        arr = cv2.imdecode(np.fromfile(path, dtype=np.uint8), cv2.IMREAD_UNCHANGED)
+        if arr is None:
+            raise SourceError(f"{path}: not an image OpenCV can read")
+    if arr.ndim != 2:
+        raise SourceError(f"{path}: a depth image has one channel, this one has {arr.shape[2]}")
+    if arr.dtype == np.uint16:
+        out = arr.astype(np.float32) / 1000.0
+    elif arr.dtype.kind == "f":
+        out = arr.astype(np.float32)
+    else:
+        raise SourceError(f"{path}: depth must be 16-bit (mm) or float (m), got {arr.dtype}")
+    out[~np.isfinite(out) | (out <= 0)] = np.nan
+    return out
+
+
+def intrinsics(text: str | None, shape: tuple[int, ...]) -> npt.NDArray[np.float64]:
+    """K from ``fx,fy,cx,cy``, or a 58 x 45 degree view centred on the image."""
+    h, w = shape[:2]
+    if text is None:
+        fx = (w / 2) / np.tan(np.radians(58.0) / 2)
+        fy = (h / 2) / np.tan(np.radians(45.0) / 2)
+        vals = [fx, fy, (w - 1) / 2, (h - 1) / 2]
+    else:
+        try:
+            vals = [float(v) for v in text.split(",")]
+        except ValueError:
+            vals = []
+        if len(vals) != 4 or not all(np.isfinite(vals)) or vals[0] <= 0 or vals[1] <= 0:
+            raise ParameterError(f"--intrinsics wants FX,FY,CX,CY in pixels, got {text!r}")
+    fx, fy, cx, cy = vals
+    return np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])

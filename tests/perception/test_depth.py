@@ -78,3 +78,27 @@ def test_depth_of_a_detected_person_is_near_the_truth():
     # the robot at y = 6 looks south: the person is 3 m ahead, the camera 0.1 m forward of base
     assert pts[0, 2] == pytest.approx(3.0 - 0.1 - 0.17, abs=0.15)  # the chest's surface
     assert abs(pts[0, 0]) < 0.1
+
+
+def test_detect_cli_depth(tmp_path, capsys):
+    """harstream detect --detector depth on a rendered RGB + 16-bit depth pair."""
+    import json
+
+    import cv2
+
+    from harstream.cli import main
+
+    frame, _depth, cam = frame_with([(4.5, 3.0, STANDING)])
+    rgb, dep = tmp_path / "rgb.png", tmp_path / "depth.png"
+    cv2.imwrite(str(rgb), np.zeros((cam.height, cam.width, 3), np.uint8))
+    cv2.imwrite(str(dep), frame.depth_mm.astype(np.uint16))
+    k = f"{cam.fx},{cam.fy},{cam.cx},{cam.cy}"
+    assert main(["detect", str(rgb), "--depth", str(dep), "--intrinsics", k, "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    ((truth, _),) = frame.boxes.values()
+    assert doc[0]["image"] == str(rgb) and len(doc[0]["boxes"]) == 1
+    assert iou_matrix(np.array(doc[0]["boxes"][0]), truth)[0, 0] > 0.6
+    assert main(["detect", str(rgb), "--detector", "depth"]) == 1
+    assert "one --depth image per IMAGE" in capsys.readouterr().err
+    assert main(["detect", str(rgb), "--depth", str(rgb), "--intrinsics", k]) == 1
+    assert "one channel" in capsys.readouterr().err
