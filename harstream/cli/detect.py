@@ -130,7 +130,7 @@ def read_depth(path: Path) -> npt.NDArray[np.float32]:
     else:
         raise SourceError(f"{path}: depth must be 16-bit (mm) or float (m), got {arr.dtype}")
     out[~np.isfinite(out) | (out <= 0)] = np.nan
-    return out
+    return np.asarray(out, dtype=np.float32)
 
 
 def intrinsics(text: str | None, shape: tuple[int, ...]) -> npt.NDArray[np.float64]:
