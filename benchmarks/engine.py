@@ -6,6 +6,8 @@ Throughput, best of 3 in this process, against two baselines on the same file:
   * detector-only: the detector over frames/scans already decoded in memory.
 Memory: peak resident memory of a child process running a full simulated recording of 10 and
 of 60 minutes (all sources, the .rrd written), to show it does not grow with the recording.
+(The recordings are simulated in child processes too: ru_maxrss of a forked child counts the
+parent's pages it started with.)
 """
 
 from __future__ import annotations
@@ -147,11 +149,23 @@ def bench_memory(tmp: Path) -> None:
     print(f"{'recording':<24} {'messages':>9} {'positions':>9} {'run s':>7} {'peak MB':>8}")
     for minutes in (10, 60):
         bag = tmp / f"engine-office-{minutes}min.bag"
-        if not bag.exists():
-            from harstream.sim.recording import simulate_recording
-
+        if not bag.exists():  # in a child too: a forked child starts with the parent's pages
             t0 = time.perf_counter()
-            simulate_recording(bag, "bag", minutes * 60.0, seed=0)
+            subprocess.run(
+                [
+                    sys.executable,
+                    "-m",
+                    "harstream",
+                    "simulate",
+                    str(bag),
+                    "--duration",
+                    str(minutes * 60),
+                    "--seed",
+                    "0",
+                ],
+                check=True,
+                stdout=subprocess.DEVNULL,
+            )
             sys.stderr.write(f"(simulated {minutes} min in {time.perf_counter() - t0:.0f} s)\n")
         proc = subprocess.Popen(
             [sys.executable, __file__, str(bag), str(tmp / f"mem-{minutes}.rrd")],

@@ -30,7 +30,12 @@ def register(sub: Any) -> None:
     )
     p.add_argument("--out-dir", type=Path, default=Path("recordings"), help="default: recordings/")
     p.add_argument("--duration", type=float, default=300.0, help="simulated seconds (300)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--seed",
+        type=int,
+        default=1,
+        help="simulator seed (1; seed 0 has a localisation burst in room B)",
+    )
     p.add_argument("--format", choices=("bag", "mcap", "db3"), default="bag")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=run)
@@ -59,7 +64,7 @@ def run(args: argparse.Namespace) -> int:
     }
     cfg = RunConfig(regions=DEMO_PARAMS)
     result, sink = run_to([sim.path], cfg, paths, Progress(args.quiet), RerunSink)
-    print(report(result, paths, sink.counts))
+    print(report(result, paths, sink.counts, where=False))
     print()
     print(check_against_truth(result.regions.hars, sim.truth))
     print(f"\nrecording: {paths['rrd']}   (open it with: rerun {paths['rrd']})")

@@ -226,7 +226,7 @@ def summary_json(result: Any, out: dict[str, Path]) -> dict[str, Any]:
     }
 
 
-def report(result: Any, out: dict[str, Path], counts: dict[str, int]) -> str:
+def report(result: Any, out: dict[str, Path], counts: dict[str, int], where: bool = True) -> str:
     """The summary a user reads at the end of a run."""
     r = result.regions
     st = result.stats
@@ -256,8 +256,7 @@ def report(result: Any, out: dict[str, Path], counts: dict[str, int]) -> str:
     if st.interrupted:
         lines.append("interrupted: the outputs hold what was read until then")
     logged = ", ".join(f"{k} {v:,}" for k, v in sorted(counts.items()))
-    lines += [
-        f"wrote {out['hars']}, {out['positions']}, {out['summary']}",
-        f"recording: {out['rrd']}   ({logged}; open it with: rerun {out['rrd']})",
-    ]
+    lines += [f"wrote {out['hars']}, {out['positions']}, {out['summary']}", f"logged {logged}"]
+    if where:
+        lines.append(f"recording: {out['rrd']}   (open it with: rerun {out['rrd']})")
     return "\n".join(lines)

@@ -22,7 +22,13 @@ def register(sub: Any) -> None:
     p.add_argument(
         "out", type=Path, metavar="OUT", help="a .bag file (bag) or a ROS2 bag folder (mcap, db3)"
     )
-    p.add_argument("--format", default="bag", choices=("bag", "mcap", "db3"))
+    p.add_argument(
+        "--format",
+        default="bag",
+        choices=("bag", "mcap", "db3", "positions"),
+        help="a recording, or 'positions': an office's human positions as CSV (t,x,y,"
+        "robot_x,robot_y,truth) plus OUT.regions.geojson, for harstream regions / eval",
+    )
     p.add_argument("--duration", type=positive, default=300.0, help="seconds (default 300)")
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(run=run)
@@ -32,6 +38,8 @@ def run(args: argparse.Namespace) -> int:
     """Run the subcommand."""
     from harstream.sim.recording import simulate_recording
 
+    if args.format == "positions":
+        return write_positions(args.out, args.duration, args.seed)
     start = time.perf_counter()
     sim = simulate_recording(args.out, args.format, args.duration, args.seed)
     total = sum(sim.counts.values())
@@ -42,4 +50,35 @@ def run(args: argparse.Namespace) -> int:
     for topic, n in sorted(sim.counts.items()):
         print(f"  {topic:<40} {n:>7,}")
     print(f"truth: {sim.truth}")
+    return 0
+
+
+def write_positions(out: Path, duration: float, seed: int) -> int:
+    """Simulated positions (true people and false detections) and the marked regions."""
+    import json
+
+    from harstream.errors import SinkError
+    from harstream.sim.positions import simulate_positions
+    from harstream.sinks.geojson import regions_to_geojson
+    from harstream.sinks.table import ns_to_seconds_text
+
+    sim = simulate_positions(duration, seed)
+    rows = ["t,x,y,robot_x,robot_y,truth"] + [
+        f"{a},{x:.4f},{y:.4f},{rx:.4f},{ry:.4f},{int(tr)}"
+        for a, (x, y), (rx, ry), tr in zip(
+            ns_to_seconds_text(sim.obs.t_ns),
+            sim.obs.xy.tolist(),
+            sim.obs.robot_xy.tolist(),
+            sim.truth.tolist(),
+            strict=True,
+        )
+    ]
+    regions = out.with_name(out.stem + ".regions.geojson")
+    try:
+        out.parent.mkdir(parents=True, exist_ok=True)
+        out.write_text("\n".join(rows) + "\n")
+        regions.write_text(json.dumps(regions_to_geojson(sim.regions), indent=1) + "\n")
+    except OSError as err:
+        raise SinkError(f"cannot write {out}: {err.strerror or err}") from err
+    print(f"wrote {out} ({len(sim.obs):,} positions, {duration:g} s simulated) and {regions}")
     return 0

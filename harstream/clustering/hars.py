@@ -3,7 +3,7 @@
 A HAR is one DBSCAN cluster of kept positions: its convex hull, centroid, area, number of
 positions and the bag time it was first and last seen. :class:`HarTracker` matches each
 re-clustering to the previous regions by overlap, so a desk keeps its id while it grows, and
-reports what changed (appeared, grew, shrank, merged, split, vanished).
+reports what changed (appeared, grew, shrank, merged, split, vanished, reappeared).
 """
 
 from __future__ import annotations
@@ -44,7 +44,7 @@ class Har:
 @dataclass(frozen=True)
 class HarEvent:
     """Something that happened to a HAR at a re-clustering (``kind`` is one of appeared, grew,
-    shrank, merged, split, vanished; ``other`` is the HAR merged into or split from)."""
+    shrank, merged, split, vanished, reappeared; ``other`` is the HAR merged into or split from)."""
 
     t_ns: int
     kind: str
@@ -96,6 +96,7 @@ class HarTracker:
 
     hars: list[Har] = field(default_factory=list)
     next_id: int = 1
+    vanished: list[Har] = field(default_factory=list)  # may come back with their id
 
     def update(
         self, xy: FloatArray, t_ns: IntArray, labels: IntArray, now_ns: int
@@ -132,13 +133,18 @@ class HarTracker:
                 elif change < -GROWTH:
                     events.append(HarEvent(now_ns, "shrank", har.id))
             else:
-                har = replace(har, id=self.next_id)
-                self.next_id += 1
                 row = overlap[i]
-                if row.any():
-                    events.append(HarEvent(now_ns, "split", har.id, prev[int(row.argmax())].id))
+                back = None if row.any() else self._returning(xy[labels == i])
+                if back is not None:
+                    har = replace(har, id=back.id, first_seen_ns=back.first_seen_ns)
+                    events.append(HarEvent(now_ns, "reappeared", har.id))
                 else:
-                    events.append(HarEvent(now_ns, "appeared", har.id))
+                    har = replace(har, id=self.next_id)
+                    self.next_id += 1
+                    if row.any():
+                        events.append(HarEvent(now_ns, "split", har.id, prev[int(row.argmax())].id))
+                    else:
+                        events.append(HarEvent(now_ns, "appeared", har.id))
             out.append(har)
         ids = {i: h.id for i, h in enumerate(out)}
         for j, old in enumerate(prev):
@@ -149,5 +155,15 @@ class HarTracker:
                 events.append(HarEvent(now_ns, "merged", old.id, ids[int(col.argmax())]))
             else:
                 events.append(HarEvent(now_ns, "vanished", old.id))
+                self.vanished.append(old)
         self.hars = sorted(out, key=lambda h: h.id)
         return self.hars, events
+
+    def _returning(self, xy: FloatArray) -> Har | None:
+        """The vanished HAR holding most of these positions (it comes back with its id)."""
+        best, best_n = None, 0
+        for k, old in enumerate(self.vanished):
+            n = int(contains(old.polygon, xy).sum())
+            if n > best_n:
+                best, best_n = k, n
+        return None if best is None else self.vanished.pop(best)

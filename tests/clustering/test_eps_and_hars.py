@@ -74,3 +74,23 @@ def test_ids_stay_stable_and_events_are_reported(rng):
 
 def test_no_clusters_no_hars():
     assert build_hars(np.zeros((3, 2)), np.zeros(3, np.int64), np.full(3, -1)) == []
+
+
+def test_a_vanished_har_comes_back_with_its_id():
+    rng = np.random.default_rng(3)
+    desk = rng.normal([2.0, 2.0], 0.2, (30, 2))
+    sofa = rng.normal([9.0, 2.0], 0.2, (30, 2))
+    t = np.zeros(30, np.int64)
+    tracker = HarTracker()
+    both = np.vstack([desk, sofa])
+    first, _ = tracker.update(both, np.zeros(60, np.int64), np.repeat([0, 1], 30), 1)
+    ids = {round(h.centroid[0]): h.id for h in first}
+    _, events = tracker.update(sofa, t, np.zeros(30, np.int64), 2)  # the desk is filtered away
+    assert [(e.kind, e.har_id) for e in events] == [("vanished", ids[2])]
+    back = rng.normal([2.0, 2.0], 0.2, (30, 2))
+    hars, events = tracker.update(
+        np.vstack([back, sofa]), np.zeros(60, np.int64), np.repeat([0, 1], 30), 3
+    )
+    assert ("reappeared", ids[2]) in [(e.kind, e.har_id) for e in events]
+    assert sorted(h.id for h in hars) == sorted(ids.values())
+    assert tracker.next_id == 3
