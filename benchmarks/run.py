@@ -374,7 +374,7 @@ def _timed(fn: object) -> float:
 def _bench_legs() -> None:
     """Segments + 16 features + the shipped AdaBoost (ONNX) over a batch of real scans."""
     from harstream.perception import leg_model as L
-    from harstream.perception.legs import segment
+    from harstream.perception.legs import MAX_LEG_WIDTH, segment
 
     bag = SHARED.parent / "laser" / "leg_tracker" / "positive_1_extracted.bag"
     if not bag.exists():
@@ -382,12 +382,12 @@ def _bench_legs() -> None:
     pos = L.read_labelled(bag)
     clf = L.LegClassifier()  # the shipped model: AdaBoost, 200 depth-3 trees, 16 features
     scans = pos.scans * 20
-    best_seg = min(_timed(lambda: segment(scans)) for _ in range(3))
-    feats = segment(scans).features
+    best_seg = min(_timed(lambda: segment(scans, max_width=MAX_LEG_WIDTH)) for _ in range(3))
+    feats = segment(scans, max_width=MAX_LEG_WIDTH).features
     best_clf = min(_timed(lambda: clf.scores(feats)) for _ in range(3))
     print(
         f"Legs: {len(scans)} real 768-beam scans in one batch: segments + 16 features "
-        f"{len(scans) / best_seg:,.0f} scans/s, + the shipped AdaBoost (ONNX) "
+        f"{len(scans) / best_seg:,.0f} scans/s, + the shipped AdaBoost (one ONNX tree ensemble) "
         f"{len(scans) / (best_seg + best_clf):,.0f} scans/s"
     )
 

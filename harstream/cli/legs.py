@@ -40,6 +40,20 @@ def register(sub: Any) -> None:
     )
     t.add_argument("--depth", type=count, default=3, help="AdaBoost tree depth (default 3)")
     t.add_argument("--threshold", type=fraction, default=0.5)
+    t.add_argument(
+        "--simulated",
+        type=float,
+        default=0.0,
+        metavar="SECONDS",
+        help="also train on this many seconds of simulated office scans (legs 4.5-9 cm)",
+    )
+    t.add_argument(
+        "--sim-weight",
+        type=fraction,
+        default=0.3,
+        help="weight of a simulated segment against a real one (default 0.3)",
+    )
+    t.add_argument("--seed", type=int, default=0, help="simulator seed")
     t.set_defaults(run=run_train)
     p = sub.add_parser(
         "legs",
@@ -52,7 +66,8 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--model",
         type=Path,
-        help="ONNX leg model from train-legs (default: the one shipped, LEGS_MODEL.md)",
+        help="ONNX leg model from train-legs, or a shipped one: real (default), real+sim "
+        "(LEGS_MODEL.md)",
     )
     p.add_argument("--threshold", type=fraction, default=0.5)
     p.add_argument("--lone-legs", action="store_true", help="count unpaired legs as people")
@@ -64,8 +79,8 @@ def run_train(args: argparse.Namespace) -> int:
     """Train, report, export."""
     from harstream.perception import leg_model as L
 
-    if not args.positive:
-        raise ParameterError("--positive needs at least one labelled bag")
+    if not args.positive and not args.simulated:
+        raise ParameterError("--positive needs at least one labelled bag (or --simulated S)")
     train_parts, test_parts = [], []
     for path in args.positive:
         a, b = L.split(L.read_labelled(path), args.test_fraction)
@@ -85,15 +100,34 @@ def run_train(args: argparse.Namespace) -> int:
     seg_tr, y_tr = L.features_of(train)
     test = joined(test_parts)
     seg_te, _ = L.features_of(test)
-    model = L.train(seg_tr.features, y_tr, args.estimators, kind=args.classifier, depth=args.depth)
+    feats, ys, weights = seg_tr.features, y_tr, np.ones(len(y_tr))
+    sim_test = None
+    if args.simulated > 0:
+        from harstream.sim.labelled import simulated_labelled
+
+        sim_tr, sim_test = L.split(
+            L.LabelledScans(*simulated_labelled(args.simulated, args.seed)), args.test_fraction
+        )
+        seg_s, y_s = L.features_of(sim_tr)
+        feats = np.vstack([feats, seg_s.features])
+        ys = np.concatenate([ys, y_s])
+        weights = np.concatenate([weights, np.full(len(y_s), args.sim_weight)])
+        print(
+            f"simulated: {len(sim_tr.scans):,} scans, {int((y_s == 1).sum()):,} leg and "
+            f"{int((y_s == 0).sum()):,} other segments (weight {args.sim_weight:g})"
+        )
+    model = L.train(
+        feats, ys, args.estimators, kind=args.classifier, depth=args.depth, weights=weights
+    )
     L.export_onnx(model, args.out)
-    scores = L.LegClassifier(args.out).scores(seg_te.features)
-    negative = np.array([lab is None for lab in test.labels])[seg_te.scan]
+    clf = L.LegClassifier(args.out)
+    scores = clf.scores(seg_te.features)
+    negative = np.array([lab is None for lab in test.labels], dtype=bool)[seg_te.scan]
     res = L.evaluate(seg_te, np.where(negative, 0.0, scores), test.labels, args.threshold)
     fp_negative = int(((scores >= args.threshold) & negative).sum())
     n_negative = sum(lab is None for lab in test.labels)
     print(
-        f"trained on {len(train.scans):,} scans: {int((y_tr == 1).sum()):,} leg and "
+        f"bags: trained on {len(train.scans):,} scans: {int((y_tr == 1).sum()):,} leg and "
         f"{int((y_tr == 0).sum()):,} other segments"
     )
     print(
@@ -101,7 +135,15 @@ def run_train(args: argparse.Namespace) -> int:
         f"{L.MATCH_RADIUS} m at p >= {args.threshold:g}:"
     )
     print("     TP      FP      FN  precision  recall")
-    print(f"{res.tp:7d} {res.fp:7d} {res.fn:7d}     {res.precision:6.3f}  {res.recall:6.3f}")
+    if test.scans:
+        print(f"{res.tp:7d} {res.fp:7d} {res.fn:7d}     {res.precision:6.3f}  {res.recall:6.3f}")
+    if sim_test is not None:
+        seg_q, _ = L.features_of(sim_test)
+        q = L.evaluate(seg_q, clf.scores(seg_q.features), sim_test.labels, args.threshold)
+        print(
+            f"{q.tp:7d} {q.fp:7d} {q.fn:7d}     {q.precision:6.3f}  {q.recall:6.3f}"
+            "   (simulated scans)"
+        )
     if n_negative:
         print(
             f"negative scans held out: {n_negative:,}, false legs {fp_negative:,} "

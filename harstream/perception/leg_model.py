@@ -27,9 +27,27 @@ MATCH_RADIUS = 0.25  # evaluation: a detection this close to a labelled leg find
 THRESHOLD = 0.5
 
 
-def default_model_path() -> Path:
-    """The model that ships inside the package (see models/LEGS_MODEL.md)."""
-    return Path(str(resources.files("harstream.perception") / "models" / "legs.onnx"))
+SHIPPED = {"real": "legs.onnx", "real+sim": "legs_sim.onnx"}  # see models/LEGS_MODEL.md
+
+
+def default_model_path(name: str = "real") -> Path:
+    """A model that ships inside the package: ``real`` (the default, real scans only) or
+    ``real+sim`` (real and simulated scans; see models/LEGS_MODEL.md)."""
+    return Path(str(resources.files("harstream.perception") / "models" / SHIPPED[name]))
+
+
+def model_path(spec: str | Path | None) -> Path:
+    """A shipped model's name (``real``, ``real+sim``) or a path; None = the default."""
+    if spec is None:
+        return default_model_path()
+    if str(spec) in SHIPPED:
+        return default_model_path(str(spec))
+    path = Path(spec)
+    if not path.is_file():
+        raise SourceError(
+            f"{path}: no such leg model (or name one of the shipped: {', '.join(SHIPPED)})"
+        )
+    return path
 
 
 class LegClassifier:
@@ -38,7 +56,7 @@ class LegClassifier:
     def __init__(self, path: str | Path | None = None, threads: int = 1) -> None:
         import onnxruntime as ort
 
-        self.path = Path(path) if path else default_model_path()
+        self.path = model_path(path)
         opts = ort.SessionOptions()
         opts.intra_op_num_threads = threads
         opts.inter_op_num_threads = 1
@@ -127,9 +145,11 @@ def train(
     seed: int = 0,
     kind: str = "adaboost",
     depth: int = 3,
+    weights: npt.NDArray[np.float64] | None = None,
 ) -> Any:
     """A classifier on the segments with a known label: AdaBoost over depth-``depth`` trees (the
-    thesis's learner) or a random forest; both weigh the rare legs as much as the rest."""
+    thesis's learner) or a random forest; both weigh the rare legs as much as the rest.
+    ``weights`` (per segment) scales each segment within its class (e.g. simulated vs real)."""
     from sklearn.ensemble import AdaBoostClassifier, RandomForestClassifier
     from sklearn.tree import DecisionTreeClassifier
 
@@ -141,6 +161,7 @@ def train(
     if len(np.unique(y[known])) < 2:
         raise ParameterError("training needs both leg and non-leg segments")
     yk = y[known]
+    wk = np.ones(len(yk)) if weights is None else np.asarray(weights, np.float64)[known]
     if kind == "forest":
         forest = RandomForestClassifier(
             estimators, min_samples_leaf=2, class_weight="balanced", n_jobs=2, random_state=seed
@@ -150,7 +171,8 @@ def train(
         DecisionTreeClassifier(max_depth=depth), n_estimators=estimators, random_state=seed
     )
     # legs are rare: weigh both classes equally, so that probability 0.5 is the natural cut
-    weight = np.where(yk == 1, 0.5 / max((yk == 1).sum(), 1), 0.5 / max((yk == 0).sum(), 1))
+    leg, other = wk * (yk == 1), wk * (yk == 0)
+    weight = 0.5 * leg / max(leg.sum(), 1e-12) + 0.5 * other / max(other.sum(), 1e-12)
     return model.fit(features[known], yk, sample_weight=weight)
 
 

@@ -90,16 +90,21 @@ def _ray_circles(
 
 
 def legs(
-    xy: FloatArray, heading: FloatArray, state: npt.NDArray[np.int8], t_s: float
+    xy: FloatArray,
+    heading: FloatArray,
+    state: npt.NDArray[np.int8],
+    t_s: float,
+    half_gap: float = 0.1,
 ) -> FloatArray:
-    """(2 P, 2) leg centres of present people (NaN for absent ones)."""
+    """(2 P, 2) leg centres of present people (NaN for absent ones), ``half_gap`` metres either
+    side of the person's centre."""
     n = np.column_stack([-np.sin(heading), np.cos(heading)])
     f = np.column_stack([np.cos(heading), np.sin(heading)])
     swing = np.where(
         state == WALKING, 0.18 * np.sin(2 * np.pi * 1.8 * t_s + np.arange(len(xy))), 0.0
     )
-    left = xy + 0.1 * n + swing[:, None] * f
-    right = xy - 0.1 * n - swing[:, None] * f
+    left = xy + half_gap * n + swing[:, None] * f
+    right = xy - half_gap * n - swing[:, None] * f
     out = np.concatenate([left, right])
     out[np.tile(state == ABSENT, 2)] = np.nan
     return out
@@ -113,6 +118,8 @@ def laser_scan(
     state: npt.NDArray[np.int8],
     t_s: float,
     rng: np.random.Generator,
+    leg_radius: float = LEG_RADIUS,
+    half_gap: float = 0.1,
 ) -> FloatArray:
     """(LASER_BEAMS,) float32 ranges (inf = no return) from the base pose (x, y, yaw)."""
     x, y, yaw = pose
@@ -123,10 +130,10 @@ def laser_scan(
     d = np.column_stack([np.cos(ang), np.sin(ang)])
     segs = np.vstack([office.walls, office.furniture_segments])
     t = _ray_segments(o, d, segs).min(axis=1)
-    centres = legs(people_xy, heading, state, t_s)
+    centres = legs(people_xy, heading, state, t_s, half_gap)
     ok = np.isfinite(centres).all(axis=1) & (np.hypot(*(centres - o).T) < LASER_MAX + 1)
     if ok.any():
-        tc = _ray_circles(o, d, centres[ok], np.full(int(ok.sum()), LEG_RADIUS))
+        tc = _ray_circles(o, d, centres[ok], np.full(int(ok.sum()), leg_radius))
         t = np.minimum(t, tc.min(axis=1))
     r = t + rng.normal(0, 0.01, len(t))
     r[(t > LASER_MAX) | (rng.random(len(t)) < 0.005)] = np.inf

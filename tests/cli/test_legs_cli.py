@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+
+import numpy as np
 import subprocess
 import sys
 
@@ -55,3 +57,41 @@ def test_bad_input(tmp_path):
     assert proc.returncode == 1 and len(proc.stderr.strip().splitlines()) == 1
     proc = _run("train-legs", "--out", str(tmp_path / "m.onnx"))
     assert proc.returncode == 1 and "--positive" in proc.stderr
+
+
+def test_train_on_simulated_scans_alone(tmp_path):
+    """No bag at all: --simulated trains and reports P/R on held-out simulated scans."""
+    model = tmp_path / "sim.onnx"
+    proc = _run("train-legs", "--simulated", "150", "--estimators", "20", "--out", str(model))
+    assert proc.returncode == 0, proc.stderr
+    line = next(x for x in proc.stdout.splitlines() if x.endswith("(simulated scans)"))
+    tp, fp, fn, precision, recall = line.split()[:5]
+    assert int(tp) > 50 and float(precision) > 0.8 and float(recall) > 0.8
+
+
+def test_simulated_labels_sit_on_leg_segments():
+    import numpy as np
+
+    from harstream.perception import leg_model as L
+    from harstream.sim.labelled import simulated_labelled
+
+    scans, labels = simulated_labelled(20.0, seed=3)
+    assert len(scans) == 200 and sum(len(x) for x in labels) > 50
+    seg, y = L.features_of(L.LabelledScans(scans, labels))
+    # nearly every visible leg is one segment within LABEL_RADIUS of its centre
+    assert (y == 1).sum() >= 0.9 * sum(len(x) for x in labels)
+    assert np.isin(y, [-1, 0, 1]).all()
+
+
+def test_shipped_models_by_name(tmp_path):
+    from harstream.errors import SourceError
+    from harstream.perception.leg_model import LegClassifier, model_path
+
+    assert model_path("real+sim").name == "legs_sim.onnx" and model_path(None).name == "legs.onnx"
+    assert LegClassifier("real+sim").scores(np.zeros((3, 16), np.float32)).shape == (3,)
+    try:
+        LegClassifier(tmp_path / "none.onnx")
+    except SourceError as err:
+        assert "shipped" in str(err)
+    else:
+        raise AssertionError("a missing model must fail")
