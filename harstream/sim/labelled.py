@@ -21,7 +21,7 @@ from harstream.sources.convert import Scan
 
 def simulated_labelled(
     duration_s: float, seed: int = 0, every: int = 2, min_points: int = 3
-) -> tuple[list[Scan], list[FloatArray]]:
+) -> tuple[list[Scan], list[FloatArray | None]]:
     """Scans every ``every`` world steps (20 Hz / every) and their visible leg centres."""
     world = simulate_world(duration_s, seed)
     office = build_office()
@@ -29,9 +29,12 @@ def simulated_labelled(
     xy = np.stack([p.xy for p in world.people], axis=1)
     heading = np.stack([p.heading for p in world.people], axis=1)
     state = np.stack([p.state for p in world.people], axis=1)
-    ang = -S.LASER_FOV / 2 + np.arange(S.LASER_BEAMS) * (S.LASER_FOV / (S.LASER_BEAMS - 1))
+    ang = np.asarray(
+        -S.LASER_FOV / 2 + np.arange(S.LASER_BEAMS) * (S.LASER_FOV / (S.LASER_BEAMS - 1)),
+        dtype=np.float64,
+    )
     scans: list[Scan] = []
-    labels: list[FloatArray] = []
+    labels: list[FloatArray | None] = []
     for k in range(0, len(world.t_ns), every):
         t_s = k * 0.05
         radius = float(rng.uniform(0.045, 0.09))

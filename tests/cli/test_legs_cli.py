@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import json
-
-import numpy as np
 import subprocess
 import sys
+
+import numpy as np
 
 from tests.conftest import shared
 
@@ -65,7 +65,7 @@ def test_train_on_simulated_scans_alone(tmp_path):
     proc = _run("train-legs", "--simulated", "150", "--estimators", "20", "--out", str(model))
     assert proc.returncode == 0, proc.stderr
     line = next(x for x in proc.stdout.splitlines() if x.endswith("(simulated scans)"))
-    tp, fp, fn, precision, recall = line.split()[:5]
+    tp, _fp, _fn, precision, recall = line.split()[:5]
     assert int(tp) > 50 and float(precision) > 0.8 and float(recall) > 0.8
 
 
@@ -77,7 +77,7 @@ def test_simulated_labels_sit_on_leg_segments():
 
     scans, labels = simulated_labelled(20.0, seed=3)
     assert len(scans) == 200 and sum(len(x) for x in labels) > 50
-    seg, y = L.features_of(L.LabelledScans(scans, labels))
+    _, y = L.features_of(L.LabelledScans(scans, labels))
     # nearly every visible leg is one segment within LABEL_RADIUS of its centre
     assert (y == 1).sum() >= 0.9 * sum(len(x) for x in labels)
     assert np.isin(y, [-1, 0, 1]).all()
