@@ -84,21 +84,15 @@ def segment(
     ``max_width`` (metres, end to end) drops wider segments before their features are
     computed: detection passes MAX_LEG_WIDTH, which no labelled leg comes near, so walls
     (most of a scan's points) cost nothing; training keeps every segment."""
-    pts_list, sid_list = [], []
-    for k, s in enumerate(scans):
-        ok = np.isfinite(s.ranges)
-        pts_list.append(s.points[ok])
-        sid_list.append(np.full(int(ok.sum()), k, dtype=np.int64))
-    if not pts_list or sum(len(p) for p in pts_list) == 0:
+    pts, sid, rng_all = _points_of(scans)
+    n = len(pts)
+    if n == 0:
         return Segments(
             np.empty(0, np.int64),
             np.empty((0, 2)),
             np.empty((0, len(FEATURES)), np.float32),
             np.empty(0, np.int64),
         )
-    pts = np.concatenate(pts_list)
-    sid = np.concatenate(sid_list)
-    n = len(pts)
     step = np.hypot(*np.diff(pts, axis=0).T)
     new = np.r_[True, (step > jump) | (sid[1:] != sid[:-1])]
     start = np.flatnonzero(new)
@@ -112,7 +106,6 @@ def segment(
     jump_next = np.full(len(start), range_max)
     jump_prev[same_prev] = np.hypot(*(first[same_prev] - last[np.flatnonzero(same_prev) - 1]).T)
     jump_next[same_next] = np.hypot(*(last[same_next] - first[np.flatnonzero(same_next) + 1]).T)
-    rng_all = np.hypot(pts[:, 0], pts[:, 1])
     occl_prev = np.zeros(len(start))
     occl_next = np.zeros(len(start))
     occl_prev[same_prev] = (
@@ -238,6 +231,30 @@ def _kasa(
     r2 = (centre * centre).sum(axis=1) - sol[:, 2]
     radius = np.sqrt(np.clip(r2, 0, MAX_RADIUS**2))
     return np.minimum(radius, MAX_RADIUS), centre
+
+
+def _points_of(scans: list[Scan]) -> tuple[FloatArray, IntArray, FloatArray]:
+    """Valid points (laser frame), their scan index and range, for a batch of scans. Scans that
+    share one beam layout (the usual case) are done in one go."""
+    if not scans:
+        return np.empty((0, 2)), np.empty(0, np.int64), np.empty(0)
+    a0 = scans[0].angles
+    if all(len(s.angles) == len(a0) for s in scans) and all(
+        s.angles is a0 or np.array_equal(s.angles, a0) for s in scans
+    ):
+        r = np.stack([s.ranges for s in scans])
+        ok = np.isfinite(r)
+        rows, cols = np.nonzero(ok)
+        rr = r[rows, cols]
+        pts = np.column_stack([rr * np.cos(a0)[cols], rr * np.sin(a0)[cols]])
+        return pts, rows.astype(np.int64), rr
+    pts_list, sid_list, rng_list = [], [], []
+    for k, s in enumerate(scans):
+        ok = np.isfinite(s.ranges)
+        pts_list.append(s.points[ok])
+        sid_list.append(np.full(int(ok.sum()), k, dtype=np.int64))
+        rng_list.append(s.ranges[ok])
+    return np.concatenate(pts_list), np.concatenate(sid_list), np.concatenate(rng_list)
 
 
 def pair_legs(
