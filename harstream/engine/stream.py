@@ -52,7 +52,7 @@ NS = 1_000_000_000
 PAIR_NS = 60_000_000  # an RGB and a depth frame this close in stamp are one frame
 TICK_NS = 2 * NS  # process the queue at most this often (bag time): batches of scans
 MIN_AUTO_SIGMA = 30  # positions needed before sigma=auto is chosen (LSCV)
-HEATMAP_CELLS = 200  # longest side of the density heatmap, in cells
+HEATMAP_CELLS = 120  # longest side of the density heatmap, in cells
 ROBOT_NS = 200_000_000  # robot pose samples for the sink: 5 per second of bag time
 BOX_ANCHOR = 0.3  # depth is read 30 % down a full-body box: the chest
 
