@@ -62,9 +62,9 @@ def run(args: argparse.Namespace) -> int:
         "positions": out / "demo.positions.csv",
         "summary": out / "demo.summary.json",
     }
-    # the simulator's legs are smooth cylinders: the leg model trained on real and simulated
-    # scans finds them (the default one, trained on real scans only, finds 6 % of them)
-    cfg = RunConfig(regions=DEMO_PARAMS, leg_model=Path("real+sim"))
+    # the simulator's legs are smooth cylinders: the leg model picks itself (auto) and says
+    # that the scans look simulated
+    cfg = RunConfig(regions=DEMO_PARAMS)
     result, sink = run_to([sim.path], cfg, paths, Progress(args.quiet), RerunSink)
     print(report(result, paths, sink.counts, where=False))
     print()

@@ -66,8 +66,8 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--model",
         type=Path,
-        help="ONNX leg model from train-legs, or a shipped one: real (default), real+sim "
-        "(LEGS_MODEL.md)",
+        help="ONNX leg model from train-legs, or a shipped one: auto (default: real, or "
+        "real+sim when the scans look simulated), real, real+sim (LEGS_MODEL.md)",
     )
     p.add_argument("--threshold", type=fraction, default=0.5)
     p.add_argument("--lone-legs", action="store_true", help="count unpaired legs as people")
@@ -155,12 +155,12 @@ def run_train(args: argparse.Namespace) -> int:
 
 def run_legs(args: argparse.Namespace) -> int:
     """Detect legs and people per scan."""
-    from harstream.perception.leg_model import LegClassifier
+    from harstream.perception.leg_model import leg_classifier
     from harstream.perception.legs import MAX_LEG_WIDTH, pair_legs, segment
     from harstream.sources import convert
     from harstream.sources.recording import Recording
 
-    clf = LegClassifier(args.model)
+    clf = leg_classifier(args.model, args.threshold)
     out: list[dict[str, Any]] = []
     with Recording([args.recording]) as rec:
         topics = [args.topic] if args.topic else [t.topic for t in rec.topics if t.role == "scan"]

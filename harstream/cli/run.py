@@ -59,7 +59,12 @@ def register(sub: Any) -> None:
         help="image backend (default: onnx with --model, else depth when there is depth)",
     )
     s.add_argument("--model", type=Path, help="ONNX image detector")
-    s.add_argument("--leg-model", type=Path, help="ONNX leg classifier (default: shipped)")
+    s.add_argument(
+        "--leg-model",
+        type=Path,
+        help="auto (default: real, or real+sim when the scans look simulated), real, "
+        "real+sim, or an ONNX file from train-legs",
+    )
     s.add_argument("--leg-threshold", type=fraction)
     s.add_argument("--lone-legs", action="store_true", default=None)
     s.add_argument("--camera-every", type=count, help="detect on every n-th frame (1)")
@@ -188,6 +193,7 @@ def summary_json(result: Any, out: dict[str, Path]) -> dict[str, Any]:
         "end_ns": result.end_ns,
         "duration_s": (result.end_ns - result.start_ns) / NS,
         "world_frame": result.stats.world_frame,
+        "leg_model": result.stats.leg_model,
         "topics": result.topics,
         "params": {
             "sigma_m": r.sigma,

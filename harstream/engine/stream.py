@@ -113,6 +113,7 @@ class RunStats:
     seconds: float = 0.0
     interrupted: bool = False
     world_frame: str = ""
+    leg_model: str = ""
 
 
 @dataclass(frozen=True)
@@ -275,6 +276,8 @@ class Engine:
             self._drain(None)
             end_t = max(now, start)
             self._recluster(end_t)
+            if self._legs is not None:
+                self.stats.leg_model = self._legs.name
             self.stats.world_frame = (
                 self.tf.world_frame() if self.tf.frames else (self._sensor_world or "")
             )
@@ -409,9 +412,9 @@ class Engine:
 
     def _leg_classifier(self) -> Any:
         if self._legs is None:
-            from harstream.perception.leg_model import LegClassifier
+            from harstream.perception.leg_model import leg_classifier
 
-            self._legs = LegClassifier(self.cfg.leg_model)
+            self._legs = leg_classifier(self.cfg.leg_model, self.cfg.leg_threshold)
         return self._legs
 
     def _on_scans(self, msgs: list[Any]) -> None:

@@ -57,6 +57,7 @@ class LegClassifier:
         import onnxruntime as ort
 
         self.path = model_path(path)
+        self.name = str(path) if path is not None and str(path) in SHIPPED else str(self.path)
         opts = ort.SessionOptions()
         opts.intra_op_num_threads = threads
         opts.inter_op_num_threads = 1
@@ -76,6 +77,64 @@ class LegClassifier:
             return np.empty(0)
         out = self.session.run([self.output], {self.input: features.astype(np.float32)})[0]
         return np.asarray(out, dtype=np.float64)[:, 1]
+
+
+class AutoLegClassifier:
+    """The ``real`` model, unless the scans look simulated: then ``real+sim``.
+
+    A simulated leg is a smooth cylinder, which the real-scan model takes for furniture; the
+    model that has also seen simulated scans finds it. On the real bags in ``../shared`` the
+    second model finds at most 1.8x the legs the first finds (its extra finds are false ones);
+    on simulated recordings, 29x to hundreds of times more. So both score the first segments and
+    once either has found ``DECIDE_AFTER`` legs, the recording is taken to be simulated when the
+    second found more than ``RATIO`` x the first (a warning says so); until then, the provisional
+    choice follows the same rule.
+    """
+
+    DECIDE_AFTER = 60
+    RATIO = 3.0
+
+    def __init__(self, threshold: float = THRESHOLD, threads: int = 1) -> None:
+        self.threshold = threshold
+        self.real = LegClassifier("real", threads)
+        self.sim = LegClassifier("real+sim", threads)
+        self.n_real = self.n_sim = 0
+        self.chosen: str | None = None
+
+    @property
+    def name(self) -> str:
+        """The model in use (provisional until decided)."""
+        return self.chosen or self._lean()
+
+    def _lean(self) -> str:
+        return "real+sim" if self.n_sim > self.RATIO * max(self.n_real, 5) else "real"
+
+    def scores(self, features: npt.NDArray[np.float32]) -> FloatArray:
+        """(S,) leg probability from the model chosen so far."""
+        if self.chosen is not None:
+            return (self.real if self.chosen == "real" else self.sim).scores(features)
+        a, b = self.real.scores(features), self.sim.scores(features)
+        self.n_real += int((a >= self.threshold).sum())
+        self.n_sim += int((b >= self.threshold).sum())
+        if max(self.n_real, self.n_sim) >= self.DECIDE_AFTER:
+            self.chosen = self._lean()
+            if self.chosen == "real+sim":
+                import warnings
+
+                warnings.warn(
+                    f"the scans look simulated (the real-scan leg model found {self.n_real} "
+                    f"legs, the one trained on simulated scans too {self.n_sim}): using the "
+                    "real+sim leg model",
+                    stacklevel=2,
+                )
+        return b if self.name == "real+sim" else a
+
+
+def leg_classifier(spec: str | Path | None, threshold: float = THRESHOLD) -> Any:
+    """``auto`` (or None): :class:`AutoLegClassifier`; else a shipped name or an ONNX path."""
+    if spec is None or str(spec) == "auto":
+        return AutoLegClassifier(threshold)
+    return LegClassifier(spec)
 
 
 @dataclass

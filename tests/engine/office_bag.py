@@ -87,8 +87,59 @@ def _occupancy(T: Any, t: int) -> Any:
     )
 
 
-def messages(ros1: bool, duration: float = 240.0, seed: int = 0) -> list[tuple[str, str, int, Any]]:
-    """(topic, type, bag time, message), sorted by bag time."""
+WALLS = np.array(
+    [
+        [0, 0, 24, 0],
+        [24, 0, 24, 12],
+        [24, 12, 0, 12],
+        [0, 12, 0, 0],  # outside
+        [0, 5, 2.4, 5],
+        [3.6, 5, 10.4, 5],
+        [11.6, 5, 16.4, 5],
+        [17.6, 5, 19.4, 5],
+        [20.6, 5, 24, 5],  # rooms | corridor, four doors
+        [12, 0, 12, 5],  # between the two rooms
+    ],
+    dtype=float,
+)
+
+
+def _desk_edges() -> np.ndarray:
+    """Each desk: a 1.2 x 0.6 m table 0.5 m south of its chair (the chair faces south)."""
+    out = []
+    for x, y in DESKS:
+        x0, x1, y0, y1 = x - 0.6, x + 0.6, y - 1.1, y - 0.5
+        out += [[x0, y0, x1, y0], [x1, y0, x1, y1], [x1, y1, x0, y1], [x0, y1, x0, y0]]
+    return np.array(out)
+
+
+def _cast(o: np.ndarray, ang: np.ndarray, segs: np.ndarray, legs: np.ndarray) -> np.ndarray:
+    """Ranges of rays from o at angles ang against wall segments and 6 cm-radius legs."""
+    d = np.column_stack([np.cos(ang), np.sin(ang)])
+    p0, e = segs[:, :2], segs[:, 2:] - segs[:, :2]
+    w = p0 - o
+    den = d[:, None, 0] * e[None, :, 1] - d[:, None, 1] * e[None, :, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t = (w[None, :, 0] * e[None, :, 1] - w[None, :, 1] * e[None, :, 0]) / den
+        u = (w[None, :, 0] * d[:, None, 1] - w[None, :, 1] * d[:, None, 0]) / den
+    t = np.where(np.isfinite(t) & (t > 1e-6) & (u >= 0) & (u <= 1), t, np.inf).min(axis=1)
+    if len(legs):
+        oc = o - legs
+        b = 2 * (d[:, None, 0] * oc[None, :, 0] + d[:, None, 1] * oc[None, :, 1])
+        c = (oc * oc).sum(axis=1)[None, :] - 0.06**2
+        disc = b * b - 4 * c
+        with np.errstate(invalid="ignore"):
+            tc = (-b - np.sqrt(disc)) / 2
+        t = np.minimum(t, np.where((disc >= 0) & (tc > 1e-6), tc, np.inf).min(axis=1))
+    return t
+
+
+def messages(
+    ros1: bool, duration: float = 240.0, seed: int = 0, sensor: str = "positions"
+) -> list[tuple[str, str, int, Any]]:
+    """(topic, type, bag time, message), sorted by bag time. ``sensor``: ``positions``
+    (people_msgs in base_link at 5 Hz) or ``laser`` (a 541-beam 270-degree LaserScan at 10 Hz
+    from base_laser, ray-cast against the walls, the desks and everyone's legs)."""
     store = base_store(ros1)
     T = store.types
     rng = np.random.default_rng(seed)
@@ -124,19 +175,48 @@ def messages(ros1: bool, duration: float = 240.0, seed: int = 0) -> list[tuple[s
         for start in np.arange(5.0, duration - 10, 12.0)
     ]
     PM = T["people_msgs/msg/PositionMeasurement"]
-    for k in range(int(duration * 5)):
-        t_s = k * 0.2
-        t = T0 + int(t_s * 1e9)
+    segs = np.vstack([WALLS, _desk_edges()])
+    beams = np.linspace(-3 * math.pi / 4, 3 * math.pi / 4, 541)
+    rate = 5 if sensor == "positions" else 10
+    for k in range(int(duration * rate)):
+        t_s = k / rate
+        t = T0 + round(t_s * 1e9)
         rx, ry, ryaw = robot_path(t_s, duration)
-        people = []
-        for dx, dy in DESKS:
-            if math.hypot(dx - rx, dy - ry) < 6.0 and rng.random() < 0.6:
-                people.append((dx + rng.normal(0, 0.05), dy + rng.normal(0, 0.05)))
+        seated = [(dx + rng.normal(0, 0.05), dy + rng.normal(0, 0.05)) for dx, dy in DESKS]
+        walking = []
         for start, direction, wy in walkers:
             if start <= t_s < start + 16:  # 1.5 m/s over the whole corridor
-                wx = 0.0 + 1.5 * (t_s - start) if direction > 0 else 24.0 - 1.5 * (t_s - start)
-                if math.hypot(wx - rx, wy - ry) < 6.0:
-                    people.append((wx, wy))
+                wx = 1.5 * (t_s - start) if direction > 0 else 24.0 - 1.5 * (t_s - start)
+                walking.append((wx, wy, t_s - start))
+        if sensor == "laser":
+            legs = [(x + side * 0.1, y) for x, y in seated for side in (-1, 1)]
+            legs += [
+                (x + side * 0.2 * math.sin(2 * math.pi * 1.8 * ph), y + side * 0.1)
+                for x, y, ph in walking
+                for side in (-1, 1)
+            ]
+            lx, ly = rx + 0.2 * math.cos(ryaw), ry + 0.2 * math.sin(ryaw)
+            r = _cast(np.array([lx, ly]), beams + ryaw, segs, np.array(legs).reshape(-1, 2))
+            r = r + rng.normal(0, 0.01, len(r))
+            r[(r > 10.0) | ~np.isfinite(r)] = np.inf
+            msg = T["sensor_msgs/msg/LaserScan"](
+                header=_header(T, t, "base_laser"),
+                angle_min=float(beams[0]),
+                angle_max=float(beams[-1]),
+                angle_increment=float(beams[1] - beams[0]),
+                time_increment=0.0,
+                scan_time=0.1,
+                range_min=0.05,
+                range_max=10.0,
+                ranges=r.astype(np.float32),
+                intensities=np.zeros(0, np.float32),
+            )
+            out.append(("/base_scan", "sensor_msgs/msg/LaserScan", t + 2000, msg))
+            continue
+        people = [
+            p for p in seated if math.hypot(p[0] - rx, p[1] - ry) < 6.0 and rng.random() < 0.6
+        ]
+        people += [(x, y) for x, y, _ in walking if math.hypot(x - rx, y - ry) < 6.0]
         c, s = math.cos(ryaw), math.sin(ryaw)
         pms = []
         for px, py in people:
@@ -167,7 +247,9 @@ def messages(ros1: bool, duration: float = 240.0, seed: int = 0) -> list[tuple[s
     return sorted(out, key=lambda m: m[2])
 
 
-def write(path: Path, kind: str = "bag", duration: float = 240.0) -> Path:
+def write(
+    path: Path, kind: str = "bag", duration: float = 240.0, sensor: str = "positions"
+) -> Path:
     """Write the recording as a ROS1 ``bag`` or a ROS2 ``mcap`` bag folder."""
     ros1 = kind == "bag"
     store = base_store(ros1)
@@ -176,7 +258,7 @@ def write(path: Path, kind: str = "bag", duration: float = 240.0) -> Path:
 
         with Writer(path) as w:
             conns: dict[str, Any] = {}
-            for topic, typ, t, msg in messages(True, duration):
+            for topic, typ, t, msg in messages(True, duration, sensor=sensor):
                 if topic not in conns:
                     conns[topic] = w.add_connection(topic, typ, typestore=store)
                 w.write(conns[topic], t, store.serialize_ros1(msg, typ))
@@ -186,7 +268,7 @@ def write(path: Path, kind: str = "bag", duration: float = 240.0) -> Path:
 
     with Writer2(path, version=9, storage_plugin=StoragePlugin.MCAP) as w2:
         conns2: dict[str, Any] = {}
-        for topic, typ, t, msg in messages(False, duration):
+        for topic, typ, t, msg in messages(False, duration, sensor=sensor):
             if topic not in conns2:
                 conns2[topic] = w2.add_connection(topic, typ, typestore=store)
             w2.write(conns2[topic], t, store.serialize_cdr(msg, typ))

@@ -154,6 +154,21 @@ def test_independent_office_recording_finds_the_desks_not_the_corridor(tmp_path,
         assert max(all_t) == rec.end_ns and min(all_t) - rec.start_ns < 1e9
 
 
+def test_independent_raw_laser_recording(tmp_path, capsys):
+    """Not written by harstream: a ray-cast LaserScan in base_laser, TF map -> odom ->
+    base_link; the leg model picks itself (the scans look simulated)."""
+    path = office_bag.write(tmp_path / "laser.bag", "bag", sensor="laser")
+    out, _ = run_cli(tmp_path, path, *DONE_WHEN)
+    assert "the scans look simulated" in capsys.readouterr().err
+    summary = json.loads(out["summary"].read_text())
+    assert summary["leg_model"] == "real+sim" and summary["by_source"]["laser"] > 200
+    centroids = np.array([h["centroid"] for h in summary["hars"]])
+    assert sum(np.hypot(*(centroids - d).T).min() < 0.3 for d in office_bag.DESKS) >= 3
+    assert not contains(office_bag.CORRIDOR, centroids).any()
+    rrd = read_rrd(out["rrd"])
+    assert rrd["rows"]["/" + E.SCAN] > 0 and rrd["static"]["/" + E.MAP] == 1
+
+
 def test_same_input_same_content(tmp_path):
     path = office_bag.write(tmp_path / "office.bag", "bag", duration=60.0)
     a, _ = run_cli(tmp_path / "a", path, *DONE_WHEN)

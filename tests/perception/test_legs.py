@@ -200,3 +200,25 @@ def test_the_width_gate_keeps_every_detection():
     assert len(gated.scan) < 0.95 * len(full.scan)
     a, b = clf.scores(full.features) >= 0.5, clf.scores(gated.features) >= 0.5
     assert np.array_equal(full.centre[a], gated.centre[b])
+
+
+def test_auto_picks_the_real_model_on_real_scans_and_the_other_on_simulated_ones():
+    import warnings
+
+    from harstream.perception.legs import MAX_LEG_WIDTH
+    from harstream.sim.labelled import simulated_labelled
+
+    real = L.read_labelled(shared("laser/leg_tracker/positive_4_extracted.bag"))
+    auto = L.leg_classifier(None)
+    seg = segment(real.scans, max_width=MAX_LEG_WIDTH)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # no "look simulated" warning here
+        scores = auto.scores(seg.features)
+    assert auto.chosen == "real"
+    assert np.array_equal(scores, L.LegClassifier("real").scores(seg.features))
+    sim_scans, _ = simulated_labelled(60.0, seed=4)
+    auto = L.leg_classifier("auto")
+    with pytest.warns(UserWarning, match="look simulated"):
+        for k in range(0, len(sim_scans), 20):  # in batches, as the engine does
+            auto.scores(segment(sim_scans[k : k + 20], max_width=MAX_LEG_WIDTH).features)
+    assert auto.chosen == "real+sim"
