@@ -112,6 +112,13 @@ def bench_engine(tmp: Path, shared_laser: Path, with_memory: bool = True) -> Non
         ("simulated office, 5 min", sim, ("laser",)),
         ("simulated office, 5 min", sim, ("camera",)),
     ]
+    indep = tmp / "engine-independent-laser.bag"
+    if not indep.exists():  # the office of tests/engine/office_bag.py, written by rosbags
+        sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+        from tests.engine.office_bag import write
+
+        write(indep, "bag", sensor="laser")
+    cases.append(("independent office, 4 min", indep, ("laser",)))
     real = shared_laser / "leg_tracker" / "demo_stationary_simple_environment.bag"
     if real.exists():
         cases.append(("leg_tracker demo bag (real)", real, ("laser",)))

@@ -384,9 +384,12 @@ class Engine:
         if base is None:
             return out
         world = self.tf.world_frame()
-        for k, t in enumerate(t_ns.tolist()):
+        stamps, inverse = np.unique(t_ns, return_inverse=True)  # one lookup per stamp
+        at = np.full((len(stamps), 2), np.nan)
+        for k, t in enumerate(stamps.tolist()):
             with contextlib.suppress(TfError):
-                out[k] = self.tf.lookup(world, base, t).translation[:2]
+                at[k] = self.tf.lookup(world, base, t).translation[:2]
+        out[:] = at[inverse.reshape(-1)]
         return out
 
     def _add(
