@@ -325,7 +325,7 @@ class Engine:
             if p.role == primary:
                 self._on_frame(p.msg, p.role)
             elif p.role == "positions":
-                self._on_given(p.msg, p.topic)
+                self._on_given(p.msg, p.topic, p.t_bag)
 
     # -- frames and transforms ---------------------------------------------------------------
 
@@ -574,8 +574,9 @@ class Engine:
         rgb = _decode_rgb(rgb_msg)
         return np.asarray(self._detectors[name].detect(rgb))
 
-    def _on_given(self, msg: Any, topic: str) -> None:
-        """people_msgs/PositionMeasurementArray or PoseArray, in whatever frame they come."""
+    def _on_given(self, msg: Any, topic: str, t_bag: int) -> None:
+        """people_msgs/PositionMeasurementArray or PoseArray, in whatever frame they come (an
+        unset stamp takes the bag time; an empty frame id is the world frame)."""
         if hasattr(msg, "people"):
             t, fr, xyz, score = convert.position_measurements(msg)
         elif hasattr(msg, "poses"):
@@ -586,7 +587,13 @@ class Engine:
             return
         if len(xyz) == 0:
             return
-        tr = self._transform(fr or "map", t)
+        if t == 0:
+            self._warn_once(f"stamp-{topic}", f"{topic}: header stamps are 0; bag time used")
+            t = t_bag
+        if not fr:
+            fr = self._world("map")
+            self._warn_once(f"frame-{topic}", f"{topic}: no frame id; taken to be {fr}")
+        tr = self._transform(fr, t)
         reason = np.full(len(xyz), -1, np.int8)
         if tr is None:
             xy = np.full((len(xyz), 2), np.nan)

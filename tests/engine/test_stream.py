@@ -288,3 +288,37 @@ def test_sink_is_closed_and_valid_when_the_run_fails(tmp_path):
             sink.close()
     assert result.end_ns - result.start_ns > 0
     assert read_rrd(rrd)["rows"]["/" + E.SCAN] > 0
+
+
+def test_pose_arrays_without_stamp_frame_or_tf(tmp_path, capsys):
+    """A bare PoseArray topic (stamp 0, no frame id, no TF) still gives positions and HARs."""
+    from rosbags.rosbag1 import Writer
+
+    from harstream.sources.types import base_store
+
+    store = base_store(True)
+    T = store.types
+    rng = np.random.default_rng(0)
+    path = tmp_path / "poses.bag"
+    with Writer(path) as w:
+        conn = w.add_connection("/people", "geometry_msgs/msg/PoseArray", typestore=store)
+        for k in range(200):
+            poses = [
+                T["geometry_msgs/msg/Pose"](
+                    position=T["geometry_msgs/msg/Point"](x=float(x), y=float(y), z=0.0),
+                    orientation=T["geometry_msgs/msg/Quaternion"](x=0.0, y=0.0, z=0.0, w=1.0),
+                )
+                for x, y in rng.normal([2.0, 1.0], 0.1, (2, 2))
+            ]
+            header = T["std_msgs/msg/Header"](
+                seq=0, stamp=T["builtin_interfaces/msg/Time"](sec=0, nanosec=0), frame_id=""
+            )
+            msg = T["geometry_msgs/msg/PoseArray"](header=header, poses=poses)
+            t = office_bag.T0 + k * 200_000_000
+            w.write(conn, t, store.serialize_ros1(msg, "geometry_msgs/msg/PoseArray"))
+    out, _ = run_cli(tmp_path, path, *DONE_WHEN)
+    err = capsys.readouterr().err
+    assert "header stamps are 0; bag time used" in err and "no frame id" in err
+    s = json.loads(out["summary"].read_text())
+    assert s["positions"] == 400 and s["by_status"]["kept"] > 300
+    assert len(s["hars"]) == 1 and np.allclose(s["hars"][0]["centroid"], [2.0, 1.0], atol=0.1)
