@@ -60,7 +60,12 @@ def write_positions(path: str | Path, result: RegionsResult) -> None:
     ``t,x,y,source,status,density,cluster,score``: t in seconds (bag time), x/y map-frame
     metres (empty when a detection could not be placed), status ``kept``, ``filtered`` or the
     rejection reason, density NaN where not computed, cluster -1 when not kept or noise.
+    A ``.parquet`` path writes Parquet instead (pyarrow, which rerun-sdk brings), with ``t_ns``
+    int64 nanoseconds in place of ``t`` and NaN x/y for unplaced detections.
     """
+    if Path(path).suffix.lower() == ".parquet":
+        _write_parquet(Path(path), result)
+        return
     t = ns_to_seconds_text(result.obs.t_ns)
     xy = result.obs.xy
     x = ["" if not np.isfinite(v) else repr(v) for v in xy[:, 0].tolist()]
@@ -84,5 +89,30 @@ def write_positions(path: str | Path, result: RegionsResult) -> None:
         target.parent.mkdir(parents=True, exist_ok=True)
         tmp.write_text("\n".join(lines) + "\n")
         tmp.replace(target)
+    except OSError as err:
+        raise SinkError(f"cannot write {path}: {err.strerror or err}") from err
+
+
+def _write_parquet(path: Path, result: RegionsResult) -> None:
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    table = pa.table(
+        {
+            "t_ns": pa.array(result.obs.t_ns, pa.int64()),
+            "x": result.obs.xy[:, 0],
+            "y": result.obs.xy[:, 1],
+            "source": result.obs.source.astype(str).tolist(),
+            "status": result.status.astype(str).tolist(),
+            "density": result.density,
+            "cluster": pa.array(result.cluster, pa.int64()),
+            "score": result.obs.score,
+        }
+    )
+    tmp = path.with_name(path.name + ".tmp")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        pq.write_table(table, tmp)
+        tmp.replace(path)
     except OSError as err:
         raise SinkError(f"cannot write {path}: {err.strerror or err}") from err

@@ -322,3 +322,15 @@ def test_pose_arrays_without_stamp_frame_or_tf(tmp_path, capsys):
     s = json.loads(out["summary"].read_text())
     assert s["positions"] == 400 and s["by_status"]["kept"] > 300
     assert len(s["hars"]) == 1 and np.allclose(s["hars"][0]["centroid"], [2.0, 1.0], atol=0.1)
+
+
+def test_positions_table_as_parquet(tmp_path):
+    import pyarrow.parquet as pq
+
+    path = office_bag.write(tmp_path / "office.bag", "bag", duration=30.0)
+    out, _ = run_cli(tmp_path, path, *DONE_WHEN, "--positions-out", str(tmp_path / "p.parquet"))
+    table = pq.read_table(tmp_path / "p.parquet").to_pydict()
+    summary = json.loads(out["summary"].read_text())
+    assert len(table["t_ns"]) == summary["positions"] > 0
+    assert set(table) == {"t_ns", "x", "y", "source", "status", "density", "cluster", "score"}
+    assert sum(s == "kept" for s in table["status"]) == summary["by_status"]["kept"]
