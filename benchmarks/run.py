@@ -386,7 +386,7 @@ def _bench_legs() -> None:
     feats = segment(scans, max_width=MAX_LEG_WIDTH).features
     best_clf = min(_timed(lambda: clf.scores(feats)) for _ in range(3))
     print(
-        f"Legs: {len(scans)} real 768-beam scans in one batch: segments + 16 features "
+        f"Legs: {len(scans)} real 768-beam scans in one batch (onnxruntime 2 threads): segments + 16 features "
         f"{len(scans) / best_seg:,.0f} scans/s, + the shipped AdaBoost (one ONNX tree ensemble) "
         f"{len(scans) / (best_seg + best_clf):,.0f} scans/s"
     )

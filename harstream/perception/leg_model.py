@@ -53,7 +53,7 @@ def model_path(spec: str | Path | None) -> Path:
 class LegClassifier:
     """Leg probability of segments, from an ONNX model (default: the shipped one)."""
 
-    def __init__(self, path: str | Path | None = None, threads: int = 1) -> None:
+    def __init__(self, path: str | Path | None = None, threads: int = 2) -> None:
         import onnxruntime as ort
 
         self.path = model_path(path)
@@ -94,7 +94,7 @@ class AutoLegClassifier:
     DECIDE_AFTER = 60
     RATIO = 3.0
 
-    def __init__(self, threshold: float = THRESHOLD, threads: int = 1) -> None:
+    def __init__(self, threshold: float = THRESHOLD, threads: int = 2) -> None:
         self.threshold = threshold
         self.real = LegClassifier("real", threads)
         self.sim = LegClassifier("real+sim", threads)
