@@ -34,7 +34,7 @@ def register(sub: Any) -> None:
     p.add_argument("--out", type=Path, metavar="FILE.rrd", help="default recordings/<name>.rrd")
     p.add_argument("--config", type=Path, metavar="FILE.toml")
     p.add_argument("--hars-out", type=Path, metavar="F.geojson")
-    p.add_argument("--positions-out", type=Path, metavar="F.csv")
+    p.add_argument("--positions-out", type=Path, metavar="F.csv", help="or F.parquet")
     p.add_argument("--summary-out", type=Path, metavar="F.json")
     g = p.add_argument_group("pipeline (defaults: the thesis's)")
     g.add_argument("--sigma", type=number_or_auto, help="kernel width m, or auto (default)")
@@ -42,9 +42,14 @@ def register(sub: Any) -> None:
     g.add_argument("--eps", type=number_or_auto, help="DBSCAN radius m, or auto (1.4)")
     g.add_argument("--min-pts", type=count, help="DBSCAN MinPts (3)")
     g.add_argument("--max-range", type=positive, help="reject farther from the robot (5 m)")
-    g.add_argument("--no-range-limit", action="store_true", default=None)
     g.add_argument(
-        "--no-map-limit", action="store_true", default=None, help="keep positions off the map"
+        "--no-range-limit", action="store_true", default=None, help="switch the range limit off"
+    )
+    g.add_argument(
+        "--no-map-limit",
+        action="store_true",
+        default=None,
+        help="do not reject positions outside the map's known area or in occupied cells",
     )
     g.add_argument("--map", type=Path, metavar="MAP.yaml", help="map_server map to use")
     g.add_argument("--peak-quantile", type=fraction, help="filter peak quantile (1 = max)")
