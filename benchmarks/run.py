@@ -333,7 +333,8 @@ def bench_perception() -> None:
         st = np.stack([p.state for p in world.people], axis=1)
         ids = np.array([p.id for p in world.people])
         shirts = rng.integers(40, 220, (len(ids), 3)).astype(float)
-        det = DepthDetector(cam.K)
+        # the camera's height comes from TF (base_link -> optical frame), as in harstream run
+        det = DepthDetector(cam.K, camera_height=S.CAMERA_OFFSET[2])
         for k in range(5, len(world.t_ns), 10):
             fr = S.render(
                 office, cam, world.robot[k], xy[k], hd[k], st[k], ids, shirts, k * 0.05, rng
@@ -386,7 +387,8 @@ def _bench_legs() -> None:
     feats = segment(scans, max_width=MAX_LEG_WIDTH).features
     best_clf = min(_timed(lambda: clf.scores(feats)) for _ in range(3))
     print(
-        f"Legs: {len(scans)} real 768-beam scans in one batch (onnxruntime 2 threads): segments + 16 features "
+        f"Legs: {len(scans)} real 768-beam scans in one batch (onnxruntime 2 threads): "
+        f"segments + 16 features "
         f"{len(scans) / best_seg:,.0f} scans/s, + the shipped AdaBoost (one ONNX tree ensemble) "
         f"{len(scans) / (best_seg + best_clf):,.0f} scans/s"
     )

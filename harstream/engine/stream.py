@@ -521,7 +521,7 @@ class Engine:
             self._warn_once("no-info", "no CameraInfo for the camera: its frames are skipped")
             return
         depth = convert.depth_m(depth_msg) if depth_msg is not None else None
-        boxes = self._detect(rgb_msg, depth, info)
+        boxes = self._detect(rgb_msg, depth, info, self._camera_height(image_frame, stamp))
         self.stats.frames += 1
         if self.sink is not None and rgb_msg is not None:
             self.sink.boxes(convert.stamp_ns(rgb_msg.header), boxes)
@@ -551,18 +551,30 @@ class Engine:
                 xy[ok] = tr.apply(pts[ok])[:, :2]
         self._add("camera", np.full(n, stamp, np.int64), xy, boxes[:, 4], reason)
 
+    def _camera_height(self, image_frame: str, t_ns: int) -> float | None:
+        """The camera's height above the world frame's z = 0 (the floor), from TF; None when
+        TF cannot tell or the answer is implausible (the detector then finds the floor)."""
+        if not self.tf.frames or frame(image_frame) not in self.tf.frames:
+            return None
+        try:
+            h = float(self.tf.lookup(self.tf.world_frame(), image_frame, t_ns).translation[2])
+        except TfError:
+            return None
+        return h if 0.3 <= h <= 2.5 else None
+
     def _detect(
-        self, rgb_msg: Any | None, depth: npt.NDArray[np.float32] | None, info: convert.Intrinsics
+        self,
+        rgb_msg: Any | None,
+        depth: npt.NDArray[np.float32] | None,
+        info: convert.Intrinsics,
+        camera_height: float | None = None,
     ) -> FloatArray:
         name = self.detector_name
         if name == "depth":
             from harstream.perception.depth import DepthDetector
 
-            det = self._detectors.get("depth")
-            if det is None or not np.array_equal(det.K, info.K):
-                det = self._detectors["depth"] = DepthDetector(info.K)
             assert depth is not None
-            return np.asarray(det.detect_depth(depth))
+            return np.asarray(DepthDetector(info.K, camera_height).detect_depth(depth))
         if rgb_msg is None:
             return np.empty((0, 5))
         if name not in self._detectors:

@@ -89,6 +89,26 @@ def _ray_circles(
     return np.where((disc >= 0) & (t > 1e-6), t, np.inf)
 
 
+def _ray_circle_span(
+    o: FloatArray, d: FloatArray, centre: FloatArray, r: float
+) -> tuple[FloatArray, FloatArray]:
+    """(R,) entry and exit ray parameters of rays o + t d through one circle (NaN where a ray
+    misses it or the circle is behind)."""
+    oc = o - centre
+    a = (d * d).sum(axis=1)
+    b = 2 * (d @ oc)
+    c = float(oc @ oc) - r * r
+    disc = b * b - 4 * a * c
+    with np.errstate(invalid="ignore"):
+        root = np.sqrt(disc)
+        t_in = (-b - root) / (2 * a)
+        t_out = (-b + root) / (2 * a)
+    miss = ~(disc >= 0) | (t_in <= 1e-6)
+    t_in[miss] = np.nan
+    t_out[miss] = np.nan
+    return t_in, t_out
+
+
 def legs(
     xy: FloatArray,
     heading: FloatArray,
@@ -217,15 +237,28 @@ def render(
         lg = legs(people_xy[p : p + 1], heading[p : p + 1], state[p : p + 1], t_s)
         parts += [(lg[k], 0.075, 0.0, LEG_Z[bool(sitting)]) for k in range(2)]
         for c, r, z0, z1 in parts:
-            tc = _ray_circles(o, d, np.asarray(c)[None, :], np.array([r]))[:, 0]
-            col = np.isfinite(tc)
+            t_in, t_out = _ray_circle_span(o, d, np.asarray(c, dtype=np.float64), r)
+            col = np.isfinite(t_in)
             if not col.any():
                 continue
-            zt = tc[col]
+            zt = t_in[col]
             height = zc - zt[None, :] * slope[:, None]
-            hit = (height >= z0) & (height <= z1) & (zt[None, :] < depth[:, col])
+            hit = (height >= z0) & (height <= z1)
+            # the caps: the top disc seen from above, the bottom disc from below
+            with np.errstate(divide="ignore", invalid="ignore"):
+                cap_z = np.where(slope > 0, z1, np.where(slope < 0, z0, np.nan))
+                t_cap = (zc - cap_z) / slope  # depth where the row's ray crosses that plane
+            ok_rows = np.isfinite(t_cap) & (((slope > 0) & (zc > z1)) | ((slope < 0) & (zc < z0)))
+            cap = (
+                ok_rows[:, None]
+                & (t_cap[:, None] >= t_in[None, col])
+                & (t_cap[:, None] <= t_out[None, col])
+                & ~hit
+            )
+            z_hit = np.where(hit, zt[None, :], np.where(cap, t_cap[:, None], np.inf))
+            hit = (hit | cap) & (z_hit < depth[:, col])
             sub = depth[:, col]
-            sub[hit] = np.broadcast_to(zt[None, :], sub.shape)[hit]
+            sub[hit] = z_hit[hit]
             depth[:, col] = sub
             lab = label[:, col]
             lab[hit] = p * 4 + (

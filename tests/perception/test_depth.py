@@ -102,3 +102,21 @@ def test_detect_cli_depth(tmp_path, capsys):
     assert "one --depth image per IMAGE" in capsys.readouterr().err
     assert main(["detect", str(rgb), "--depth", str(rgb), "--intrinsics", k]) == 1
     assert "one channel" in capsys.readouterr().err
+
+
+def test_the_tops_of_a_seated_person_are_drawn():
+    """Seen from above at 1.5 m, the shoulders' top hides the wall between head and torso."""
+    frame, depth, _cam = frame_with([(4.5, 6.0 - 1.6, SITTING)])
+    ((box, _),) = frame.boxes.values()
+    col = (box[0] + box[2]) // 2
+    z = depth[box[1] : box[3], col]
+    assert np.isfinite(z).mean() > 0.9
+    assert np.nanmax(z) < 2.0  # no pixel of the column reaches the wall behind (> 3 m)
+
+
+def test_depth_detector_with_the_camera_height_from_tf():
+    frame, depth, cam = frame_with([(4.5, 6.0 - 1.6, SITTING), (3.2, 2.5, STANDING)])
+    boxes = DepthDetector(cam.K, camera_height=S.CAMERA_OFFSET[2]).detect_depth(depth)
+    assert len(boxes) == 2
+    for truth, _ in frame.boxes.values():
+        assert max(iou_matrix(b, truth)[0, 0] for b in boxes) > 0.5
