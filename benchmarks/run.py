@@ -323,7 +323,10 @@ def bench_perception() -> None:
             print(f"  {name:<22} {len(frames) / best:6.1f} fps  (640x480-class photos)")
     # the depth detector on simulated frames, against the truth boxes
     office, cam = build_office(), S.Pinhole()
-    total = Confusion(0, 0, 0, 0)
+    # the camera's height from TF (world -> optical frame), as harstream run gives it, and the
+    # floor found in the image's lowest rows
+    totals = {"TF": Confusion(0, 0, 0, 0), "image": Confusion(0, 0, 0, 0)}
+    dets = {"TF": DepthDetector(cam.K, S.CAMERA_OFFSET[2]), "image": DepthDetector(cam.K)}
     spent, n_frames = 0.0, 0
     for seed in (0, 1):
         world = simulate_world(300.0, seed)
@@ -333,18 +336,12 @@ def bench_perception() -> None:
         st = np.stack([p.state for p in world.people], axis=1)
         ids = np.array([p.id for p in world.people])
         shirts = rng.integers(40, 220, (len(ids), 3)).astype(float)
-        # the camera's height comes from TF (base_link -> optical frame), as in harstream run
-        det = DepthDetector(cam.K, camera_height=S.CAMERA_OFFSET[2])
         for k in range(5, len(world.t_ns), 10):
             fr = S.render(
                 office, cam, world.robot[k], xy[k], hd[k], st[k], ids, shirts, k * 0.05, rng
             )
             depth = fr.depth_mm.astype(np.float32) / 1000.0
             depth[fr.depth_mm == 0] = np.nan
-            t0 = time.perf_counter()
-            boxes = det.detect_depth(depth)
-            spent += time.perf_counter() - t0
-            n_frames += 1
             # people a head-and-shoulders detector can be asked for: >= 400 visible pixels,
             # >= 20 px wide, not cut by the image border; the others are neither missed nor false
             fair = [
@@ -353,16 +350,26 @@ def bench_perception() -> None:
                 if px >= 400 and b[2] - b[0] >= 20 and b[1] > 0 and b[0] > 0 and b[2] < cam.width
             ]
             other = [b for b, px in fr.boxes.values() if list(b) not in [list(f) for f in fair]]
-            c = match(
-                boxes, np.array(fair, float).reshape(-1, 4), np.array(other, float).reshape(-1, 4)
-            )
-            total = Confusion(total.tp + c.tp, total.fp + c.fp, 0, total.fn + c.fn)
+            n_frames += 1
+            for name, det in dets.items():
+                t0 = time.perf_counter()
+                boxes = det.detect_depth(depth)
+                if name == "TF":
+                    spent += time.perf_counter() - t0
+                c = match(
+                    boxes,
+                    np.array(fair, float).reshape(-1, 4),
+                    np.array(other, float).reshape(-1, 4),
+                )
+                t = totals[name]
+                totals[name] = Confusion(t.tp + c.tp, t.fp + c.fp, 0, t.fn + c.fn)
     print(f"  {'depth (weight-free)':<22} {n_frames / spent:6.1f} fps  (320x240 simulated depth)")
-    print(
-        f"Depth detector on {n_frames} simulated frames (2 x 300 s), IoU >= 0.5: "
-        f"TP {total.tp} FP {total.fp} FN {total.fn}, precision {total.precision:.3f}, "
-        f"recall {total.recall:.3f}"
-    )
+    for name, total in totals.items():
+        print(
+            f"Depth detector on {n_frames} simulated frames (2 x 300 s), camera height from "
+            f"{name}, IoU >= 0.5: TP {total.tp} FP {total.fp} FN {total.fn}, "
+            f"precision {total.precision:.3f}, recall {total.recall:.3f}"
+        )
     _bench_legs()
 
 

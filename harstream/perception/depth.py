@@ -76,8 +76,36 @@ class DepthDetector:
             pixel = float(np.nanmedian(zf[y0 : y0 + h, x0 : x0 + w][sub])) / fx
             score = _head_and_shoulders(hgt, xs, pixel)
             if score > 0:
-                boxes.append((x0, y0, x0 + w, y0 + h, score))
+                zs = zf[y0 : y0 + h, x0 : x0 + w][sub]
+                boxes.append((*_person_box(sub, hgt, zs, x0, y0), score))
         return np.array(boxes, dtype=np.float64).reshape(-1, 5)
+
+
+def _person_box(
+    sub: npt.NDArray[np.bool_], hgt: FloatArray, z: FloatArray, x0: int, y0: int
+) -> tuple[int, int, int, int]:
+    """The box of a region that passed the head-and-shoulders test, cut to the person: the
+    columns of its shoulder band (+15 % each side) and, within them, the rows from its top down
+    to the last one at the shoulders' depth (within 20 cm + 3 %). A region can reach sideways or
+    down into the desk or chair a person touches."""
+    top = float(np.quantile(hgt, 0.995))
+    band = np.zeros(sub.shape, dtype=bool)
+    in_band = (hgt >= top - 0.45) & (hgt <= top - 0.25)
+    band[sub] = in_band
+    cols = np.flatnonzero(band.any(axis=0))
+    if len(cols) == 0:
+        rows, cols = np.flatnonzero(sub.any(axis=1)), np.flatnonzero(sub.any(axis=0))
+        return x0 + int(cols[0]), y0 + int(rows[0]), x0 + int(cols[-1]) + 1, y0 + int(rows[-1]) + 1
+    margin = max(1, int(0.15 * (cols[-1] - cols[0] + 1)))
+    c0, c1 = max(0, int(cols[0]) - margin), min(sub.shape[1], int(cols[-1]) + 1 + margin)
+    zmap = np.full(sub.shape, np.nan)
+    zmap[sub] = z
+    z_sh = float(np.nanmedian(z[in_band]))
+    near = sub & (np.abs(zmap - z_sh) <= 0.2 + 0.03 * z_sh)
+    rows = np.flatnonzero(sub[:, c0:c1].any(axis=1))
+    body = np.flatnonzero(near[:, c0:c1].any(axis=1))
+    bottom = int(body[-1]) if len(body) else int(rows[-1])
+    return x0 + c0, y0 + int(rows[0]), x0 + c1, y0 + bottom + 1
 
 
 def _depth_edges(z: FloatArray) -> npt.NDArray[np.bool_]:
