@@ -380,7 +380,7 @@ def _timed(fn: object) -> float:
 
 
 def _bench_legs() -> None:
-    """Segments + 16 features + the shipped AdaBoost (ONNX) over a batch of real scans."""
+    """Segments + 18 features + the shipped AdaBoost (ONNX) over a batch of real scans."""
     from harstream.perception import leg_model as L
     from harstream.perception.legs import MAX_LEG_WIDTH, segment
 
@@ -388,14 +388,14 @@ def _bench_legs() -> None:
     if not bag.exists():
         return
     pos = L.read_labelled(bag)
-    clf = L.LegClassifier()  # the shipped model: AdaBoost, 200 depth-3 trees, 16 features
+    clf = L.LegClassifier()  # the shipped model: AdaBoost, 200 depth-3 trees, 18 features
     scans = pos.scans * 20
     best_seg = min(_timed(lambda: segment(scans, max_width=MAX_LEG_WIDTH)) for _ in range(3))
     feats = segment(scans, max_width=MAX_LEG_WIDTH).features
     best_clf = min(_timed(lambda: clf.scores(feats)) for _ in range(3))
     print(
         f"Legs: {len(scans)} real 768-beam scans in one batch (onnxruntime 2 threads): "
-        f"segments + 16 features "
+        f"segments + 18 features "
         f"{len(scans) / best_seg:,.0f} scans/s, + the shipped AdaBoost (one ONNX tree ensemble) "
         f"{len(scans) / (best_seg + best_clf):,.0f} scans/s"
     )

@@ -39,7 +39,9 @@ def register(sub: Any) -> None:
         help="AdaBoost over small trees (the thesis's) or a random forest",
     )
     t.add_argument("--depth", type=count, default=3, help="AdaBoost tree depth (default 3)")
-    t.add_argument("--threshold", type=fraction, default=0.5)
+    t.add_argument(
+        "--threshold", type=fraction, default=0.49, help="leg probability (default 0.49)"
+    )
     t.add_argument(
         "--simulated",
         type=float,
@@ -69,7 +71,9 @@ def register(sub: Any) -> None:
         help="ONNX leg model from train-legs, or a shipped one: auto (default: real, or "
         "real+sim when the scans look simulated), real, real+sim (LEGS_MODEL.md)",
     )
-    p.add_argument("--threshold", type=fraction, default=0.5)
+    p.add_argument(
+        "--threshold", type=fraction, default=0.49, help="leg probability (default 0.49)"
+    )
     p.add_argument("--lone-legs", action="store_true", help="count unpaired legs as people")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(run=run_legs)

@@ -51,7 +51,7 @@ class RunConfig:
     detector: str | None = None
     model: Path | None = None
     leg_model: Path | None = None
-    leg_threshold: float = 0.5
+    leg_threshold: float = 0.49  # leg_model.THRESHOLD
     lone_legs: bool = False
     camera_every: int = 1
     scan_every: int = 1

@@ -24,7 +24,9 @@ from harstream.sources.recording import Recording
 LABEL_RADIUS = 0.1  # a segment whose centre is this close to a labelled centre is a leg
 UNLABELLED_FAR = 0.5  # segments of positive scans farther than this from every label: negatives
 MATCH_RADIUS = 0.25  # evaluation: a detection this close to a labelled leg finds it
-THRESHOLD = 0.5
+# leg probability that makes a leg: on a validation split of the training bags (80/20 in time)
+# the F1 optimum of the AdaBoost probabilities lies at 0.475-0.485 (they crowd around 0.5)
+THRESHOLD = 0.49
 
 
 SHIPPED = {"real": "legs.onnx", "real+sim": "legs_sim.onnx"}  # see models/LEGS_MODEL.md
@@ -83,9 +85,9 @@ class AutoLegClassifier:
     """The ``real`` model, unless the scans look simulated: then ``real+sim``.
 
     A simulated leg is a smooth cylinder, which the real-scan model takes for furniture; the
-    model that has also seen simulated scans finds it. On the real bags in ``../shared`` the
-    second model finds at most 1.8x the legs the first finds (its extra finds are false ones);
-    on simulated recordings, 29x to hundreds of times more. So both score the first segments and
+    model that has also seen simulated scans finds it. On the first 300 scans of every real bag
+    in ``../shared`` the second model finds 0.4-1.5x the legs the first finds; on simulated
+    recordings (harstream's and an independent ray-cast one) 5.6-43x. So both score the first segments and
     once either has found ``DECIDE_AFTER`` legs, the recording is taken to be simulated when the
     second found more than ``RATIO`` x the first (a warning says so); until then, the provisional
     choice follows the same rule.

@@ -16,7 +16,9 @@ and nine more (leg_tracker's spirit), since on real scans the seven do not tell 
 leg: 7. points, 8. range of the centroid, 9. linearity (smallest variance of the points),
 10. boundary length and 11. regularity (sum and std of the gaps between consecutive points),
 12./13. range difference to the neighbouring points before and after (occlusion), 14. the smallest
-range and 15. the spread of ranges.
+range and 15. the spread of ranges; and two of context, since legs come in pairs: 16. the distance
+to the nearest other leg-sized segment (narrower than 0.4 m) of the same scan (5 m if none) and
+17. that segment's width.
 """
 
 from __future__ import annotations
@@ -46,7 +48,12 @@ EXTRA_FEATURES = (
     "occlusion_next",
     "range_min",
     "range_spread",
+    "partner_distance",
+    "partner_width",
 )
+PARTNER_WIDTH = 0.4  # metres: a segment this narrow may be the other leg
+PARTNER_FAR = 5.0
+PARTNER_WINDOW = 4  # segments either side, in scan order
 FEATURES = THESIS_FEATURES + EXTRA_FEATURES
 
 
@@ -57,7 +64,7 @@ class Segments:
     Attributes:
         scan: (S,) index of the scan each segment belongs to (non-decreasing).
         centre: (S, 2) centroid of its points, laser frame, metres.
-        features: (S, 7) float32, see the module docstring.
+        features: (S, 18) float32, see the module docstring.
         n_points: (S,) points per segment.
     """
 
@@ -115,8 +122,10 @@ def segment(
         rng_all[end[same_next] - 1] - rng_all[start[np.flatnonzero(same_next) + 1]]
     )
     keep = count >= min_points
+    rank = np.cumsum(keep) - 1  # order among the segments of enough points, before any gate
     if max_width is not None:
         keep &= np.hypot(*(first - last).T) <= max_width
+    rank = rank[keep]
     p = pts[np.repeat(keep, count)]
     rp = rng_all[np.repeat(keep, count)]
     start, end, count = start[keep], end[keep], count[keep]
@@ -148,8 +157,38 @@ def segment(
         else np.empty(0)
     )
     extra = _extra_features(p, rp, d, seg_of, offsets, count, mean, occl_prev, occl_next)
-    feats = np.column_stack([jump_prev, jump_next, std, mad, width, radius, circ, extra])
-    return Segments(sid[start], mean, feats.astype(np.float32), count.astype(np.int64))
+    scan_of = sid[start]
+    partner = _partners(mean, scan_of, width, rank)
+    feats = np.column_stack([jump_prev, jump_next, std, mad, width, radius, circ, extra, partner])
+    return Segments(scan_of, mean, feats.astype(np.float32), count.astype(np.int64))
+
+
+def _partners(centre: FloatArray, scan: IntArray, width: FloatArray, rank: IntArray) -> FloatArray:
+    """(S, 2): distance to the nearest leg-sized segment (narrower than PARTNER_WIDTH) among the
+    PARTNER_WINDOW segments before and after in the same scan (segments come in bearing order,
+    and a person's two legs are neighbours there), capped at PARTNER_FAR; and that segment's
+    width (0 if none). ``rank``: each segment's place among all segments of enough points, so
+    that dropping wide ones first (``max_width``, never leg-sized) changes nothing."""
+    n = len(centre)
+    best = np.full(n, PARTNER_FAR)
+    best_w = np.zeros(n)
+    cand = np.flatnonzero(width < PARTNER_WIDTH)
+    if n == 0 or len(cand) == 0:
+        return np.column_stack([best, best_w])
+    me = np.arange(n)
+    cand_rank = rank[cand]
+    lo = np.searchsorted(cand_rank, rank - PARTNER_WINDOW)
+    hi = np.searchsorted(cand_rank, rank + PARTNER_WINDOW, side="right")
+    for k in range(2 * PARTNER_WINDOW + 1):
+        at = lo + k
+        ok = at < hi
+        j = cand[np.minimum(at, len(cand) - 1)]
+        ok &= (j != me) & (scan[j] == scan)
+        d = np.hypot(*(centre[j] - centre).T)
+        better = ok & (d < best)
+        best[better] = d[better]
+        best_w[better] = width[j[better]]
+    return np.column_stack([best, best_w])
 
 
 def _extra_features(

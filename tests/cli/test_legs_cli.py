@@ -88,7 +88,7 @@ def test_shipped_models_by_name(tmp_path):
     from harstream.perception.leg_model import LegClassifier, model_path
 
     assert model_path("real+sim").name == "legs_sim.onnx" and model_path(None).name == "legs.onnx"
-    assert LegClassifier("real+sim").scores(np.zeros((3, 16), np.float32)).shape == (3,)
+    assert LegClassifier("real+sim").scores(np.zeros((3, 18), np.float32)).shape == (3,)
     try:
         LegClassifier(tmp_path / "none.onnx")
     except SourceError as err:

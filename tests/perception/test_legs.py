@@ -166,15 +166,20 @@ def test_extra_features_of_a_leg_and_a_wall():
 
 
 def test_the_shipped_model_on_held_out_real_scans():
-    from tests.conftest import shared
-
+    """LEGS_MODEL.md's numbers: the last 30 % of each labelled bag, which training never saw."""
     clf = L.LegClassifier()  # harstream/perception/models/legs.onnx
     assert clf.path.name == "legs.onnx"
-    data = L.read_labelled(shared("laser/leg_tracker/positive_3_extracted.bag"))
-    _, held_out = L.split(data, 0.3)  # the part the shipped model never saw (LEGS_MODEL.md)
+    parts = [
+        L.split(L.read_labelled(shared(f"laser/leg_tracker/positive_{k}_extracted.bag")), 0.3)[1]
+        for k in (1, 2, 3, 4)
+    ]
+    held_out = L.LabelledScans(
+        [s for p in parts for s in p.scans], [x for p in parts for x in p.labels]
+    )
     seg, _ = L.features_of(held_out)
-    score = L.evaluate(seg, clf.scores(seg.features), held_out.labels)
-    assert score.precision >= 0.7 and score.recall >= 0.8, score
+    score = L.evaluate(seg, clf.scores(seg.features), held_out.labels)  # p >= 0.49, 0.25 m
+    assert (score.tp, score.fp, score.fn) == (316, 63, 48), score
+    assert score.precision >= 0.83 and score.recall >= 0.86
 
 
 def test_compact_adaboost_onnx_is_sklearn_on_real_scans(tmp_path):
