@@ -87,10 +87,10 @@ class AutoLegClassifier:
     A simulated leg is a smooth cylinder, which the real-scan model takes for furniture; the
     model that has also seen simulated scans finds it. On the first 300 scans of every real bag
     in ``../shared`` the second model finds 0.4-1.5x the legs the first finds; on simulated
-    recordings (harstream's and an independent ray-cast one) 5.6-43x. So both score the first segments and
-    once either has found ``DECIDE_AFTER`` legs, the recording is taken to be simulated when the
-    second found more than ``RATIO`` x the first (a warning says so); until then, the provisional
-    choice follows the same rule.
+    recordings (harstream's and an independent ray-cast one) 5.6-43x. So both score the first
+    segments and once either has found ``DECIDE_AFTER`` legs, the recording is taken to be
+    simulated when the second found more than ``RATIO`` x the first (a warning says so); until
+    then, the provisional choice follows the same rule.
     """
 
     DECIDE_AFTER = 60
