@@ -60,7 +60,7 @@ class RunConfig:
     map_limit: bool = True
     map_file: Path | None = None
     topics: dict[str, str] = field(default_factory=dict)
-    latency: float = 0.3
+    latency: float = 1.0
     heatmap: bool = True
 
     def __post_init__(self) -> None:

@@ -273,6 +273,8 @@ class Engine:
                         next_cluster += every
             except KeyboardInterrupt:
                 self.stats.interrupted = True
+            # the last messages wait for no newer TF: the newest transforms serve for them
+            self.tf.tolerance_ns = max(self.tf.tolerance_ns, latency)
             self._drain(None)
             end_t = max(now, start)
             self._recluster(end_t)

@@ -135,7 +135,11 @@ def _cast(o: np.ndarray, ang: np.ndarray, segs: np.ndarray, legs: np.ndarray) ->
 
 
 def messages(
-    ros1: bool, duration: float = 240.0, seed: int = 0, sensor: str = "positions"
+    ros1: bool,
+    duration: float = 240.0,
+    seed: int = 0,
+    sensor: str = "positions",
+    map_every: int = 2,
 ) -> list[tuple[str, str, int, Any]]:
     """(topic, type, bag time, message), sorted by bag time. ``sensor``: ``positions``
     (people_msgs in base_link at 5 Hz) or ``laser`` (a 541-beam 270-degree LaserScan at 10 Hz
@@ -160,7 +164,7 @@ def messages(
         pose = robot_path(k * 0.05, duration)
         ox, oy, oth = _compose_inv(MAP_TO_ODOM, pose)
         msgs = [_tf(T, t, "/odom", "base_link", ox, oy, oth)]  # a ROS1-style leading slash
-        if k % 2 == 0:
+        if k % map_every == 0:  # map -> odom at 20 / map_every Hz
             msgs.append(_tf(T, t, "map", "odom", *MAP_TO_ODOM))
         out.append(
             (
@@ -248,7 +252,11 @@ def messages(
 
 
 def write(
-    path: Path, kind: str = "bag", duration: float = 240.0, sensor: str = "positions"
+    path: Path,
+    kind: str = "bag",
+    duration: float = 240.0,
+    sensor: str = "positions",
+    map_every: int = 2,
 ) -> Path:
     """Write the recording as a ROS1 ``bag`` or a ROS2 ``mcap`` bag folder."""
     ros1 = kind == "bag"
@@ -258,7 +266,7 @@ def write(
 
         with Writer(path) as w:
             conns: dict[str, Any] = {}
-            for topic, typ, t, msg in messages(True, duration, sensor=sensor):
+            for topic, typ, t, msg in messages(True, duration, sensor=sensor, map_every=map_every):
                 if topic not in conns:
                     conns[topic] = w.add_connection(topic, typ, typestore=store)
                 w.write(conns[topic], t, store.serialize_ros1(msg, typ))
@@ -268,7 +276,7 @@ def write(
 
     with Writer2(path, version=9, storage_plugin=StoragePlugin.MCAP) as w2:
         conns2: dict[str, Any] = {}
-        for topic, typ, t, msg in messages(False, duration, sensor=sensor):
+        for topic, typ, t, msg in messages(False, duration, sensor=sensor, map_every=map_every):
             if topic not in conns2:
                 conns2[topic] = w2.add_connection(topic, typ, typestore=store)
             w2.write(conns2[topic], t, store.serialize_cdr(msg, typ))

@@ -203,7 +203,7 @@ def test_the_three_formats_give_the_same_run(tmp_path):
 
 
 def test_engine_memory_is_not_the_recording(tmp_path):
-    """The queue of sensor messages stays small: it holds about latency + 2 s of bag time."""
+    """The queue of sensor messages stays small: it holds about latency (1 s) + 2 s of bag time."""
     sim = simulate_recording(tmp_path / "o.bag", "bag", 30.0, 1)
     eng = Engine(RunConfig(regions=RegionParams(sigma=0.5)))
     longest = 0
@@ -216,8 +216,8 @@ def test_engine_memory_is_not_the_recording(tmp_path):
 
     eng._drain = watching
     eng.run([sim.path])
-    # scans 10 Hz + camera and depth 2 Hz over <= 2.3 s, plus one tick of slack
-    assert 0 < longest <= (10 + 2 + 2) * 3
+    # scans 10 Hz + camera and depth 2 Hz over <= 3 s, plus one tick of slack
+    assert 0 < longest <= (10 + 2 + 2) * 4
 
 
 def test_real_leg_tracker_bag_without_tf_runs_in_the_laser_frame(tmp_path, capsys):
@@ -334,3 +334,11 @@ def test_positions_table_as_parquet(tmp_path):
     assert len(table["t_ns"]) == summary["positions"] > 0
     assert set(table) == {"t_ns", "x", "y", "source", "status", "density", "cluster", "score"}
     assert sum(s == "kept" for s in table["status"]) == summary["by_status"]["kept"]
+
+
+def test_map_to_odom_at_one_hertz_loses_nothing(tmp_path):
+    """Localisation often publishes map -> odom slowly; the queue waits for it (no no_tf)."""
+    path = office_bag.write(tmp_path / "slow.bag", "bag", duration=60.0, map_every=20)
+    out, _ = run_cli(tmp_path, path, *DONE_WHEN)
+    s = json.loads(out["summary"].read_text())
+    assert "no_tf" not in s["by_status"] and s["positions"] > 100
