@@ -40,10 +40,11 @@ from harstream.engine.store import (
     PositionStore,
     status_codes,
 )
-from harstream.errors import ParameterError, SourceError
+from harstream.errors import SourceError
 from harstream.geometry.occupancy import OccupancyMap
 from harstream.geometry.tf import TfBuffer, TfError, frame
 from harstream.observation import FloatArray, IntArray, Observations
+from harstream.perception.people import CameraPeople, LaserPeople, jpeg
 from harstream.preprocess.reject import preprocess
 from harstream.sources import convert
 from harstream.sources.recording import Message, Recording, TopicInfo
@@ -54,7 +55,6 @@ TICK_NS = 2 * NS  # process the queue at most this often (bag time): batches of 
 MIN_AUTO_SIGMA = 30  # positions needed before sigma=auto is chosen (LSCV)
 HEATMAP_CELLS = 120  # longest side of the density heatmap, in cells
 ROBOT_NS = 200_000_000  # robot pose samples for the sink: 5 per second of bag time
-BOX_ANCHOR = 0.3  # depth is read 30 % down a full-body box: the chest
 
 
 class Sink(Protocol):
@@ -187,8 +187,8 @@ class Engine:
         self._scan_log_gap = int(NS / config.scan_log_hz) if config.scan_log_hz > 0 else 1 << 62
         self._sensor_world: str | None = None
         self._warned: set[str] = set()
-        self._detectors: dict[str, Any] = {}
-        self._legs: Any = None
+        self._laser = LaserPeople(config.leg_model, config.leg_threshold, config.lone_legs)
+        self._camera: CameraPeople | None = None
         self._last_recluster_t = 0
         self._last_recluster_n = 0
         self.topics: dict[str, list[str]] = {}
@@ -247,9 +247,10 @@ class Engine:
                     "(see harstream info)"
                 )
             if "camera" in self.topics or "depth" in self.topics:
-                self.detector_name = self._image_detector()
-                if self.detector_name == "depth" and "depth" not in self.topics:
+                detector = self._image_detector()
+                if detector == "depth" and "depth" not in self.topics:
                     raise SourceError("the depth detector needs a depth image topic")
+                self._camera = CameraPeople(detector, self.cfg.model)
             start, end = rec.start_ns, rec.end_ns
             every = int(self.cfg.recluster_every * NS)
             latency = int(self.cfg.latency * NS)
@@ -278,8 +279,7 @@ class Engine:
             self._drain(None)
             end_t = max(now, start)
             self._recluster(end_t)
-            if self._legs is not None:
-                self.stats.leg_model = self._legs.name
+            self.stats.leg_model = self._laser.name
             self.stats.world_frame = (
                 self.tf.world_frame() if self.tf.frames else (self._sensor_world or "")
             )
@@ -320,7 +320,8 @@ class Engine:
         scans = [p.msg for p in batch if p.role == "scan"]
         if scans:
             self._on_scans(scans)
-        primary = "depth" if getattr(self, "detector_name", "") == "depth" else "camera"
+        depth_first = self._camera is not None and self._camera.detector == "depth"
+        primary = "depth" if depth_first else "camera"
         for p in batch:
             if p.role == "camera":
                 self._on_rgb(p.msg)
@@ -415,16 +416,8 @@ class Engine:
 
     # -- perception -------------------------------------------------------------------------
 
-    def _leg_classifier(self) -> Any:
-        if self._legs is None:
-            from harstream.perception.leg_model import leg_classifier
-
-            self._legs = leg_classifier(self.cfg.leg_model, self.cfg.leg_threshold)
-        return self._legs
-
     def _on_scans(self, msgs: list[Any]) -> None:
-        from harstream.perception.legs import MAX_LEG_WIDTH, pair_legs, segment
-
+        """A batch of scans: people per scan (laser frame), placed in the world by TF."""
         scans = []
         for msg in msgs:
             self._scans_seen += 1
@@ -433,14 +426,10 @@ class Engine:
         if not scans:
             return
         self.stats.scans += len(scans)
-        seg = segment(scans, max_width=MAX_LEG_WIDTH)
-        scores = self._leg_classifier().scores(seg.features)
+        found = self._laser(scans)
         ts, xys, scs, reasons = [], [], [], []
         log_t, log_pts = [], []
-        for rows, s in zip(seg.of_scan(len(scans)), scans, strict=True):
-            sc = scores[rows]
-            legs = sc >= self.cfg.leg_threshold
-            people, pscore = pair_legs(seg.centre[rows][legs], sc[legs], lone=self.cfg.lone_legs)
+        for (people, pscore), s in zip(found, scans, strict=True):
             tr = self._transform(s.frame, s.t_ns)
             if tr is not None and self.sink is not None and s.t_ns >= self._next_scan_log:
                 self._next_scan_log = s.t_ns + self._scan_log_gap
@@ -498,7 +487,7 @@ class Engine:
         every = self.cfg.image_every
         if self.sink is None or every == 0 or (self._images_seen - 1) % every:
             return
-        self.sink.image(convert.stamp_ns(msg.header), _jpeg(msg))
+        self.sink.image(convert.stamp_ns(msg.header), jpeg(msg))
 
     def _intrinsics(self, image_frame: str) -> convert.Intrinsics | None:
         if image_frame in self._info:
@@ -523,7 +512,9 @@ class Engine:
             self._warn_once("no-info", "no CameraInfo for the camera: its frames are skipped")
             return
         depth = convert.depth_m(depth_msg) if depth_msg is not None else None
-        boxes = self._detect(rgb_msg, depth, info, self._camera_height(image_frame, stamp))
+        assert self._camera is not None
+        height = self._camera_height(image_frame, stamp)
+        boxes = self._camera.boxes(rgb_msg, depth, info.K, height)
         self.stats.frames += 1
         if self.sink is not None and rgb_msg is not None:
             self.sink.boxes(convert.stamp_ns(rgb_msg.header), boxes)
@@ -542,9 +533,7 @@ class Engine:
                     f"depth is {depth.shape[1]}x{depth.shape[0]} but CameraInfo says "
                     f"{info.width}x{info.height}: boxes may not land on the right depth",
                 )
-            from harstream.perception.depth import box_positions
-
-            pts, ok = box_positions(boxes, depth, info.K, vertical=BOX_ANCHOR)
+            pts, ok = self._camera.points(boxes, depth, info.K)
             reason[~ok] = STATUS_CODE["no_depth"]
             tr = self._transform(image_frame, stamp)
             if tr is None:
@@ -563,30 +552,6 @@ class Engine:
         except TfError:
             return None
         return h if 0.3 <= h <= 2.5 else None
-
-    def _detect(
-        self,
-        rgb_msg: Any | None,
-        depth: npt.NDArray[np.float32] | None,
-        info: convert.Intrinsics,
-        camera_height: float | None = None,
-    ) -> FloatArray:
-        name = self.detector_name
-        if name == "depth":
-            from harstream.perception.depth import DepthDetector
-
-            assert depth is not None
-            return np.asarray(DepthDetector(info.K, camera_height).detect_depth(depth))
-        if rgb_msg is None:
-            return np.empty((0, 5))
-        if name not in self._detectors:
-            from harstream.perception.image import HogDetector, OnnxDetector
-
-            self._detectors[name] = (
-                OnnxDetector(self.cfg.model) if name == "onnx" else HogDetector()  # type: ignore[arg-type]
-            )
-        rgb = _decode_rgb(rgb_msg)
-        return np.asarray(self._detectors[name].detect(rgb))
 
     def _on_given(self, msg: Any, topic: str, t_bag: int) -> None:
         """people_msgs/PositionMeasurementArray or PoseArray, in whatever frame they come (an
@@ -740,27 +705,3 @@ def _apply2(tr: Any, xy: FloatArray) -> FloatArray:
     """A 3-D transform applied to planar points (z = 0), planar result."""
     pts = np.column_stack([xy, np.zeros(len(xy))])
     return np.asarray(tr.apply(pts)[:, :2])
-
-
-def _jpeg(msg: Any) -> bytes:
-    """A camera message as JPEG bytes (CompressedImage JPEG passes through untouched)."""
-    fmt = str(getattr(msg, "format", "")).lower()
-    data = getattr(msg, "data", b"")
-    if hasattr(msg, "format") and ("jpeg" in fmt or "jpg" in fmt):
-        return bytes(np.asarray(data, np.uint8).tobytes())
-    import cv2
-
-    rgb = _decode_rgb(msg)
-    ok, buf = cv2.imencode(
-        ".jpg", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, 85]
-    )
-    if not ok:
-        raise ParameterError("cannot encode a camera image as JPEG")
-    return bytes(buf.tobytes())
-
-
-def _decode_rgb(msg: Any) -> npt.NDArray[np.uint8]:
-    img = convert.compressed_image(msg) if hasattr(msg, "format") else convert.image(msg)
-    if img.ndim == 2:
-        img = np.repeat(img[:, :, None], 3, axis=2)
-    return np.ascontiguousarray(img[:, :, :3]).astype(np.uint8)

@@ -1,0 +1,130 @@
+"""People in sensor frames, one call per sensor: what the streaming engine asks of perception.
+
+:class:`LaserPeople` turns a batch of LaserScans into people (leg pairs) in each scan's frame;
+:class:`CameraPeople` turns one camera frame (RGB and/or registered depth) into person boxes and
+the optical-frame points of those boxes. Neither knows about TF, the map or the recording.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from harstream.errors import ParameterError
+from harstream.observation import FloatArray
+from harstream.sources import convert
+
+BOX_ANCHOR = 0.3  # depth is read 30 % down a full-body box: the chest
+
+
+class LaserPeople:
+    """Leg detection and pairing over batches of scans (thesis 4.2).
+
+    Args:
+        model: leg model: ``auto`` / None, ``real``, ``real+sim`` or an ONNX path.
+        threshold: leg probability for a segment to count as a leg.
+        lone: unpaired legs count as people too.
+    """
+
+    def __init__(
+        self, model: str | Path | None = None, threshold: float = 0.49, lone: bool = False
+    ) -> None:
+        self.model, self.threshold, self.lone = model, threshold, lone
+        self._clf: Any = None
+
+    @property
+    def name(self) -> str:
+        """The leg model in use ("" before the first batch)."""
+        return "" if self._clf is None else str(self._clf.name)
+
+    def __call__(self, scans: list[convert.Scan]) -> list[tuple[FloatArray, FloatArray]]:
+        """Per scan: (P, 2) people in the scan's frame and their (P,) scores."""
+        from harstream.perception.leg_model import leg_classifier
+        from harstream.perception.legs import MAX_LEG_WIDTH, pair_legs, segment
+
+        if self._clf is None:
+            self._clf = leg_classifier(self.model, self.threshold)
+        seg = segment(scans, max_width=MAX_LEG_WIDTH)
+        scores = self._clf.scores(seg.features)
+        out = []
+        for rows in seg.of_scan(len(scans)):
+            sc = scores[rows]
+            legs = sc >= self.threshold
+            out.append(pair_legs(seg.centre[rows][legs], sc[legs], lone=self.lone))
+        return out
+
+
+class CameraPeople:
+    """Person boxes in a camera frame, and where their depth puts them (thesis 4.1).
+
+    Args:
+        detector: ``depth`` (head and shoulders in the depth image), ``onnx`` or ``hog``.
+        model: the ONNX detector for ``onnx``.
+    """
+
+    def __init__(self, detector: str, model: Path | None = None) -> None:
+        self.detector, self.model = detector, model
+        self._image: Any = None
+
+    def boxes(
+        self,
+        rgb_msg: Any | None,
+        depth: npt.NDArray[np.float32] | None,
+        K: FloatArray,
+        camera_height: float | None = None,
+    ) -> FloatArray:
+        """(N, 5) boxes (x0, y0, x1, y1, score), pixels."""
+        if self.detector == "depth":
+            from harstream.perception.depth import DepthDetector
+
+            if depth is None:
+                return np.empty((0, 5))
+            return np.asarray(DepthDetector(K, camera_height).detect_depth(depth))
+        if rgb_msg is None:
+            return np.empty((0, 5))
+        if self._image is None:
+            from harstream.perception.image import HogDetector, OnnxDetector
+
+            if self.detector == "onnx":
+                if self.model is None:
+                    raise ParameterError("the onnx detector needs --model")
+                self._image = OnnxDetector(self.model)
+            else:
+                self._image = HogDetector()
+        return np.asarray(self._image.detect(decode_rgb(rgb_msg)))
+
+    @staticmethod
+    def points(
+        boxes: FloatArray, depth: npt.NDArray[np.float32], K: FloatArray
+    ) -> tuple[FloatArray, npt.NDArray[np.bool_]]:
+        """(N, 3) optical-frame points of the boxes' chests, and which had valid depth."""
+        from harstream.perception.depth import box_positions
+
+        return box_positions(boxes, depth, K, vertical=BOX_ANCHOR)
+
+
+def jpeg(msg: Any) -> bytes:
+    """A camera message as JPEG bytes (CompressedImage JPEG passes through untouched)."""
+    fmt = str(getattr(msg, "format", "")).lower()
+    if hasattr(msg, "format") and ("jpeg" in fmt or "jpg" in fmt):
+        return bytes(np.asarray(msg.data, np.uint8).tobytes())
+    import cv2
+
+    rgb = decode_rgb(msg)
+    ok, buf = cv2.imencode(
+        ".jpg", cv2.cvtColor(rgb, cv2.COLOR_RGB2BGR), [cv2.IMWRITE_JPEG_QUALITY, 85]
+    )
+    if not ok:
+        raise ParameterError("cannot encode a camera image as JPEG")
+    return bytes(buf.tobytes())
+
+
+def decode_rgb(msg: Any) -> npt.NDArray[np.uint8]:
+    """An Image or CompressedImage as (H, W, 3) RGB uint8."""
+    img = convert.compressed_image(msg) if hasattr(msg, "format") else convert.image(msg)
+    if img.ndim == 2:
+        img = np.repeat(img[:, :, None], 3, axis=2)
+    return np.ascontiguousarray(img[:, :, :3]).astype(np.uint8)
