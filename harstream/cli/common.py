@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 
+from harstream.clustering.hars import Har
 from harstream.engine.regions import RegionParams, RegionsResult
 from harstream.geometry.occupancy import OccupancyMap
 from harstream.observation import Observations
@@ -164,11 +165,15 @@ def summary(result: RegionsResult) -> str:
         f"HARs      {len(result.hars):>10,}   DBSCAN eps {result.eps:.4g} m",
         f"seconds   {secs:>10.2f}",
     ]
-    if result.hars:
-        lines.append("  id  centroid x  centroid y   area m2  positions")
-        lines += [
-            f"{h.id:>4}  {h.centroid[0]:>10.2f}  {h.centroid[1]:>10.2f}  {h.area_m2:>8.2f}"
-            f"  {h.n_positions:>9,}"
-            for h in result.hars
-        ]
-    return "\n".join(lines)
+    return "\n".join(lines + har_table(result.hars))
+
+
+def har_table(hars: list[Har]) -> list[str]:
+    """The HAR table of a summary (no lines when there are no HARs)."""
+    if not hars:
+        return []
+    return ["  id  centroid x  centroid y   area m2  positions"] + [
+        f"{h.id:>4}  {h.centroid[0]:>10.2f}  {h.centroid[1]:>10.2f}  {h.area_m2:>8.2f}"
+        f"  {h.n_positions:>9,}"
+        for h in hars
+    ]

@@ -11,6 +11,7 @@ import numpy as np
 
 from harstream.cli.common import count, fraction
 from harstream.errors import ParameterError
+from harstream.perception.leg_model import THRESHOLD
 
 
 def register(sub: Any) -> None:
@@ -40,7 +41,7 @@ def register(sub: Any) -> None:
     )
     t.add_argument("--depth", type=count, default=3, help="AdaBoost tree depth (default 3)")
     t.add_argument(
-        "--threshold", type=fraction, default=0.49, help="leg probability (default 0.49)"
+        "--threshold", type=fraction, default=THRESHOLD, help=f"leg probability ({THRESHOLD})"
     )
     t.add_argument(
         "--simulated",
@@ -72,7 +73,7 @@ def register(sub: Any) -> None:
         "real+sim when the scans look simulated), real, real+sim (LEGS_MODEL.md)",
     )
     p.add_argument(
-        "--threshold", type=fraction, default=0.49, help="leg probability (default 0.49)"
+        "--threshold", type=fraction, default=THRESHOLD, help=f"leg probability ({THRESHOLD})"
     )
     p.add_argument("--lone-legs", action="store_true", help="count unpaired legs as people")
     p.add_argument("--json", action="store_true", help="print JSON")

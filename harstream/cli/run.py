@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from harstream.cli.common import count, fraction, number_or_auto, positive
+from harstream.cli.common import count, fraction, har_table, number_or_auto, positive
 from harstream.cli.regions import meta_of
 from harstream.engine.config import DETECTORS, KEYS, RunConfig, build_config, read_toml
 from harstream.errors import ParameterError
@@ -172,6 +172,7 @@ def run_to(
 ) -> tuple[Any, Any]:
     """Run the engine into a Rerun sink and write the other outputs (also on an early stop)."""
     from harstream.engine.stream import Engine
+    from harstream.sinks.files import write_atomic
     from harstream.sinks.geojson import write_hars
     from harstream.sinks.table import write_positions
 
@@ -183,7 +184,7 @@ def run_to(
         sink.close()
     write_hars(out["hars"], result.regions.hars, meta_of(result.regions))
     write_positions(out["positions"], result.regions)
-    out["summary"].write_text(json.dumps(summary_json(result, out), indent=1) + "\n")
+    write_atomic(out["summary"], json.dumps(summary_json(result, out), indent=1) + "\n")
     return result, sink
 
 
@@ -257,13 +258,7 @@ def report(result: Any, out: dict[str, Path], counts: dict[str, int], where: boo
         f"HARs      {len(r.hars):>10,}   sigma {r.sigma:.4g} m, theta {r.params.theta:g}, "
         f"eps {r.eps:.4g} m, MinPts {r.params.min_pts}; {st.reclusterings} re-clusterings",
     ]
-    if r.hars:
-        lines.append("  id  centroid x  centroid y   area m2  positions")
-        lines += [
-            f"{h.id:>4}  {h.centroid[0]:>10.2f}  {h.centroid[1]:>10.2f}  {h.area_m2:>8.2f}"
-            f"  {h.n_positions:>9,}"
-            for h in r.hars
-        ]
+    lines += har_table(r.hars)
     if st.interrupted:
         lines.append("interrupted: the outputs hold what was read until then")
     logged = ", ".join(f"{k} {v:,}" for k, v in sorted(counts.items()))

@@ -15,6 +15,7 @@ from typing import Any
 
 from harstream.engine.regions import RegionParams
 from harstream.errors import ParameterError, SourceError
+from harstream.perception.leg_model import THRESHOLD as LEG_THRESHOLD
 from harstream.preprocess.reject import DEFAULT_MAX_RANGE
 
 SOURCES = ("camera", "laser", "positions")
@@ -51,7 +52,7 @@ class RunConfig:
     detector: str | None = None
     model: Path | None = None
     leg_model: Path | None = None
-    leg_threshold: float = 0.49  # leg_model.THRESHOLD
+    leg_threshold: float = LEG_THRESHOLD
     lone_legs: bool = False
     camera_every: int = 1
     scan_every: int = 1

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import numpy.typing as npt
 
-from harstream.observation import FloatArray, IntArray, Observations
+from harstream.observation import IntArray, Observations
 from harstream.preprocess.reject import KEPT, REASONS
 
 SOURCE_NAMES = ("camera", "laser", "positions")
@@ -74,10 +74,6 @@ class PositionStore:
     def valid(self) -> IntArray:
         """Indices of the positions that passed pre-processing."""
         return np.flatnonzero(self.status[: self.n] == KEPT_CODE)
-
-    def xy_of(self, idx: IntArray) -> FloatArray:
-        """Positions at ``idx``."""
-        return self.xy[idx]
 
 
 def status_codes(status: npt.NDArray[np.str_]) -> npt.NDArray[np.int8]:

@@ -15,6 +15,7 @@ import numpy.typing as npt
 
 from harstream.errors import ParameterError
 from harstream.observation import FloatArray
+from harstream.perception.leg_model import THRESHOLD
 from harstream.sources import convert
 
 BOX_ANCHOR = 0.3  # depth is read 30 % down a full-body box: the chest
@@ -30,7 +31,7 @@ class LaserPeople:
     """
 
     def __init__(
-        self, model: str | Path | None = None, threshold: float = 0.49, lone: bool = False
+        self, model: str | Path | None = None, threshold: float = THRESHOLD, lone: bool = False
     ) -> None:
         self.model, self.threshold, self.lone = model, threshold, lone
         self._clf: Any = None

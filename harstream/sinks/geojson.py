@@ -9,8 +9,9 @@ from typing import Any
 import numpy as np
 
 from harstream.clustering.hars import Har
-from harstream.errors import SinkError, SourceError
+from harstream.errors import SourceError
 from harstream.observation import FloatArray
+from harstream.sinks.files import write_atomic
 
 CRS_NOTE = "map-frame metres (REP-105 'map'), not WGS84 longitude/latitude"
 
@@ -46,14 +47,7 @@ def hars_to_geojson(hars: list[Har], meta: dict[str, Any] | None = None) -> dict
 
 def write_hars(path: str | Path, hars: list[Har], meta: dict[str, Any] | None = None) -> None:
     """Write HARs to a ``.geojson`` file (written to a temporary name, then renamed)."""
-    target = Path(path)
-    tmp = target.with_name(target.name + ".tmp")
-    try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        tmp.write_text(json.dumps(hars_to_geojson(hars, meta), indent=1) + "\n")
-        tmp.replace(target)
-    except OSError as err:
-        raise SinkError(f"cannot write {path}: {err.strerror or err}") from err
+    write_atomic(path, json.dumps(hars_to_geojson(hars, meta), indent=1) + "\n")
 
 
 def regions_to_geojson(regions: list[tuple[str, str, FloatArray]]) -> dict[str, Any]:

@@ -256,20 +256,17 @@ class RerunSink:
         """Scans as world-frame points (the engine decimates them)."""
         if not points:
             return
-        keep = list(range(len(points)))
-        pts = [points[k] for k in keep]
-        xyz = np.concatenate([np.column_stack([p, np.full(len(p), 0.3)]) for p in pts])
+        xyz = np.concatenate([np.column_stack([p, np.full(len(p), 0.3)]) for p in points])
         self.rec.send_columns(
             E.SCAN,
-            indexes=[_time(t_ns[keep])],
-            columns=rr.Points3D.columns(positions=xyz).partition([len(p) for p in pts]),
+            indexes=[_time(t_ns)],
+            columns=rr.Points3D.columns(positions=xyz).partition([len(p) for p in points]),
         )
-        self._count("scan", len(keep))
+        self._count("scan", len(points))
 
     def robot(self, t_ns: IntArray, poses: FloatArray) -> None:
         """Robot (x, y, yaw) samples: heading arrow and path."""
         p, t = poses, t_ns
-        keep = t_ns
         origin = np.column_stack([p[:, :2], np.zeros(len(p))])
         vec = np.column_stack([0.6 * np.cos(p[:, 2]), 0.6 * np.sin(p[:, 2]), np.zeros(len(p))])
         ones = np.ones(len(p), int)
@@ -283,7 +280,7 @@ class RerunSink:
             indexes=[_time(t)],
             columns=rr.Points3D.columns(positions=origin).partition(ones),
         )
-        self._count("robot", len(keep))
+        self._count("robot", len(t))
 
     def positions(self, t_ns: IntArray, xy: FloatArray, status: npt.NDArray[np.int8]) -> None:
         """Positions with the status they had at the re-clustering that followed them."""

@@ -9,6 +9,7 @@ import numpy as np
 from harstream.engine.regions import RegionsResult
 from harstream.errors import SinkError
 from harstream.observation import IntArray
+from harstream.sinks.files import write_atomic
 
 POINTS_COLUMNS = ("t", "x", "y", "density", "kept", "cluster")
 
@@ -41,14 +42,7 @@ def write_points(path: str | Path, result: RegionsResult) -> None:
         f"{a},{b!r},{c!r},{d:.12g},{e},{f}"
         for a, b, c, d, e, f in zip(t, x, y, dens, kept, cl, strict=True)
     ]
-    target = Path(path)
-    tmp = target.with_name(target.name + ".tmp")
-    try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        tmp.write_text("\n".join(lines) + "\n")
-        tmp.replace(target)
-    except OSError as err:
-        raise SinkError(f"cannot write {path}: {err.strerror or err}") from err
+    write_atomic(path, "\n".join(lines) + "\n")
 
 
 POSITIONS_COLUMNS = ("t", "x", "y", "source", "status", "density", "cluster", "score")
@@ -83,14 +77,7 @@ def write_positions(path: str | Path, result: RegionsResult) -> None:
     )
     lines = [",".join(POSITIONS_COLUMNS)]
     lines += [f"{a},{b},{c},{d},{e},{f:.12g},{g},{h:.4g}" for a, b, c, d, e, f, g, h in rows]
-    target = Path(path)
-    tmp = target.with_name(target.name + ".tmp")
-    try:
-        target.parent.mkdir(parents=True, exist_ok=True)
-        tmp.write_text("\n".join(lines) + "\n")
-        tmp.replace(target)
-    except OSError as err:
-        raise SinkError(f"cannot write {path}: {err.strerror or err}") from err
+    write_atomic(path, "\n".join(lines) + "\n")
 
 
 def _write_parquet(path: Path, result: RegionsResult) -> None:

@@ -123,9 +123,10 @@ def test_sim_run_positions_agree_between_rrd_table_and_geojson(sim_run):
         rrd["rows"]["/" + p] for p in (E.POSITIONS_KEPT, E.POSITIONS_FILTERED, E.POSITIONS_REJECTED)
     )
     assert n_rrd == len(drawable) > 0
-    kept = [r for r in table if r["status"] == "kept"]
-    assert all(int(r["cluster"]) >= 0 or True for r in kept)
+    clustered = [r for r in table if int(r["cluster"]) >= 0]
+    assert clustered and all(r["status"] == "kept" for r in clustered)
     summary = json.loads(out["summary"].read_text())
+    assert len(clustered) == sum(h["n_positions"] for h in summary["hars"])
     assert sum(summary["by_status"].values()) == len(table)
     # the last outlines in the .rrd are the HARs in the GeoJSON
     regions = read_regions(out["hars"])
