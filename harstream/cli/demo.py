@@ -14,9 +14,6 @@ from typing import Any
 import numpy as np
 
 from harstream.engine.config import RunConfig
-from harstream.engine.regions import RegionParams
-
-DEMO_PARAMS = RegionParams(sigma=0.5, theta=0.4, eps=1.4, min_pts=3)
 
 
 def register(sub: Any) -> None:
@@ -62,9 +59,9 @@ def run(args: argparse.Namespace) -> int:
         "positions": out / "demo.positions.csv",
         "summary": out / "demo.summary.json",
     }
-    # the simulator's legs are smooth cylinders: the leg model picks itself (auto) and says
-    # that the scans look simulated
-    cfg = RunConfig(regions=DEMO_PARAMS)
+    # the defaults, as a user gets them; the simulator's legs are smooth cylinders: the leg
+    # model picks itself (auto) and says that the scans look simulated
+    cfg = RunConfig()
     result, sink = run_to([sim.path], cfg, paths, Progress(args.quiet), RerunSink)
     print(report(result, paths, sink.counts, where=False))
     print()

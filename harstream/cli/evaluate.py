@@ -1,17 +1,27 @@
-"""``harstream eval``: the thesis's filter and clustering tables (6.3, 6.4) against truth."""
+"""``harstream eval``: HARs against truth.
+
+Two forms:
+
+* ``eval POSITIONS... --truth F.csv --regions F.geojson``: one set of positions against its
+  marked places (which got a HAR, transit HARs, areas) and, for the thesis method, the thesis's
+  filter and clustering tables (6.3, 6.4);
+* ``eval --worlds N``: N random simulated floors, each method on each source, scored against
+  the places the robot could have known about (:mod:`harstream.evaluation.worlds`).
+"""
 
 from __future__ import annotations
 
 import argparse
 import json
 import math
+import sys
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from harstream.cli.common import add_input_options, add_region_options, load_inputs, params_from
-from harstream.engine.regions import RegionsResult, find_regions
+from harstream.cli.common import add_input_options, add_region_options, count, positive
+from harstream.engine.regions import RegionsResult
 from harstream.errors import ParameterError
 from harstream.evaluation.metrics import (
     Confusion,
@@ -19,6 +29,8 @@ from harstream.evaluation.metrics import (
     filter_confusion,
     read_truth,
 )
+from harstream.evaluation.places import score_places
+from harstream.presence.model import PresenceResult
 from harstream.sinks.geojson import read_regions
 
 DEFAULT_THETAS = "0.1,0.2,0.3,0.4,0.5"
@@ -26,60 +38,135 @@ DEFAULT_THETAS = "0.1,0.2,0.3,0.4,0.5"
 
 def register(sub: Any) -> None:
     """Add the subcommand."""
+    from harstream.evaluation.worlds import DURATION_S, METHODS, SOURCES
+
     p = sub.add_parser(
         "eval",
-        help="filter and clustering metrics against truth",
-        description="Filter TP/FP/TN/FN, recall and fall-out for a sweep of theta "
-        "(thesis Table 6.3) and clustering TP/FP/TN/FN, precision "
-        "and recall against marked regions (Table 6.4).",
+        help="HARs against truth: marked places, the thesis's tables, or simulated worlds",
+        description="Score HARs against marked places (found, transit HARs, area), with the "
+        "thesis's filter table (6.3) and clustering table (6.4) for --method thesis; or, "
+        "with --worlds N, simulate N random floors and score every method on each.",
     )
-    add_input_options(p)
-    p.add_argument(
-        "--truth",
-        type=Path,
-        required=True,
-        metavar="F.csv",
-        help="CSV with a 'truth' column (1 person, 0 false positive), input order",
-    )
+    add_input_options(p, required=False)
+    p.add_argument("--truth", type=Path, metavar="F.csv", help="CSV with a 'truth' column")
     p.add_argument(
         "--regions",
         type=Path,
-        required=True,
         metavar="F.geojson",
-        help="marked regions (Polygons; features with kind 'passing' are ignored)",
+        help="marked places (Polygons; kind 'har' or 'passing')",
     )
-    p.add_argument(
-        "--thetas", default=DEFAULT_THETAS, help=f"theta sweep (default {DEFAULT_THETAS})"
+    p.add_argument("--thetas", default=DEFAULT_THETAS, help=f"theta sweep ({DEFAULT_THETAS})")
+    p.add_argument("--json", action="store_true", help="print the results as JSON")
+    w = p.add_argument_group("simulated worlds")
+    w.add_argument("--worlds", type=count, metavar="N", help="simulate N random floors")
+    w.add_argument("--seed", type=int, default=0, help="first world's seed (0)")
+    w.add_argument(
+        "--duration", type=positive, default=DURATION_S, help=f"seconds per world ({DURATION_S:g})"
     )
-    p.add_argument("--json", action="store_true", help="print the tables as JSON")
+    w.add_argument("--sources", default=",".join(SOURCES), help=f"of {', '.join(SOURCES)} (both)")
+    w.add_argument(
+        "--methods",
+        default=",".join(METHODS),
+        help=f"comma-separated, of: {', '.join(METHODS)} (all)",
+    )
+    w.add_argument("--jobs", type=count, help="worker processes (default: 2 or the cores)")
+    w.add_argument(
+        "--keep", type=Path, metavar="DIR", help="keep (and reuse) the worlds' bags here"
+    )
     add_region_options(p)
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand."""
-    try:
-        thetas = [float(v) for v in args.thetas.split(",") if v.strip()]
-    except ValueError as err:
-        raise ParameterError(
-            f"--thetas must be numbers separated by commas: {args.thetas!r}"
-        ) from err
-    if not thetas or any(not 0 <= t <= 1 for t in thetas):
-        raise ParameterError(f"--thetas must lie in [0, 1]: {args.thetas!r}")
-    params = params_from(args)
-    obs, occupancy = load_inputs(args)
-    truth = read_truth(args.truth, len(obs))
-    regions = read_regions(args.regions)
-    result = find_regions(obs, params, occupancy)
-    tables = evaluate(result, truth, regions, thetas)
+    if args.worlds:
+        return run_worlds(args)
+    if not args.positions or args.regions is None:
+        raise ParameterError("eval needs POSITIONS and --regions (or --worlds N)")
+    from harstream.cli.regions import regions_of
+
+    result = regions_of(args)
+    places = [
+        {"name": name, "kind": kind, "polygon": poly.tolist()}
+        for kind in ("har", "passing")
+        for name, poly in read_regions(args.regions, kinds=(kind,))
+    ]
+    score = score_places(result.hars, places)
+    tables: dict[str, Any] = {"method": args.method, "places": score.as_dict()}
+    if isinstance(result, RegionsResult):
+        if args.truth is None:
+            raise ParameterError("the thesis's tables need --truth F.csv")
+        thetas = _thetas(args.thetas)
+        truth = read_truth(args.truth, len(result.obs))
+        tables.update(evaluate(result, truth, read_regions(args.regions), thetas))
+    else:
+        tables["clustering"] = _presence_clustering(result, read_regions(args.regions))
     print(json.dumps(tables, indent=1) if args.json else format_tables(tables))
     return 0
+
+
+def run_worlds(args: argparse.Namespace) -> int:
+    """``eval --worlds N``."""
+    from harstream.evaluation.worlds import (
+        METHODS,
+        SOURCES,
+        default_jobs,
+        evaluate_worlds,
+        format_summary,
+        summarise,
+    )
+
+    sources = tuple(s.strip() for s in args.sources.split(",") if s.strip())
+    methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
+    if not sources or set(sources) - set(SOURCES):
+        raise ParameterError(f"--sources must be some of {', '.join(SOURCES)}: {args.sources!r}")
+    if not methods or set(methods) - set(METHODS):
+        raise ParameterError(f"--methods must be some of {', '.join(METHODS)}: {args.methods!r}")
+
+    def progress(done: int, total: int) -> None:
+        sys.stderr.write(f"harstream eval: {done}/{total} worlds\n")
+
+    runs = evaluate_worlds(
+        args.worlds,
+        args.seed,
+        args.duration,
+        sources,
+        methods,
+        args.keep,
+        args.jobs or default_jobs(),
+        progress,
+    )
+    rows = summarise(runs)
+    if args.json:
+        detail = [
+            {"seed": r.seed, "source": r.source, "method": r.method, **r.score.as_dict()}
+            for r in runs
+        ]
+        print(json.dumps({"summary": rows, "runs": detail}, indent=1))
+        return 0
+    last = args.seed + args.worlds - 1
+    print(
+        f"{args.worlds} random floors, seeds {args.seed}..{last}, {args.duration:g} s each "
+        f"(the presence defaults were tuned on seeds >= 1000)"
+    )
+    print(format_summary(rows))
+    return 0
+
+
+def _thetas(text: str) -> list[float]:
+    try:
+        thetas = [float(v) for v in text.split(",") if v.strip()]
+    except ValueError as err:
+        raise ParameterError(f"--thetas must be numbers separated by commas: {text!r}") from err
+    if not thetas or any(not 0 <= t <= 1 for t in thetas):
+        raise ParameterError(f"--thetas must lie in [0, 1]: {text!r}")
+    return thetas
 
 
 def evaluate(
     result: RegionsResult, truth: np.ndarray, regions: list[Any], thetas: list[float]
 ) -> dict[str, Any]:
-    """Both tables as plain data."""
+    """The thesis's two tables as plain data."""
     sweep = filter_confusion(result.density, truth, thetas, peak=result.peak)
     kept = result.kept
     clus = clustering_confusion(result.obs.xy[kept], result.cluster[kept] >= 0, regions)
@@ -94,28 +181,52 @@ def evaluate(
     }
 
 
+def _presence_clustering(result: PresenceResult, regions: list[Any]) -> dict[str, Any]:
+    """Table 6.4's counts over the dwell positions: in a HAR vs inside a marked place."""
+    dwell = result.status == "dwell"
+    c = clustering_confusion(result.obs.xy[dwell], result.cluster[dwell] >= 0, regions)
+    return {"n_regions": len(regions), "over": "dwell positions", **c.as_dict()}
+
+
 def _pct(v: float) -> str:
     return "   n/a" if math.isnan(v) else f"{100 * v:5.1f}%"
 
 
 def format_tables(tables: dict[str, Any]) -> str:
-    """The two tables as text."""
+    """The tables as text."""
+    pl = tables["places"]
+    ratios = ", ".join(f"{r:.2f}" for r in pl["area_ratios"]) or "-"
     out = [
-        "Density filter (thesis Table 6.3)",
-        "theta      TP      FP      TN      FN  recall  fall-out  precision",
+        f"Marked places ({tables['method']}): {pl['found']} of {pl['must']} have a HAR "
+        f"(missed: {', '.join(pl['missed']) or 'none'}); transit HARs {pl['transit_hars']}, "
+        f"HARs elsewhere {pl['elsewhere_hars']}; area / marked area: {ratios}",
     ]
-    for row in tables["filter"]:
-        c = Confusion(row["tp"], row["fp"], row["tn"], row["fn"])
-        out.append(
-            f"{row['theta']:5.2f} {c.tp:7d} {c.fp:7d} {c.tn:7d} {c.fn:7d}  {_pct(c.recall)}"
-            f"    {_pct(c.fallout)}     {_pct(c.precision)}"
-        )
+    if "filter" in tables:
+        out += [
+            "",
+            "Density filter (thesis Table 6.3)",
+            "theta      TP      FP      TN      FN  recall  fall-out  precision",
+        ]
+        for row in tables["filter"]:
+            c = Confusion(row["tp"], row["fp"], row["tn"], row["fn"])
+            out.append(
+                f"{row['theta']:5.2f} {c.tp:7d} {c.fp:7d} {c.tn:7d} {c.fn:7d}  {_pct(c.recall)}"
+                f"    {_pct(c.fallout)}     {_pct(c.precision)}"
+            )
     cl = tables["clustering"]
     c = Confusion(cl["tp"], cl["fp"], cl["tn"], cl["fn"])
+    if "theta" in cl:
+        title = (
+            f"Clustering (thesis Table 6.4): theta {cl['theta']:g}, eps {cl['eps']:.4g} m, "
+            f"{cl['n_regions']} marked regions, over the kept positions"
+        )
+    else:
+        title = (
+            f"In a HAR vs in a marked place ({cl['n_regions']} places), over the dwell positions"
+        )
     out += [
         "",
-        f"Clustering (thesis Table 6.4): theta {cl['theta']:g}, eps {cl['eps']:.4g} m, "
-        f"{cl['n_regions']} marked regions, over the kept positions",
+        title,
         "     TP      FP      TN      FN  precision  recall",
         f"{c.tp:7d} {c.fp:7d} {c.tn:7d} {c.fn:7d}     {_pct(c.precision)}  {_pct(c.recall)}",
     ]

@@ -11,9 +11,11 @@ from harstream.cli.common import (
     add_region_options,
     load_inputs,
     params_from,
+    presence_params_from,
     summary,
 )
 from harstream.engine.regions import RegionsResult, find_regions
+from harstream.presence.model import PresenceResult
 from harstream.sinks.geojson import write_hars
 from harstream.sinks.table import write_points
 
@@ -23,7 +25,9 @@ def register(sub: Any) -> None:
     p = sub.add_parser(
         "regions",
         help="find HARs in position files",
-        description="Pre-process, density-filter and cluster positions into HARs.",
+        description="Pre-process positions and find HARs: by default where people dwell for a "
+        "large share of the time they are observed (presence); --method thesis "
+        "density-filters and clusters them (Algorithms 1 and 2).",
     )
     add_input_options(p)
     add_region_options(p)
@@ -32,16 +36,15 @@ def register(sub: Any) -> None:
         "--points-out",
         type=Path,
         metavar="F.csv",
-        help="one row per position, input order: t,x,y,density,kept,cluster",
+        help="one row per position, input order: t,x,y,density,kept,cluster (thesis) or "
+        "t,x,y,track,status,rate,cluster (presence)",
     )
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand."""
-    params = params_from(args)
-    obs, occupancy = load_inputs(args)
-    result = find_regions(obs, params, occupancy)
+    result = regions_of(args)
     if args.hars_out:
         write_hars(args.hars_out, result.hars, meta_of(result))
     if args.points_out:
@@ -50,10 +53,28 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def meta_of(result: RegionsResult) -> dict[str, Any]:
-    """The parameters a HAR file records about how it was made."""
+def regions_of(args: argparse.Namespace) -> RegionsResult | PresenceResult:
+    """The chosen method over the position files of the parsed options."""
+    from harstream.presence.batch import find_presence
+
+    obs, track, occupancy = load_inputs(args)
+    if args.method == "thesis":
+        return find_regions(obs, params_from(args), occupancy)
+    return find_presence(obs, presence_params_from(args), occupancy, track)
+
+
+def meta_of(result: RegionsResult | PresenceResult) -> dict[str, Any]:
+    """The method and parameters a HAR file records about how it was made."""
+    if isinstance(result, PresenceResult):
+        return {
+            "method": "presence",
+            **presence_params(result),
+            "n_positions": len(result.obs),
+            "n_dwell": int((result.status == "dwell").sum()),
+        }
     p = result.params
     return {
+        "method": "thesis",
         "sigma_m": result.sigma,
         "theta": p.theta,
         "eps_m": result.eps,
@@ -61,4 +82,25 @@ def meta_of(result: RegionsResult) -> dict[str, Any]:
         "peak_density": result.peak,
         "n_positions": len(result.obs),
         "n_kept": int(result.kept.sum()),
+    }
+
+
+def presence_params(result: PresenceResult) -> dict[str, Any]:
+    """The presence method's parameters as recorded in outputs (units in the names)."""
+    p = result.params
+    return {
+        "sigma_m": result.sigma,
+        "sigma_choice": result.sigma_note,
+        "cell_m": p.cell,
+        "rate_threshold": p.rate,
+        "rate_units": "person-seconds of dwell per observed second",
+        "credible": p.credible,
+        "min_observed_s": p.min_observed_s,
+        "tau_s": p.tau_s,
+        "outline": p.outline,
+        "dwell_speed_m_s": p.dwell_speed,
+        "dwell_min_s": p.dwell_min_s,
+        "view_range_m": p.reach,
+        "max_range_m": p.max_range,
+        "observer": result.observer,
     }

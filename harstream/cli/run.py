@@ -11,10 +11,21 @@ from typing import Any
 
 import numpy as np
 
-from harstream.cli.common import count, fraction, har_table, number_or_auto, positive
-from harstream.cli.regions import meta_of
-from harstream.engine.config import DETECTORS, KEYS, RunConfig, build_config, read_toml
+from harstream.cli.common import (
+    count,
+    fraction,
+    har_table,
+    non_negative,
+    number_or_auto,
+    positive,
+    presence_rule,
+)
+from harstream.cli.regions import meta_of, presence_params
+from harstream.engine.config import DETECTORS, KEYS, METHODS, RunConfig, build_config, read_toml
 from harstream.errors import ParameterError
+from harstream.presence.dwell import MIN_S, SPEED
+from harstream.presence.model import PresenceResult
+from harstream.presence.params import MIN_OBSERVED_S, RATE, SIGMA
 
 NS = 1_000_000_000
 
@@ -25,10 +36,12 @@ def register(sub: Any) -> None:
         "run",
         help="stream recordings into recordings/<name>.rrd and HARs",
         description="Stream one or more recordings once in bag-time order: detect people "
-        "(camera + depth, laser legs, given positions), place them in the map, filter by "
-        "density, re-cluster into HARs every --recluster-every s, and write an .rrd keyed "
-        "by bag time, HARs as GeoJSON, a positions table and a summary JSON. Options may "
-        "also come from --config FILE.toml (same names, '_' for '-'); flags win.",
+        "(camera + depth, laser legs, given positions), place them in the map, learn where "
+        "they dwell for a large share of the time the robot looks (presence; --method "
+        "thesis: filter by density and cluster), update the HARs every --recluster-every s, "
+        "and write an .rrd keyed by bag time, HARs as GeoJSON, a positions table and a "
+        "summary JSON. Options may also come from --config FILE.toml (same names, '_' for "
+        "'-'); flags win.",
     )
     p.add_argument("recordings", nargs="+", type=Path, metavar="RECORDING")
     p.add_argument("--out", type=Path, metavar="FILE.rrd", help="default recordings/<name>.rrd")
@@ -36,11 +49,37 @@ def register(sub: Any) -> None:
     p.add_argument("--hars-out", type=Path, metavar="F.geojson")
     p.add_argument("--positions-out", type=Path, metavar="F.csv", help="or F.parquet")
     p.add_argument("--summary-out", type=Path, metavar="F.json")
-    g = p.add_argument_group("pipeline (defaults: the thesis's)")
-    g.add_argument("--sigma", type=number_or_auto, help="kernel width m, or auto (default)")
+    p.add_argument(
+        "--method",
+        choices=METHODS,
+        help="presence (default): dwell per observed second; thesis: density filter + DBSCAN",
+    )
+    g = p.add_argument_group("presence method")
+    g.add_argument(
+        "--rate-threshold",
+        type=non_negative,
+        help=f"HAR where the rate's lower bound exceeds this (person-s per observed s; {RATE:g})",
+    )
+    g.add_argument(
+        "--min-observed",
+        type=non_negative,
+        help=f"seconds a cell must be observed ({MIN_OBSERVED_S:g})",
+    )
+    g.add_argument("--view-range", type=positive, help="metres a sensor observes (--max-range)")
+    g.add_argument("--dwell-speed", type=positive, help=f"m/s; slower is staying ({SPEED:g})")
+    g.add_argument("--dwell-min", type=positive, help=f"seconds a stay must last ({MIN_S:g})")
+    g = p.add_argument_group("both methods")
+    g.add_argument(
+        "--sigma",
+        type=number_or_auto,
+        help=f"kernel width m, or auto (presence {SIGMA:g}; thesis auto, LSCV)",
+    )
+    g = p.add_argument_group("thesis method")
     g.add_argument("--theta", type=fraction, help="keep density > theta * peak (0.4)")
     g.add_argument("--eps", type=number_or_auto, help="DBSCAN radius m, or auto (1.4)")
     g.add_argument("--min-pts", type=count, help="DBSCAN MinPts (3)")
+    g.add_argument("--peak-quantile", type=fraction, help="filter peak quantile (1 = max)")
+    g = p.add_argument_group("pre-processing and timing")
     g.add_argument("--max-range", type=positive, help="reject farther from the robot (5 m)")
     g.add_argument(
         "--no-range-limit", action="store_true", default=None, help="switch the range limit off"
@@ -52,7 +91,6 @@ def register(sub: Any) -> None:
         help="do not reject positions outside the map's known area or in occupied cells",
     )
     g.add_argument("--map", type=Path, metavar="MAP.yaml", help="map_server map to use")
-    g.add_argument("--peak-quantile", type=fraction, help="filter peak quantile (1 = max)")
     g.add_argument("--recluster-every", type=positive, help="seconds of bag time (30)")
     s = p.add_argument_group("perception")
     s.add_argument(
@@ -189,11 +227,30 @@ def run_to(
 
 
 def summary_json(result: Any, out: dict[str, Path]) -> dict[str, Any]:
-    """The run's summary as JSON-ready data."""
+    """The run's summary as JSON-ready data (the method and its parameters included)."""
     r = result.regions
     status, n_status = np.unique(r.status, return_counts=True)
     source, n_source = np.unique(r.obs.source, return_counts=True)
-    p = r.params
+    if isinstance(r, PresenceResult):
+        method: dict[str, Any] = {
+            "method": "presence",
+            "params": presence_params(r),
+            "totals": {k: round(v, 3) for k, v in r.totals.items()},
+        }
+    else:
+        p = r.params
+        method = {
+            "method": "thesis",
+            "params": {
+                "sigma_m": r.sigma,
+                "theta": p.theta,
+                "eps_m": r.eps,
+                "min_pts": p.min_pts,
+                "max_range_m": p.max_range,
+                "peak_quantile": p.peak_quantile,
+            },
+            "peak_density": r.peak,
+        }
     return {
         "start_ns": result.start_ns,
         "end_ns": result.end_ns,
@@ -201,15 +258,7 @@ def summary_json(result: Any, out: dict[str, Path]) -> dict[str, Any]:
         "world_frame": result.stats.world_frame,
         "leg_model": result.stats.leg_model,
         "topics": result.topics,
-        "params": {
-            "sigma_m": r.sigma,
-            "theta": p.theta,
-            "eps_m": r.eps,
-            "min_pts": p.min_pts,
-            "max_range_m": p.max_range,
-            "peak_quantile": p.peak_quantile,
-        },
-        "peak_density": r.peak,
+        **method,
         "positions": len(r.obs),
         "by_status": {str(k): int(v) for k, v in zip(status, n_status, strict=True)},
         "by_source": {str(k): int(v) for k, v in zip(source, n_source, strict=True)},
@@ -217,17 +266,7 @@ def summary_json(result: Any, out: dict[str, Path]) -> dict[str, Any]:
         "scans": result.stats.scans,
         "messages": result.stats.messages,
         "reclusterings": result.stats.reclusterings,
-        "hars": [
-            {
-                "id": h.id,
-                "centroid": [round(float(v), 4) for v in h.centroid],
-                "area_m2": round(h.area_m2, 4),
-                "n_positions": h.n_positions,
-                "first_seen_ns": h.first_seen_ns,
-                "last_seen_ns": h.last_seen_ns,
-            }
-            for h in r.hars
-        ],
+        "hars": [har_json(h) for h in r.hars],
         "events": [
             {"t_ns": e.t_ns, "kind": e.kind, "har": e.har_id, "other": e.other}
             for e in result.events
@@ -236,6 +275,23 @@ def summary_json(result: Any, out: dict[str, Path]) -> dict[str, Any]:
         "interrupted": result.stats.interrupted,
         "outputs": {k: str(v) for k, v in out.items()},
     }
+
+
+def har_json(h: Any) -> dict[str, Any]:
+    """One HAR for the summary (the presence method's evidence included)."""
+    out = {
+        "id": h.id,
+        "centroid": [round(float(v), 4) for v in h.centroid],
+        "area_m2": round(h.area_m2, 4),
+        "n_positions": h.n_positions,
+        "first_seen_ns": h.first_seen_ns,
+        "last_seen_ns": h.last_seen_ns,
+    }
+    for key in ("dwell_s", "observed_s", "rate", "rate_low"):
+        v = float(getattr(h, key))
+        if np.isfinite(v):
+            out[key] = round(v, 4)
+    return out
 
 
 def report(result: Any, out: dict[str, Path], counts: dict[str, int], where: bool = True) -> str:
@@ -248,6 +304,13 @@ def report(result: Any, out: dict[str, Path], counts: dict[str, int], where: boo
     source, n_source = np.unique(r.obs.source, return_counts=True)
     by_source = ", ".join(f"{k} {v:,}" for k, v in zip(source, n_source, strict=True)) or "none"
     n_msgs = sum(st.messages.values())
+    if isinstance(r, PresenceResult):
+        how = f"presence: {presence_rule(r)}"
+    else:
+        how = (
+            f"thesis: sigma {r.sigma:.4g} m, theta {r.params.theta:g}, eps {r.eps:.4g} m, "
+            f"MinPts {r.params.min_pts}"
+        )
     lines = [
         f"read      {n_msgs:>10,} messages, {bag_s:,.1f} s of bag time in {st.seconds:.1f} s "
         f"({bag_s / max(st.seconds, 1e-9):.1f}x real time, {n_msgs / max(st.seconds, 1e-9):,.0f} "
@@ -255,8 +318,7 @@ def report(result: Any, out: dict[str, Path], counts: dict[str, int], where: boo
         f"perceived {st.frames:>10,} camera frames, {st.scans:,} scans",
         f"positions {len(r.obs):>10,}   by source: {by_source}",
         f"status                by status: {by_status}",
-        f"HARs      {len(r.hars):>10,}   sigma {r.sigma:.4g} m, theta {r.params.theta:g}, "
-        f"eps {r.eps:.4g} m, MinPts {r.params.min_pts}; {st.reclusterings} re-clusterings",
+        f"HARs      {len(r.hars):>10,}   {how}; {st.reclusterings} re-clusterings",
     ]
     lines += har_table(r.hars)
     if st.interrupted:

@@ -31,6 +31,24 @@ def register(sub: Any) -> None:
     )
     p.add_argument("--duration", type=positive, default=300.0, help="seconds (default 300)")
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--layout",
+        choices=("office", "random"),
+        default="office",
+        help="the fixed office (default) or a random floor drawn from --seed: rooms, desks, "
+        "a kitchen, traffic and patrol of its own",
+    )
+    p.add_argument(
+        "--sensors",
+        default="laser,camera",
+        help="comma-separated, of laser, camera (RGB-D) and people (people_msgs positions "
+        "as a leg tracker publishes them); default laser,camera",
+    )
+    p.add_argument(
+        "--traffic",
+        choices=("light", "medium", "heavy"),
+        help="corridor traffic of a random floor (default: drawn from --seed)",
+    )
     p.set_defaults(run=run)
 
 
@@ -41,7 +59,10 @@ def run(args: argparse.Namespace) -> int:
     if args.format == "positions":
         return write_positions(args.out, args.duration, args.seed)
     start = time.perf_counter()
-    sim = simulate_recording(args.out, args.format, args.duration, args.seed)
+    sensors = tuple(s.strip() for s in args.sensors.split(",") if s.strip())
+    sim = simulate_recording(
+        args.out, args.format, args.duration, args.seed, args.layout, sensors, args.traffic
+    )
     total = sum(sim.counts.values())
     print(
         f"wrote {sim.path} ({args.format}, {args.duration:g} s simulated, {total:,} messages, "
@@ -50,6 +71,12 @@ def run(args: argparse.Namespace) -> int:
     for topic, n in sorted(sim.counts.items()):
         print(f"  {topic:<40} {n:>7,}")
     print(f"truth: {sim.truth}")
+    if args.layout == "random":
+        import json
+
+        places = json.loads(sim.truth.read_text())["places"]
+        must = [p["name"] for p in places if p.get("must_find")]
+        print(f"places: {len(places) - 1} marked, must-find: {', '.join(must) or 'none'}")
     return 0
 
 

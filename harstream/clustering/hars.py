@@ -1,18 +1,23 @@
 """Human Activity Regions: clusters turned into polygons, with ids that stay stable.
 
-A HAR is one DBSCAN cluster of kept positions: its convex hull, centroid, area, number of
-positions and the bag time it was first and last seen. :class:`HarTracker` matches each
-re-clustering to the previous regions by overlap, so a desk keeps its id while it grows, and
-reports what changed (appeared, grew, shrank, merged, split, vanished, reappeared).
+A HAR is one DBSCAN cluster of kept positions (the thesis method: its convex hull) or one region
+of grid cells (the presence method: its outline, with the dwell time, the time observed and the
+rate behind it); either way a centroid, area, number of positions and the bag time it was first
+and last seen. :class:`HarTracker` matches each re-clustering to the previous regions by
+overlap, so a desk keeps its id while it grows, and reports what changed (appeared, grew,
+shrank, merged, split, vanished, reappeared).
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field, replace
 
 import numpy as np
+import numpy.typing as npt
 
 from harstream.geometry.polygon import area, centroid, contains, convex_hull
+from harstream.geometry.raster import Heatmap
 from harstream.observation import FloatArray, IntArray
 
 GROWTH = 0.2  # relative change in area that counts as "grew" / "shrank"
@@ -30,6 +35,9 @@ class Har:
         n_positions: positions in the cluster.
         first_seen_ns / last_seen_ns: earliest and latest bag time of those positions (or of
             the HAR this one continues).
+        dwell_s, observed_s, rate, rate_low: presence method only (NaN otherwise): person-
+            seconds of dwell in the region, seconds its peak cell was observed, the rate there
+            (person-seconds per observed second) and its lower credible bound.
     """
 
     id: int
@@ -39,6 +47,10 @@ class Har:
     n_positions: int
     first_seen_ns: int
     last_seen_ns: int
+    dwell_s: float = math.nan
+    observed_s: float = math.nan
+    rate: float = math.nan
+    rate_low: float = math.nan
 
 
 @dataclass(frozen=True)
@@ -58,6 +70,31 @@ class HarEvent:
         if self.kind == "split":
             return f"HAR {self.har_id} split from HAR {self.other}"
         return f"HAR {self.har_id} {self.kind}"
+
+
+@dataclass(frozen=True)
+class RegionUpdate:
+    """What one re-clustering decided, for the engine to route.
+
+    Attributes:
+        t_ns: bag time of the re-clustering.
+        hars, events: the HARs now and what changed.
+        rows: store rows whose status is decided now, with ``status`` (N,) each (``kept`` /
+            ``filtered`` for the thesis method, ``dwell`` / ``transit`` for presence) and, for
+            presence, ``track`` (N,) their track ids.
+        n_used, n_valid: positions behind the HARs (kept, or dwell) and valid positions so far.
+        heatmaps: name -> heatmap (``density``; presence also ``coverage`` and ``rate``).
+    """
+
+    t_ns: int
+    hars: list[Har]
+    events: list[HarEvent]
+    rows: IntArray
+    status: npt.NDArray[np.str_]
+    n_used: int
+    n_valid: int
+    heatmaps: dict[str, Heatmap] = field(default_factory=dict)
+    track: IntArray | None = None
 
 
 def build_hars(xy: FloatArray, t_ns: IntArray, labels: IntArray) -> list[Har]:
@@ -97,12 +134,22 @@ class HarTracker:
     hars: list[Har] = field(default_factory=list)
     next_id: int = 1
     vanished: list[Har] = field(default_factory=list)  # may come back with their id
+    label_ids: list[int] = field(default_factory=list)  # the last update's ids, by label
 
     def update(
-        self, xy: FloatArray, t_ns: IntArray, labels: IntArray, now_ns: int
+        self,
+        xy: FloatArray,
+        t_ns: IntArray,
+        labels: IntArray,
+        now_ns: int,
+        fresh: list[Har] | None = None,
     ) -> tuple[list[Har], list[HarEvent]]:
-        """Match a new clustering (positions, times, labels) to the previous HARs."""
-        fresh = build_hars(xy, t_ns, labels)
+        """Match a new clustering (member points, their times, labels) to the previous HARs.
+
+        ``fresh``: the provisional HARs of labels 0, 1, ... when they are built otherwise than
+        as the convex hulls of their points (the presence method's regions of cells)."""
+        if fresh is None:
+            fresh = build_hars(xy, t_ns, labels)
         prev = self.hars
         # overlap[i, j]: positions of new cluster i inside previous HAR j
         overlap = np.zeros((len(fresh), len(prev)), dtype=np.int64)
@@ -147,6 +194,7 @@ class HarTracker:
                         events.append(HarEvent(now_ns, "appeared", har.id))
             out.append(har)
         ids = {i: h.id for i, h in enumerate(out)}
+        self.label_ids = [h.id for h in out]
         for j, old in enumerate(prev):
             if j in taken:
                 continue

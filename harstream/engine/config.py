@@ -17,7 +17,9 @@ from harstream.engine.regions import RegionParams
 from harstream.errors import ParameterError, SourceError
 from harstream.perception.leg_model import THRESHOLD as LEG_THRESHOLD
 from harstream.preprocess.reject import DEFAULT_MAX_RANGE
+from harstream.presence.params import PresenceParams
 
+METHODS = ("presence", "thesis")
 SOURCES = ("camera", "laser", "positions")
 DETECTORS = ("depth", "onnx", "hog")
 TOPIC_ROLES = ("camera", "depth", "camera_info", "scan", "positions", "map")
@@ -28,7 +30,10 @@ class RunConfig:
     """Parameters of one streaming run (defaults: the SPEC's).
 
     Attributes:
-        regions: density filter and clustering parameters.
+        method: ``presence`` (the default: dwell per observed second) or ``thesis`` (density
+            filter + DBSCAN, Algorithms 1 and 2).
+        regions: the thesis method's parameters (and the pre-processing range limit).
+        presence: the presence method's parameters.
         recluster_every: seconds of bag time between re-clusterings (and once at the end).
         sources: which detections become positions.
         detector: image backend; None = ``onnx`` with a model, else ``depth`` when the recording
@@ -46,7 +51,9 @@ class RunConfig:
         heatmap: log the density heatmap at each re-clustering.
     """
 
+    method: str = "presence"
     regions: RegionParams = field(default_factory=lambda: RegionParams(sigma="auto"))
+    presence: PresenceParams = field(default_factory=PresenceParams)
     recluster_every: float = 30.0
     sources: tuple[str, ...] = SOURCES
     detector: str | None = None
@@ -65,6 +72,8 @@ class RunConfig:
     heatmap: bool = True
 
     def __post_init__(self) -> None:
+        if self.method not in METHODS:
+            raise ParameterError(f"method must be one of {', '.join(METHODS)}, got {self.method!r}")
         if not (math.isfinite(self.recluster_every) and self.recluster_every > 0):
             raise ParameterError(f"recluster_every must be > 0 s, got {self.recluster_every!r}")
         bad = set(self.sources) - set(SOURCES)
@@ -94,10 +103,35 @@ class RunConfig:
             )
 
 
-# option name -> (RegionParams field or RunConfig field, converter)
+# option names: RegionParams fields, PresenceParams fields, RunConfig fields, switches
 _REGION_KEYS = ("sigma", "theta", "eps", "min_pts", "max_range", "peak_quantile")
-_RUN_KEYS = tuple(f.name for f in fields(RunConfig) if f.name not in ("regions", "topics"))
-KEYS = (*_REGION_KEYS, *_RUN_KEYS, "no_map_limit", "no_range_limit", "map", "topics")
+_PRESENCE_KEYS = (
+    "rate_threshold",
+    "min_observed",
+    "view_range",
+    "dwell_speed",
+    "dwell_min",
+)
+_RUN_KEYS = tuple(
+    f.name for f in fields(RunConfig) if f.name not in ("regions", "presence", "topics")
+)
+KEYS = (
+    *_REGION_KEYS,
+    *_PRESENCE_KEYS,
+    *_RUN_KEYS,
+    "no_map_limit",
+    "no_range_limit",
+    "map",
+    "topics",
+)
+# option name -> PresenceParams field
+_PRESENCE_FIELD = {
+    "rate_threshold": "rate",
+    "min_observed": "min_observed_s",
+    "view_range": "view_range",
+    "dwell_speed": "dwell_speed",
+    "dwell_min": "dwell_min_s",
+}
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:
@@ -124,9 +158,13 @@ def build_config(values: dict[str, Any]) -> RunConfig:
     """A RunConfig from option values (the keys of KEYS; missing ones take the defaults)."""
     v = dict(values)
     region_kw: dict[str, Any] = {k: v.pop(k) for k in _REGION_KEYS if k in v}
+    presence_kw: dict[str, Any] = {_PRESENCE_FIELD[k]: v.pop(k) for k in _PRESENCE_KEYS if k in v}
     if v.pop("no_range_limit", False):
         region_kw["max_range"] = None
     region_kw.setdefault("max_range", DEFAULT_MAX_RANGE)
+    presence_kw["max_range"] = region_kw["max_range"]
+    if "sigma" in region_kw:
+        presence_kw["sigma"] = region_kw["sigma"]
     if v.pop("no_map_limit", False):
         v["map_limit"] = False
     if "map" in v:
@@ -141,7 +179,9 @@ def build_config(values: dict[str, Any]) -> RunConfig:
     if "topics" in v and not isinstance(v["topics"], dict):
         raise ParameterError("topics must be a table of role = topic")
     try:
-        cfg = RunConfig(regions=RegionParams(**region_kw), **v)
+        cfg = RunConfig(
+            regions=RegionParams(**region_kw), presence=PresenceParams(**presence_kw), **v
+        )
     except TypeError as err:
         raise ParameterError(f"bad configuration: {err}") from err
     return replace(cfg)

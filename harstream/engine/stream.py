@@ -1,19 +1,19 @@
-"""One pass over a recording in bag-time order: messages in, positions, density and HARs out.
+"""One pass over a recording in bag-time order: messages in, positions, views and HARs out.
 
 Messages are routed by role. TF, camera info and the map update the state at once; sensor
 messages (camera, depth, scans, given positions) wait ``latency`` seconds of bag time in a small
 queue, so that the TF which places them has arrived, and are then processed in batches (scans
-are segmented and classified many at a time). Every ``recluster_every`` seconds of bag time,
-and at the end, the positions seen so far are filtered by density and clustered into HARs whose
-ids stay stable. What the run sees goes to a :class:`Sink` (the Rerun recording) as it happens.
+are segmented and classified many at a time). Perception finds people in sensor frames,
+:class:`Placement` puts them (and what each sensor looked at) in the world, pre-processing
+rejects what cannot be a person, and the region model — the presence method or the thesis's —
+learns from them. Every ``recluster_every`` seconds of bag time, and at the end, the model
+updates its HARs. What the run sees goes to a :class:`Sink` (the Rerun recording) as it happens.
+The engine routes; the algorithms live in their stages.
 """
 
 from __future__ import annotations
 
-import contextlib
-import math
 import time
-import warnings
 from collections import deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -23,38 +23,30 @@ from typing import Any, Protocol
 import numpy as np
 import numpy.typing as npt
 
-from harstream.clustering.dbscan import dbscan
-from harstream.clustering.eps import knee_eps
-from harstream.clustering.hars import Har, HarEvent, HarTracker
-from harstream.density.bandwidth import lscv_sigma
-from harstream.density.filter import density_filter
-from harstream.density.grid import GridDensity
+from harstream.clustering.hars import Har, HarEvent, RegionUpdate
 from harstream.engine.config import RunConfig
 from harstream.engine.regions import RegionsResult
-from harstream.engine.store import (
-    FILTERED_CODE,
-    KEPT_CODE,
-    SOURCE_NAMES,
-    STATUS_CODE,
-    STATUS_NAMES,
-    PositionStore,
-    status_codes,
-)
+from harstream.engine.store import KEPT_CODE, SOURCE_NAMES, STATUS_CODE, PositionStore, status_codes
+from harstream.engine.thesis import ThesisStream
 from harstream.errors import SourceError
 from harstream.geometry.occupancy import OccupancyMap
-from harstream.geometry.tf import TfBuffer, TfError, frame
+from harstream.geometry.placement import Placement, apply2
+from harstream.geometry.raster import Heatmap
+from harstream.geometry.tf import TfBuffer, frame
 from harstream.observation import FloatArray, IntArray, Observations
 from harstream.perception.people import CameraPeople, LaserPeople, jpeg
 from harstream.preprocess.reject import preprocess
+from harstream.presence.coverage import View, beam_reach, column_depths, fan
+from harstream.presence.model import PresenceModel, PresenceResult
+from harstream.presence.params import MAX_PERIOD_S
 from harstream.sources import convert
 from harstream.sources.recording import Message, Recording, TopicInfo
 
 NS = 1_000_000_000
 PAIR_NS = 60_000_000  # an RGB and a depth frame this close in stamp are one frame
 TICK_NS = 2 * NS  # process the queue at most this often (bag time): batches of scans
-MIN_AUTO_SIGMA = 30  # positions needed before sigma=auto is chosen (LSCV)
-HEATMAP_CELLS = 120  # longest side of the density heatmap, in cells
 ROBOT_NS = 200_000_000  # robot pose samples for the sink: 5 per second of bag time
+CAMERA_COLUMNS = 4  # a camera view's polygon takes every 4th image column
 
 
 class Sink(Protocol):
@@ -78,17 +70,8 @@ class Sink(Protocol):
 
 
 @dataclass(frozen=True)
-class Heatmap:
-    """Density on a raster: values (H, W) relative to the peak, lower-left corner, cell side."""
-
-    values: npt.NDArray[np.float32]
-    origin: tuple[float, float]
-    cell: float
-
-
-@dataclass(frozen=True)
 class Clustering:
-    """One re-clustering: the HARs, what changed, and the counts behind them."""
+    """One re-clustering: the HARs, what changed, and the counts and heatmaps behind them."""
 
     t_ns: int
     hars: list[Har]
@@ -96,9 +79,9 @@ class Clustering:
     n_positions: int
     n_valid: int
     n_kept: int
-    peak: float
-    heatmap: Heatmap | None
+    heatmaps: dict[str, Heatmap]
     positions_per_s: float
+    method: str = "presence"
 
 
 @dataclass
@@ -118,10 +101,10 @@ class RunStats:
 
 @dataclass(frozen=True)
 class RunResult:
-    """The final state: every position with its status (a RegionsResult), the run's counters,
-    every HAR event and the recording's time span."""
+    """The final state: every position with its status (a RegionsResult for the thesis method,
+    a PresenceResult for presence), the run's counters, every HAR event and the time span."""
 
-    regions: RegionsResult
+    regions: RegionsResult | PresenceResult
     events: list[HarEvent]
     stats: RunStats
     start_ns: int
@@ -138,7 +121,7 @@ class _Pending:
 
 
 class Engine:
-    """Streams recordings through perception, density and clustering into a sink.
+    """Streams recordings through perception and a region model into a sink.
 
     Args:
         config: what to run.
@@ -156,37 +139,31 @@ class Engine:
         self.sink = sink
         self.progress = progress
         self.tf = TfBuffer()
+        self.place = Placement(self.tf)
         self.store = PositionStore()
         self.stats = RunStats()
-        self.tracker = HarTracker()
         self.events: list[HarEvent] = []
+        heat = config.heatmap and sink is not None
+        self.model: ThesisStream | PresenceModel = (
+            ThesisStream(config.regions, heat)
+            if config.method == "thesis"
+            else PresenceModel(config.presence, heat)
+        )
         self.occupancy: OccupancyMap | None = (
             OccupancyMap.from_yaml(config.map_file) if config.map_file else None
         )
-        self._map_from_file = self.occupancy is not None
-        self.grid: GridDensity | None = None
-        self._gridded = 0  # store rows [0, _gridded) are in the grid (valid ones)
         self._logged = 0  # store rows [0, _logged) went to the sink
-        self.sigma = float("nan")
-        self.eps = float("nan")
-        self.peak = 0.0
-        self._filtered = np.zeros(0, bool)
-        self._density = np.zeros(0)
-        self._cluster = np.zeros(0, np.int64)
-        self._valid = np.zeros(0, np.int64)
-        self._hars: list[Har] = []
         self._pending: deque[_Pending] = deque()
         self._rgb: deque[tuple[int, Any]] = deque(maxlen=16)
         self._depth: deque[tuple[int, Any]] = deque(maxlen=16)
         self._info: dict[str, convert.Intrinsics] = {}
+        self._last_stamp: dict[str, int] = {}
         self._frames_seen = 0
         self._images_seen = 0
         self._scans_seen = 0
         self._next_robot: int | None = None
         self._next_scan_log = -(1 << 62)
         self._scan_log_gap = int(NS / config.scan_log_hz) if config.scan_log_hz > 0 else 1 << 62
-        self._sensor_world: str | None = None
-        self._warned: set[str] = set()
         self._laser = LaserPeople(config.leg_model, config.leg_threshold, config.lone_legs)
         self._camera: CameraPeople | None = None
         self._last_recluster_t = 0
@@ -201,7 +178,7 @@ class Engine:
         for t in topics:
             by_role.setdefault(t.role, []).append(t)
         names = {t.topic for t in topics}
-        plan: dict[str, list[str]] = {"tf": [], "tf_static": []}
+        plan: dict[str, list[str]] = {}
         plan["tf"] = [t.topic for t in by_role.get("tf", [])]
         plan["tf_static"] = [t.topic for t in by_role.get("tf_static", [])]
         for role, topic in self.cfg.topics.items():
@@ -278,11 +255,9 @@ class Engine:
             self.tf.tolerance_ns = max(self.tf.tolerance_ns, latency)
             self._drain(None)
             end_t = max(now, start)
-            self._recluster(end_t)
+            self._recluster(end_t, final=True)
             self.stats.leg_model = self._laser.name
-            self.stats.world_frame = (
-                self.tf.world_frame() if self.tf.frames else (self._sensor_world or "")
-            )
+            self.stats.world_frame = self.place.world_name
             if self.progress:
                 self.progress(end_t, start, end, self.store.n)
         self.stats.seconds = time.perf_counter() - wall
@@ -327,81 +302,31 @@ class Engine:
                 self._on_rgb(p.msg)
             if p.role == primary:
                 self._on_frame(p.msg, p.role)
-            elif p.role == "positions":
-                self._on_given(p.msg, p.topic, p.t_bag)
+        given = [p for p in batch if p.role == "positions"]
+        if given:
+            self._on_given(given)
 
-    # -- frames and transforms ---------------------------------------------------------------
-
-    def _warn_once(self, key: str, text: str) -> None:
-        if key not in self._warned:
-            self._warned.add(key)
-            warnings.warn(text, stacklevel=3)
-
-    def _world(self, sensor_frame: str) -> str:
-        if self.tf.frames:
-            return self.tf.world_frame()
-        if self._sensor_world is None:
-            self._sensor_world = sensor_frame
-            self._warn_once(
-                "no-tf",
-                f"no TF in the recording: positions stay in the {sensor_frame} frame "
-                "and the robot is taken to be at its origin",
-            )
-        return self._sensor_world
-
-    def _transform(self, sensor_frame: str, t_ns: int) -> Any | None:
-        """The sensor -> world transform at ``t_ns``, or None (warned once per frame)."""
-        world = self._world(sensor_frame)
-        fr = frame(sensor_frame)
-        if fr == world:
-            from harstream.geometry.tf import Transform
-
-            return Transform.identity()
-        if fr not in self.tf.frames and self.tf.frames:
-            base = self._base()
-            if base is not None:
-                self._warn_once(
-                    f"unknown-{fr}",
-                    f"frame {fr} is not in TF: taken to coincide with {base}",
-                )
-                fr = base
-        try:
-            return self.tf.lookup(world, fr, t_ns)
-        except TfError as err:
-            self._warn_once(f"tf-{fr}", f"cannot place {fr} in {world} ({err}); skipped")
-            return None
-
-    def _base(self) -> str | None:
-        frames = self.tf.frames
-        for name in ("base_link", "base_footprint"):
-            if name in frames:
-                return name
-        return None
-
-    def _robot_xy(self, t_ns: IntArray) -> FloatArray:
-        out = np.full((len(t_ns), 2), np.nan)
-        if not self.tf.frames:
-            out[:] = 0.0
-            return out
-        base = self._base()
-        if base is None:
-            return out
-        world = self.tf.world_frame()
-        stamps, inverse = np.unique(t_ns, return_inverse=True)  # one lookup per stamp
-        at = np.full((len(stamps), 2), np.nan)
-        for k, t in enumerate(stamps.tolist()):
-            with contextlib.suppress(TfError):
-                at[k] = self.tf.lookup(world, base, t).translation[:2]
-        out[:] = at[inverse.reshape(-1)]
-        return out
+    def _period(self, key: str, t_ns: int) -> float:
+        """Seconds a message of ``key`` stands for: the time since the last one (at most
+        MAX_PERIOD_S; the first one stands for none)."""
+        last = self._last_stamp.get(key)
+        self._last_stamp[key] = t_ns
+        return 0.0 if last is None else min(max(t_ns - last, 0) / NS, MAX_PERIOD_S)
 
     def _add(
-        self, source: str, t_ns: IntArray, xy: FloatArray, score: FloatArray, reason: Any = None
-    ) -> None:
-        """Pre-process a batch of world positions and store it."""
+        self,
+        source: str,
+        t_ns: IntArray,
+        xy: FloatArray,
+        score: FloatArray,
+        reason: Any,
+        seconds: FloatArray,
+    ) -> npt.NDArray[np.bool_]:
+        """Pre-process a batch of world positions, store it, give the valid ones to the model;
+        returns which were valid."""
         if len(t_ns) == 0:
-            return
-        robot = self._robot_xy(t_ns)
+            return np.zeros(0, bool)
+        robot = self.place.robot_xy(t_ns)
         obs = Observations.create(t_ns, xy, source, robot, score)
         status = preprocess(
             obs,
@@ -411,13 +336,20 @@ class Engine:
         codes = status_codes(status)
         if reason is not None:
             codes = np.where(reason >= 0, reason, codes).astype(np.int8)
+        first = self.store.n
         self.store.append(obs, SOURCE_NAMES.index(source), codes)
         self.stats.detections[source] = self.stats.detections.get(source, 0) + len(t_ns)
+        valid = np.asarray(codes == KEPT_CODE, bool)
+        ok = np.flatnonzero(valid)
+        if len(ok):
+            self.model.detect(source, first + ok, obs.t_ns[ok], obs.xy[ok], seconds[ok])
+        return valid
 
     # -- perception -------------------------------------------------------------------------
 
     def _on_scans(self, msgs: list[Any]) -> None:
-        """A batch of scans: people per scan (laser frame), placed in the world by TF."""
+        """A batch of scans: people per scan (laser frame) and each scan's view, placed in the
+        world by TF."""
         scans = []
         for msg in msgs:
             self._scans_seen += 1
@@ -426,25 +358,49 @@ class Engine:
         if not scans:
             return
         self.stats.scans += len(scans)
-        found = self._laser(scans)
-        ts, xys, scs, reasons = [], [], [], []
+        presence = isinstance(self.model, PresenceModel)
+        found = self._laser.split(scans) if presence else self._laser(scans)
+        ts, xys, scs, reasons, secs = [], [], [], [], []
         log_t, log_pts = [], []
-        for (people, pscore), s in zip(found, scans, strict=True):
-            tr = self._transform(s.frame, s.t_ns)
+        views: list[View] = []
+        view_s, view_t = [], []
+        reach = self.cfg.presence.reach
+        for legs, s in zip(found, scans, strict=True):
+            people, pscore = legs[0], legs[1]
+            tr = self.place.transform(s.frame, s.t_ns)
+            if presence and tr is not None and len(legs[2]) and not self.cfg.lone_legs:
+                # lone legs that continue a tracked person (seen side-on) count too
+                lone = apply2(tr, legs[2])
+                follow = self.model.follows("laser", np.full(len(lone), s.t_ns), lone)  # type: ignore[union-attr]
+                people = np.vstack([people, legs[2][follow]])
+                pscore = np.r_[pscore, legs[3][follow]]
+            elif presence and self.cfg.lone_legs:
+                people, pscore = np.vstack([people, legs[2]]), np.r_[pscore, legs[3]]
+            period = self._period("scan:" + s.frame, s.t_ns)
             if tr is not None and self.sink is not None and s.t_ns >= self._next_scan_log:
                 self._next_scan_log = s.t_ns + self._scan_log_gap
                 log_t.append(s.t_ns)
-                log_pts.append(_apply2(tr, s.points[np.isfinite(s.ranges)]))
+                log_pts.append(apply2(tr, s.points[np.isfinite(s.ranges)]))
+            if tr is not None and self.model.wants_views and period > 0:
+                r = beam_reach(s.ranges, s.no_return, reach)
+                far = apply2(tr, r[:, None] * np.column_stack([np.cos(s.angles), np.sin(s.angles)]))
+                full = len(s.angles) > 1 and np.ptp(s.angles) >= 2 * np.pi - 1e-3
+                views.append(fan(tr.translation[:2], far, bool(full)))
+                view_s.append(period)
+                view_t.append(s.t_ns)
             if len(people) == 0:
                 continue
             ts.append(np.full(len(people), s.t_ns, np.int64))
             scs.append(pscore)
+            secs.append(np.full(len(people), period))
             if tr is None:
                 xys.append(np.full((len(people), 2), np.nan))
                 reasons.append(np.full(len(people), STATUS_CODE["no_tf"], np.int8))
             else:
-                xys.append(_apply2(tr, people))
+                xys.append(apply2(tr, people))
                 reasons.append(np.full(len(people), -1, np.int8))
+        if views:
+            self.model.observe(views, np.array(view_s), np.array(view_t, np.int64))
         if ts:
             self._add(
                 "laser",
@@ -452,13 +408,14 @@ class Engine:
                 np.concatenate(xys),
                 np.concatenate(scs),
                 np.concatenate(reasons),
+                np.concatenate(secs),
             )
         if self.sink and log_t:
             self.sink.scans(np.array(log_t, np.int64), log_pts)
 
     def _sample_robot(self, until: int) -> None:
         """Robot poses from TF every ROBOT_NS of bag time up to ``until``, to the sink."""
-        if self.sink is None or not self.tf.frames or self._base() is None:
+        if self.sink is None or not self.tf.frames or self.place.base() is None:
             return
         if self._next_robot is None:
             self._next_robot = until
@@ -466,21 +423,10 @@ class Engine:
         if len(times) == 0:
             return
         self._next_robot = int(times[-1]) + ROBOT_NS
-        poses = np.array([self._pose(int(t)) for t in times]).reshape(-1, 3)
+        poses = np.array([self.place.pose(int(t)) for t in times]).reshape(-1, 3)
         ok = np.isfinite(poses).all(axis=1)
         if ok.any():
             self.sink.robot(times[ok], poses[ok])
-
-    def _pose(self, t_ns: int) -> tuple[float, float, float]:
-        base = self._base()
-        if not self.tf.frames:
-            return (0.0, 0.0, 0.0)
-        if base is None:
-            return (math.nan, math.nan, math.nan)
-        try:
-            return self.tf.robot_pose(t_ns, base)
-        except TfError:
-            return (math.nan, math.nan, math.nan)
 
     def _on_rgb(self, msg: Any) -> None:
         self._images_seen += 1
@@ -497,7 +443,8 @@ class Engine:
         return None
 
     def _on_frame(self, msg: Any, role: str) -> None:
-        """One camera frame: detect people, read their depth, place them in the world."""
+        """One camera frame: detect people, read their depth, place them and the view in the
+        world."""
         self._frames_seen += 1
         if (self._frames_seen - 1) % self.cfg.camera_every:
             return
@@ -509,13 +456,19 @@ class Engine:
         image_frame = frame((depth_msg or msg).header.frame_id)
         info = self._intrinsics(image_frame)
         if info is None:
-            self._warn_once("no-info", "no CameraInfo for the camera: its frames are skipped")
+            self.place.warn_once("no-info", "no CameraInfo for the camera: its frames are skipped")
             return
         depth = convert.depth_m(depth_msg) if depth_msg is not None else None
         assert self._camera is not None
-        height = self._camera_height(image_frame, stamp)
+        height = self.place.height(image_frame, stamp)
         boxes = self._camera.boxes(rgb_msg, depth, info.K, height)
         self.stats.frames += 1
+        period = self._period("camera", stamp)
+        tr = self.place.transform(image_frame, stamp)
+        if tr is not None and self.model.wants_views and period > 0:
+            self.model.observe(
+                [self._camera_view(tr, info, depth)], np.array([period]), np.array([stamp])
+            )
         if self.sink is not None and rgb_msg is not None:
             self.sink.boxes(convert.stamp_ns(rgb_msg.header), boxes)
         if len(boxes) == 0:
@@ -524,163 +477,139 @@ class Engine:
         reason = np.full(n, -1, np.int8)
         xy = np.full((n, 2), np.nan)
         if depth is None:
-            self._warn_once("no-depth-topic", "no depth image: camera detections get no position")
+            self.place.warn_once(
+                "no-depth-topic", "no depth image: camera detections get no position"
+            )
             reason[:] = STATUS_CODE["no_depth"]
         else:
             if depth.shape != (info.height, info.width) and info.height and info.width:
-                self._warn_once(
+                self.place.warn_once(
                     "depth-size",
                     f"depth is {depth.shape[1]}x{depth.shape[0]} but CameraInfo says "
                     f"{info.width}x{info.height}: boxes may not land on the right depth",
                 )
             pts, ok = self._camera.points(boxes, depth, info.K)
             reason[~ok] = STATUS_CODE["no_depth"]
-            tr = self._transform(image_frame, stamp)
             if tr is None:
                 reason[ok] = STATUS_CODE["no_tf"]
             elif ok.any():
                 xy[ok] = tr.apply(pts[ok])[:, :2]
-        self._add("camera", np.full(n, stamp, np.int64), xy, boxes[:, 4], reason)
+        self._add(
+            "camera", np.full(n, stamp, np.int64), xy, boxes[:, 4], reason, np.full(n, period)
+        )
 
-    def _camera_height(self, image_frame: str, t_ns: int) -> float | None:
-        """The camera's height above the world frame's z = 0 (the floor), from TF; None when
-        TF cannot tell or the answer is implausible (the detector then finds the floor)."""
-        if not self.tf.frames or frame(image_frame) not in self.tf.frames:
-            return None
-        try:
-            h = float(self.tf.lookup(self.tf.world_frame(), image_frame, t_ns).translation[2])
-        except TfError:
-            return None
-        return h if 0.3 <= h <= 2.5 else None
-
-    def _on_given(self, msg: Any, topic: str, t_bag: int) -> None:
-        """people_msgs/PositionMeasurementArray or PoseArray, in whatever frame they come (an
-        unset stamp takes the bag time; an empty frame id is the world frame)."""
-        if hasattr(msg, "people"):
-            t, fr, xyz, score = convert.position_measurements(msg)
-        elif hasattr(msg, "poses"):
-            t, fr, xyz = convert.pose_array(msg)
-            score = np.full(len(xyz), np.nan)
+    def _camera_view(self, tr: Any, info: convert.Intrinsics, depth: Any) -> FloatArray:
+        """The floor a camera frame looked at: per column, out to the depth seen at the
+        camera's height (or to view_range without depth)."""
+        K = info.K
+        width = depth.shape[1] if depth is not None else (info.width or int(2 * K[0, 2] + 1))
+        u = np.arange(0, width, CAMERA_COLUMNS, dtype=np.float64)
+        reach = self.cfg.presence.reach
+        if depth is not None:
+            d = column_depths(depth, float(K[1, 2]), reach)[u.astype(np.int64)]
         else:
-            self._warn_once(f"type-{topic}", f"{topic}: not a positions message; skipped")
-            return
-        if len(xyz) == 0:
-            return
-        if t == 0:
-            self._warn_once(f"stamp-{topic}", f"{topic}: header stamps are 0; bag time used")
-            t = t_bag
-        if not fr:
-            fr = self._world("map")
-            self._warn_once(f"frame-{topic}", f"{topic}: no frame id; taken to be {fr}")
-        tr = self._transform(fr, t)
-        reason = np.full(len(xyz), -1, np.int8)
-        if tr is None:
-            xy = np.full((len(xyz), 2), np.nan)
-            reason[:] = STATUS_CODE["no_tf"]
-        else:
-            xy = tr.apply(xyz)[:, :2]
-        self._add("positions", np.full(len(xyz), t, np.int64), xy, score, reason)
+            d = np.full(len(u), reach)
+        pts = np.column_stack([d * (u - K[0, 2]) / K[0, 0], np.zeros(len(u)), d])
+        return fan(tr.translation[:2], tr.apply(pts)[:, :2])
 
-    # -- density and clustering -----------------------------------------------------------------
-
-    def _recluster(self, t_ns: int) -> None:
-        """Filter every valid position by density and cluster the kept ones (at bag time t)."""
-        store = self.store
-        n = store.n
-        valid = store.valid()
-        params = self.cfg.regions
-        if self.grid is None and len(valid) >= (MIN_AUTO_SIGMA if params.sigma == "auto" else 1):
-            self.sigma = (
-                lscv_sigma(store.xy[valid]) if params.sigma == "auto" else float(params.sigma)
-            )
-            self.grid = GridDensity(self.sigma, tol=params.tol)
-        filtered = np.zeros(n, bool)
-        density = np.full(n, np.nan)
-        cluster = np.full(n, -1, np.int64)
-        hars: list[Har] = self._hars
-        events: list[HarEvent] = []
-        heat = None
-        kept_n = 0
-        if self.grid is not None and len(valid):
-            new = valid[valid >= self._gridded]
-            if len(new):
-                self.grid.add(store.xy[new])
-            self._gridded = n
-            est = self.grid.density(store.xy[valid], exclude_self=True)
-            density[valid] = est.values
-            self.peak = float(np.quantile(est.values, params.peak_quantile))
-            keep = density_filter(est.values, params.theta, peak=self.peak)
-            filtered[valid[~keep]] = True
-            kept = valid[keep]
-            kept_n = len(kept)
-            if params.eps == "auto":
-                self.eps = (
-                    knee_eps(store.xy[kept], params.min_pts) if kept_n > params.min_pts else 1.4
-                )
+    def _on_given(self, batch: list[_Pending]) -> None:
+        """people_msgs/PositionMeasurementArray or PoseArray messages, in whatever frame they
+        come (an unset stamp takes the bag time; an empty frame id is the world frame). For the
+        presence method, each message also saw what the map lets the robot see round it."""
+        ts, xys, scores, reasons, secs = [], [], [], [], []
+        views: list[tuple[int, float, int, int]] = []  # stamp, seconds, rows of its detections
+        rows = 0
+        for p in batch:
+            msg, topic = p.msg, p.topic
+            if hasattr(msg, "people"):
+                t, fr, xyz, score = convert.position_measurements(msg)
+            elif hasattr(msg, "poses"):
+                t, fr, xyz = convert.pose_array(msg)
+                score = np.full(len(xyz), np.nan)
             else:
-                self.eps = float(params.eps)
-            labels = dbscan(store.xy[kept], self.eps, params.min_pts).labels
-            cluster[kept] = labels
-            hars, events = self.tracker.update(store.xy[kept], store.t_ns[kept], labels, t_ns)
-            if self.cfg.heatmap and self.sink is not None:
-                heat = self._heatmap(store.xy[valid])
-        self._filtered, self._density, self._cluster, self._valid = (
-            filtered,
-            density,
-            cluster,
-            valid,
-        )
-        self._hars = hars
-        self.events += events
-        self.stats.reclusterings += 1
-        if self.sink is not None:
-            s = slice(self._logged, n)
-            codes = store.status[s].copy()
-            codes[(codes == KEPT_CODE) & filtered[s]] = FILTERED_CODE
-            self.sink.positions(store.t_ns[s], store.xy[s], codes)
-            self._logged = n
-            span = (t_ns - self._last_recluster_t) / NS if self._last_recluster_t else 0.0
-            rate = (n - self._last_recluster_n) / span if span > 0 else 0.0
-            self._last_recluster_t, self._last_recluster_n = t_ns, n
-            self.sink.regions(
-                t_ns,
-                Clustering(t_ns, hars, events, n, len(valid), kept_n, self.peak, heat, rate),
+                self.place.warn_once(f"type-{topic}", f"{topic}: not a positions message; skipped")
+                continue
+            if t == 0:
+                self.place.warn_once(
+                    f"stamp-{topic}", f"{topic}: header stamps are 0; bag time used"
+                )
+                t = p.t_bag
+            period = self._period("positions:" + topic, t)
+            views.append((t, period, rows, rows + len(xyz)))
+            if len(xyz) == 0:
+                continue
+            if not fr:
+                fr = self.place.world("map")
+                self.place.warn_once(f"frame-{topic}", f"{topic}: no frame id; taken to be {fr}")
+            tr = self.place.transform(fr, t)
+            reason = np.full(len(xyz), -1, np.int8)
+            if tr is None:
+                xy = np.full((len(xyz), 2), np.nan)
+                reason[:] = STATUS_CODE["no_tf"]
+            else:
+                xy = tr.apply(xyz)[:, :2]
+            ts.append(np.full(len(xyz), t, np.int64))
+            xys.append(xy)
+            scores.append(score)
+            reasons.append(reason)
+            secs.append(np.full(len(xyz), period))
+            rows += len(xyz)
+        valid = np.zeros(0, bool)
+        if ts:
+            all_xy = np.concatenate(xys)
+            valid = self._add(
+                "positions",
+                np.concatenate(ts),
+                all_xy,
+                np.concatenate(scores),
+                np.concatenate(reasons),
+                np.concatenate(secs),
+            )
+        if isinstance(self.model, PresenceModel) and views:
+            stamps = np.array([v[0] for v in views], np.int64)
+            poses = np.array([self.place.pose(int(t)) for t in stamps.tolist()]).reshape(-1, 3)
+            seen = [all_xy[a:b][valid[a:b]] if b > a else np.zeros((0, 2)) for _, _, a, b in views]
+            self.model.observe_discs(
+                poses, np.array([v[1] for v in views]), stamps, self.occupancy, seen
             )
 
-    def _heatmap(self, xy: FloatArray) -> Heatmap | None:
-        assert self.grid is not None
-        if len(xy) == 0 or self.peak <= 0:
-            return None
-        pad = 3 * self.sigma
-        lo, hi = xy.min(axis=0) - pad, xy.max(axis=0) + pad
-        cell = max(self.sigma / 2, float((hi - lo).max()) / HEATMAP_CELLS)
-        w, h = (np.ceil((hi - lo) / cell).astype(int) + 1).tolist()
-        gx = lo[0] + (np.arange(w) + 0.5) * cell
-        gy = lo[1] + (np.arange(h) + 0.5) * cell
-        q = np.column_stack([np.tile(gx, h), np.repeat(gy, w)])
-        values = self.grid.density(q).values.reshape(h, w) / self.peak
-        return Heatmap(values.astype(np.float32), (float(lo[0]), float(lo[1])), cell)
+    # -- regions ---------------------------------------------------------------------------------
 
-    def _result(self) -> RegionsResult:
-        obs = self.store.observations()
-        n = len(obs)
-        names = np.asarray(STATUS_NAMES)[self.store.status[:n]]
-        status = names.astype("<U12")
-        status[self._filtered[:n]] = "filtered"
-        bound = np.full(n, np.nan)
-        return RegionsResult(
-            obs,
-            status,
-            self._density[:n],
-            bound,
-            self._cluster[:n],
-            self._hars,
-            self.cfg.regions,
-            self.sigma,
-            self.eps,
-            self.peak,
-            {"run": self.stats.seconds},
+    def _recluster(self, t_ns: int, final: bool = False) -> None:
+        """The region model's update at bag time t: statuses, HARs, evidence."""
+        up: RegionUpdate = self.model.update(t_ns, final)
+        store = self.store
+        if len(up.rows):
+            store.decide(up.rows, up.status, up.track)
+        self.events += up.events
+        self.stats.reclusterings += 1
+        if self.sink is None:
+            return
+        n = store.n
+        k = store.decided_upto(self._logged)
+        s = slice(self._logged, k)
+        self.sink.positions(store.t_ns[s], store.xy[s], store.codes(s))
+        self._logged = k
+        span = (t_ns - self._last_recluster_t) / NS if self._last_recluster_t else 0.0
+        rate = (n - self._last_recluster_n) / span if span > 0 else 0.0
+        self._last_recluster_t, self._last_recluster_n = t_ns, n
+        method = "thesis" if isinstance(self.model, ThesisStream) else "presence"
+        self.sink.regions(
+            t_ns,
+            Clustering(
+                t_ns, up.hars, up.events, n, up.n_valid, up.n_used, up.heatmaps, rate, method
+            ),
         )
+
+    def _result(self) -> RegionsResult | PresenceResult:
+        obs = self.store.observations()
+        status = self.store.names()
+        if isinstance(self.model, ThesisStream):
+            out: RegionsResult | PresenceResult = self.model.result(obs, status)
+        else:
+            out = self.model.result(obs, status, self.store.track[: self.store.n].copy())
+        out.seconds = {"run": self.stats.seconds}
+        return out
 
 
 def _preference(t: TopicInfo) -> tuple[int, str]:
@@ -699,9 +628,3 @@ def _nearest(items: deque[tuple[int, Any]], stamp: int) -> Any | None:
         if d < best_d:
             best, best_d = msg, d
     return best
-
-
-def _apply2(tr: Any, xy: FloatArray) -> FloatArray:
-    """A 3-D transform applied to planar points (z = 0), planar result."""
-    pts = np.column_stack([xy, np.zeros(len(xy))])
-    return np.asarray(tr.apply(pts)[:, :2])

@@ -303,9 +303,20 @@ def pair_legs(
     person at their midpoint (score = mean); with ``lone``, unpaired legs count as people too.
 
     Returns ((P, 2) positions, (P,) scores)."""
+    people, sc, single, single_sc = split_legs(legs, scores, max_gap)
+    if lone:
+        return np.vstack([people, single]), np.r_[sc, single_sc]
+    return people, sc
+
+
+def split_legs(
+    legs: FloatArray, scores: FloatArray, max_gap: float = 0.5
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Leg candidates of one scan as pairs (people at their midpoints, mean scores) and the
+    legs left unpaired: ((P, 2), (P,), (L, 2), (L,))."""
     n = len(legs)
     if n == 0:
-        return np.empty((0, 2)), np.empty(0)
+        return np.empty((0, 2)), np.empty(0), np.empty((0, 2)), np.empty(0)
     d = np.hypot(*(legs[:, None, :] - legs[None, :, :]).transpose(2, 0, 1))
     d[np.arange(n), np.arange(n)] = np.inf
     used = np.zeros(n, dtype=bool)
@@ -319,8 +330,5 @@ def pair_legs(
         used[i] = used[j] = True
         out.append((legs[i] + legs[j]) / 2)
         sc.append((scores[i] + scores[j]) / 2)
-    if lone:
-        for i in np.flatnonzero(~used).tolist():
-            out.append(legs[i])
-            sc.append(scores[i])
-    return np.array(out).reshape(-1, 2), np.array(sc)
+    rest = ~used
+    return np.array(out).reshape(-1, 2), np.array(sc), legs[rest].reshape(-1, 2), scores[rest]

@@ -42,9 +42,22 @@ class LaserPeople:
         return "" if self._clf is None else str(self._clf.name)
 
     def __call__(self, scans: list[convert.Scan]) -> list[tuple[FloatArray, FloatArray]]:
-        """Per scan: (P, 2) people in the scan's frame and their (P,) scores."""
+        """Per scan: (P, 2) people in the scan's frame and their (P,) scores (lone legs too
+        when ``lone``)."""
+        out = []
+        for people, sc, single, single_sc in self.split(scans):
+            if self.lone:
+                people, sc = np.vstack([people, single]), np.r_[sc, single_sc]
+            out.append((people, sc))
+        return out
+
+    def split(
+        self, scans: list[convert.Scan]
+    ) -> list[tuple[FloatArray, FloatArray, FloatArray, FloatArray]]:
+        """Per scan: leg pairs as people (P, 2) with scores (P,), and the unpaired legs (L, 2)
+        with theirs (L,), in the scan's frame."""
         from harstream.perception.leg_model import leg_classifier
-        from harstream.perception.legs import MAX_LEG_WIDTH, pair_legs, segment
+        from harstream.perception.legs import MAX_LEG_WIDTH, segment, split_legs
 
         if self._clf is None:
             self._clf = leg_classifier(self.model, self.threshold)
@@ -54,7 +67,7 @@ class LaserPeople:
         for rows in seg.of_scan(len(scans)):
             sc = scores[rows]
             legs = sc >= self.threshold
-            out.append(pair_legs(seg.centre[rows][legs], sc[legs], lone=self.lone))
+            out.append(split_legs(seg.centre[rows][legs], sc[legs]))
         return out
 
 

@@ -91,6 +91,25 @@ class MessageFactory:
             intensities=np.zeros(0, np.float32),
         )
 
+    def people(self, t: int, frame: str, xy: FloatArray, reliability: float = 0.8) -> Any:
+        """people_msgs/PositionMeasurementArray: one measurement per (x, y) in ``frame``."""
+        T = self.T
+        pms = [
+            T["people_msgs/msg/PositionMeasurement"](
+                header=self.header(t, frame),
+                name="person",
+                object_id=str(k),
+                pos=T["geometry_msgs/msg/Point"](x=float(x), y=float(y), z=0.0),
+                reliability=reliability,
+                covariance=np.zeros(9),
+                initialization=0,
+            )
+            for k, (x, y) in enumerate(np.asarray(xy, np.float64).reshape(-1, 2).tolist())
+        ]
+        return T["people_msgs/msg/PositionMeasurementArray"](
+            header=self.header(t, frame), people=pms, cooccurrence=np.zeros(0, np.float32)
+        )
+
     def compressed(self, t: int, frame: str, jpeg: bytes) -> Any:
         return self.T["sensor_msgs/msg/CompressedImage"](
             header=self.header(t, frame),

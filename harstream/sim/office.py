@@ -14,7 +14,6 @@ import numpy as np
 import numpy.typing as npt
 
 from harstream.geometry.occupancy import OccupancyMap
-from harstream.geometry.polygon import rectangle
 from harstream.observation import FloatArray
 
 WIDTH, DEPTH, WALL_HEIGHT = 30.0, 20.0, 2.6
@@ -86,19 +85,28 @@ class Office:
     def furniture_heights(self) -> FloatArray:
         return np.repeat([d.height for d in self.furniture], 4)
 
-    def occupancy(self, resolution: float = 0.05, margin: float = 1.0) -> OccupancyMap:
+    def occupancy(
+        self,
+        resolution: float = 0.05,
+        margin: float = 1.0,
+        width: float = WIDTH,
+        depth: float = DEPTH,
+        window: tuple[tuple[float, float], tuple[float, float]] | None = WINDOW,
+    ) -> OccupancyMap:
         """The OccupancyGrid a mapping run would produce: free rooms, occupied walls and
-        furniture (the window too), unknown outside."""
-        w = round((WIDTH + 2 * margin) / resolution)
-        h = round((DEPTH + 2 * margin) / resolution)
+        furniture (the window too), unknown outside (the floor spans width x depth metres)."""
+        w = round((width + 2 * margin) / resolution)
+        h = round((depth + 2 * margin) / resolution)
         xs = -margin + (np.arange(w) + 0.5) * resolution
         ys = -margin + (np.arange(h) + 0.5) * resolution
         gx, gy = np.meshgrid(xs, ys)
         data = np.full((h, w), -1, dtype=np.int8)
-        inside = (gx > 0) & (gx < WIDTH) & (gy > 0) & (gy < DEPTH)
+        inside = (gx > 0) & (gx < width) & (gy > 0) & (gy < depth)
         data[inside] = 0
         occupied = np.zeros_like(inside)
-        walls = np.vstack([self.walls, [[*WINDOW[0], *WINDOW[1]]]])
+        walls = (
+            self.walls if window is None else np.vstack([self.walls, [[*window[0], *window[1]]]])
+        )
         for x0, y0, x1, y1 in walls:
             occupied |= _near_segment(gx, gy, x0, y0, x1, y1, 0.1)
         for d in self.furniture:
@@ -143,16 +151,3 @@ def build_office() -> Office:
         wall(x, 0, x, 9.0)
         wall(x, 11.0, x, DEPTH)
     return Office(np.array(walls, dtype=np.float64), [*DESKS, KITCHEN_TABLE, SOFA])
-
-
-def regions() -> list[tuple[str, str, FloatArray]]:
-    """Marked regions (name, kind, polygon): must-find HARs at the desks and the kitchen table,
-    passing areas in the corridor."""
-    out: list[tuple[str, str, FloatArray]] = []
-    for d in DESKS:
-        sx, sy = d.seat
-        out.append((d.name, "har", rectangle(sx, sy, 1.6, 1.6)))
-    out.append(("kitchen", "har", rectangle(25.0, 4.0, 3.2, 3.2)))
-    x0, y0, x1, y1 = CORRIDOR
-    out.append(("corridor", "passing", rectangle((x0 + x1) / 2, (y0 + y1) / 2, x1 - x0, y1 - y0)))
-    return out

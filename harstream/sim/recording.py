@@ -20,10 +20,22 @@ from typing import Any
 import numpy as np
 
 from harstream.errors import ParameterError, SinkError
+from harstream.geometry.occupancy import OccupancyMap
 from harstream.sim import sensors as S
+from harstream.sim.activity import simulate_activity
+from harstream.sim.layout import random_layout
 from harstream.sim.messages import MessageFactory
-from harstream.sim.office import build_office, regions
-from harstream.sim.world import DT, simulate_world
+from harstream.sim.office import Office, build_office
+from harstream.sim.truth import (
+    MUST_RATE,
+    MUST_SEEN_S,
+    VIEW_RANGE,
+    Place,
+    layout_places,
+    office_places,
+    place_truth,
+)
+from harstream.sim.world import DT, World, simulate_world
 from harstream.sources.convert import yaw_to_quat
 from harstream.sources.types import base_store
 
@@ -113,25 +125,65 @@ class _Writer:
         self.w.close()
 
 
+LAYOUTS = ("office", "random")
+SENSORS = ("laser", "camera", "people")
+PEOPLE_TOPIC = "/people_tracker_measurements"
+
+
+@dataclass(frozen=True)
+class Floor:
+    """What is simulated: walls and furniture, the map, the world, the marked places."""
+
+    office: Office
+    grid: OccupancyMap
+    world: World
+    places: list[Place]
+
+
+def simulate_floor(layout: str, duration_s: float, seed: int, traffic: str | None = None) -> Floor:
+    """The fixed office (``office``) or a random floor drawn from ``seed`` (``random``)."""
+    if layout == "office":
+        office = build_office()
+        return Floor(office, office.occupancy(), simulate_world(duration_s, seed), office_places())
+    if layout != "random":
+        raise ParameterError(f"layout must be one of {', '.join(LAYOUTS)}, got {layout!r}")
+    lay = random_layout(seed)
+    world = simulate_activity(lay, duration_s, seed, traffic)
+    return Floor(lay.office, lay.occupancy(), world, layout_places(lay))
+
+
 def simulate_recording(
-    out: str | Path, fmt: str = "bag", duration_s: float = 300.0, seed: int = 0
+    out: str | Path,
+    fmt: str = "bag",
+    duration_s: float = 300.0,
+    seed: int = 0,
+    layout: str = "office",
+    sensors: tuple[str, ...] = ("laser", "camera"),
+    traffic: str | None = None,
 ) -> Simulated:
-    """Write a simulated office recording to ``out`` (a file for ``bag``, a ROS2 bag folder for
-    ``mcap`` and ``db3``) and its truth beside it."""
+    """Write a simulated recording to ``out`` (a file for ``bag``, a ROS2 bag folder for
+    ``mcap`` and ``db3``) and its truth beside it.
+
+    ``layout``: the fixed office or a random floor; ``sensors``: some of laser (LaserScan),
+    camera (RGB + depth + CameraInfo) and people (people_msgs positions as a leg tracker would
+    publish them, in base_link, 10 Hz)."""
     import cv2
 
     if fmt not in FORMATS:
         raise ParameterError(f"format must be one of {', '.join(FORMATS)}, got {fmt!r}")
     if not (math.isfinite(duration_s) and 1.0 <= duration_s <= 7 * 86400):
         raise ParameterError(f"duration must be between 1 s and a week, got {duration_s!r}")
+    bad = set(sensors) - set(SENSORS)
+    if bad or not sensors:
+        raise ParameterError(f"sensors must be some of {', '.join(SENSORS)}, got {sensors!r}")
     out = Path(out)
     if out.exists():
         raise SinkError(f"{out} exists; remove it or choose another name")
+    floor = simulate_floor(layout, duration_s, seed, traffic)
     out.parent.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
-    world = simulate_world(duration_s, seed)
-    office = build_office()
-    grid = office.occupancy()
+    people_rng = np.random.default_rng([seed, 7003])
+    world, office, grid = floor.world, floor.office, floor.grid
     cam = S.Pinhole()
     n = len(world.t_ns)
     xy = np.stack([p.xy for p in world.people], axis=1) if world.people else np.zeros((n, 0, 2))
@@ -223,16 +275,25 @@ def simulate_recording(
                         [f.transform(t, "map", "odom", (m2o[0], m2o[1], 0.0), yaw_to_quat(m2o[2]))]
                     ),
                 )
-                ranges = S.laser_scan(
-                    office, world.robot[k], xy[k], heading[k], state[k], k * DT, rng
-                )
-                writer.write(
-                    TOPICS["scan"],
-                    "sensor_msgs/msg/LaserScan",
-                    t + 2,
-                    f.scan(t, ranges, S.LASER_FOV, S.LASER_MIN, S.LASER_MAX),
-                )
-            if k % 10 == 5:  # 2 Hz: camera and localisation
+                if "laser" in sensors:
+                    ranges = S.laser_scan(
+                        office, world.robot[k], xy[k], heading[k], state[k], k * DT, rng
+                    )
+                    writer.write(
+                        TOPICS["scan"],
+                        "sensor_msgs/msg/LaserScan",
+                        t + 2,
+                        f.scan(t, ranges, S.LASER_FOV, S.LASER_MIN, S.LASER_MAX),
+                    )
+                if "people" in sensors:
+                    seen = S.people_seen(office, world.robot[k], xy[k], state[k], people_rng)
+                    writer.write(
+                        PEOPLE_TOPIC,
+                        "people_msgs/msg/PositionMeasurementArray",
+                        t + 7,
+                        f.people(t, "base_link", seen),
+                    )
+            if k % 10 == 5:  # 2 Hz: localisation (and the camera)
                 believed = _compose(error_at(t), tuple(world.robot[k]))
                 writer.write(
                     TOPICS["pose"],
@@ -240,6 +301,8 @@ def simulate_recording(
                     t + 3,
                     f.localisation(t, *believed),
                 )
+                if "camera" not in sensors:
+                    continue
                 frame = S.render(
                     office,
                     cam,
@@ -298,19 +361,31 @@ def simulate_recording(
     writer.close()
 
     stride = round(0.5 / DT)
+    places = place_truth(world, office, floor.places)
     truth = {
         "format": "harstream.sim-truth/1",
         "seed": seed,
         "duration_s": duration_s,
         "start_ns": START_NS,
         "recording": str(out),
-        "topics": TOPICS,
+        "topics": {
+            role: topic
+            for role, topic in {**TOPICS, "people": PEOPLE_TOPIC}.items()
+            if topic in writer.counts
+        },
         "frames_note": "camera boxes are (x0, y0, x1, y1) pixels of the visible body",
         "map": {"frame": "map", "resolution": grid.resolution, "origin": list(grid.origin)},
+        "layout": layout,
+        "sensors": list(sensors),
         "regions": [
-            {"name": nm, "kind": kind, "polygon": poly.round(3).tolist()}
-            for nm, kind, poly in regions()
+            {"name": p["name"], "kind": p["kind"], "polygon": p["polygon"]} for p in places
         ],
+        "places": places,
+        "places_note": (
+            f"must_find: someone staying there at least {MUST_RATE:g} of the time the laser "
+            f"could see it ({VIEW_RANGE:g} m, 270 degrees, line of sight) and for at least "
+            f"{MUST_SEEN_S:g} s of it"
+        ),
         "people": [
             {
                 "id": p.id,

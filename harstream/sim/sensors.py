@@ -27,6 +27,7 @@ CAMERA_OFFSET = (0.1, 0.0, 1.25)  # base_link -> camera (optical axis forward, n
 LASER_BEAMS, LASER_FOV, LASER_MAX, LASER_MIN = 541, math.radians(270), 10.0, 0.05
 LEG_RADIUS = 0.06
 DEPTH_MAX = 9.0
+PEOPLE_RANGE, PEOPLE_FOUND, PEOPLE_FALSE = 6.0, 0.9, 0.03  # metres, probability, per message
 
 # body parts: (radius, z0, z1) standing; sitting people are lower and keep their legs short
 STANDING_PARTS = ((0.17, 0.85, 1.35), (0.23, 1.35, 1.47), (0.06, 1.47, 1.55), (0.10, 1.55, 1.78))
@@ -158,6 +159,44 @@ def laser_scan(
     r = t + rng.normal(0, 0.01, len(t))
     r[(t > LASER_MAX) | (rng.random(len(t)) < 0.005)] = np.inf
     return np.asarray(r, dtype=np.float32)
+
+
+def people_seen(
+    office: Office,
+    pose: FloatArray,
+    people_xy: FloatArray,
+    state: npt.NDArray[np.int8],
+    rng: np.random.Generator,
+    reach: float = PEOPLE_RANGE,
+) -> FloatArray:
+    """(N, 2) people a leg_tracker-like detector reports, in base_link: present people within
+    ``reach`` of the laser, inside its field of view and in line of sight, each found with
+    probability PEOPLE_FOUND, 5 cm noise; now and then a false detection somewhere in view."""
+    x, y, yaw = pose
+    c, s = math.cos(yaw), math.sin(yaw)
+    o = np.array([x + LASER_OFFSET[0] * c, y + LASER_OFFSET[0] * s])
+    present = (state != ABSENT) & np.isfinite(people_xy).all(axis=1)
+    rel = people_xy[present] - o
+    dist = np.hypot(rel[:, 0], rel[:, 1])
+    bearing = (np.arctan2(rel[:, 1], rel[:, 0]) - yaw + math.pi) % (2 * math.pi) - math.pi
+    cand = (dist > 0.2) & (dist <= reach) & (np.abs(bearing) <= LASER_FOV / 2)
+    found = people_xy[present][cand]
+    if len(found):
+        segs = np.vstack([office.walls, office.furniture_segments])
+        d = found - o
+        t = _ray_segments(o, d, segs).min(axis=1) if len(segs) else np.full(len(d), np.inf)
+        found = found[(t >= 1.0) & (rng.random(len(found)) < PEOPLE_FOUND)]
+    found = found + rng.normal(0, 0.05, found.shape)
+    if rng.random() < PEOPLE_FALSE:  # clutter somewhere in front of the first wall
+        a = yaw + rng.uniform(-LASER_FOV / 2, LASER_FOV / 2)
+        u = np.array([[math.cos(a), math.sin(a)]])
+        segs = np.vstack([office.walls, office.furniture_segments])
+        wall = float(_ray_segments(o, u, segs).min()) if len(segs) else np.inf
+        r = min(rng.uniform(0.5, reach), wall - 0.1)
+        if r > 0.3:
+            found = np.vstack([found, o + r * u[0]])
+    rel = found - np.array([x, y])
+    return np.column_stack([c * rel[:, 0] + s * rel[:, 1], -s * rel[:, 0] + c * rel[:, 1]])
 
 
 @dataclass(frozen=True)

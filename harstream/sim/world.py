@@ -10,6 +10,7 @@ Everything is deterministic by seed.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -78,12 +79,17 @@ def route(a: tuple[float, float], b: tuple[float, float]) -> list[tuple[float, f
     return [*pts, b]
 
 
-class _Itinerary:
-    """Builds one person's (or the robot's) piecewise track."""
+Router = Callable[[tuple[float, float], tuple[float, float]], list[tuple[float, float]]]
 
-    def __init__(self, start: tuple[float, float], t: float = 0.0) -> None:
+
+class Itinerary:
+    """Builds one person's piecewise track: stays, walks along ``router``'s waypoints, and
+    absences (times no part covers: the person is off the floor)."""
+
+    def __init__(self, start: tuple[float, float], t: float = 0.0, router: Router | None = None):
         self.t = t
         self.pos = start
+        self.router: Router = router or route
         self.parts: list[tuple[float, float, FloatArray, int]] = []  # t0, t1, path, state
 
     def stay(self, seconds: float, state: int) -> None:
@@ -91,11 +97,16 @@ class _Itinerary:
         self.t += seconds
 
     def walk(self, to: tuple[float, float], speed: float = WALK) -> None:
-        path = np.array(route(self.pos, to))
+        path = np.array(self.router(self.pos, to))
         length = float(np.hypot(*np.diff(path, axis=0).T).sum())
         self.parts.append((self.t, self.t + length / speed, path, WALKING))
         self.t += length / speed
         self.pos = to
+
+    def leave(self, seconds: float, back_at: tuple[float, float]) -> None:
+        """Off the floor for ``seconds``; the person comes back at ``back_at``."""
+        self.t += seconds
+        self.pos = back_at
 
     def sample(self, times: FloatArray) -> tuple[FloatArray, FloatArray, npt.NDArray[np.int8]]:
         xy = np.full((len(times), 2), np.nan)
@@ -133,7 +144,7 @@ def simulate_world(duration_s: float, seed: int = 0) -> World:
     times = np.arange(0.0, duration_s, DT)
     people: list[Person] = []
 
-    def add(kind: str, it: _Itinerary, facing: float | None = None) -> None:
+    def add(kind: str, it: Itinerary, facing: float | None = None) -> None:
         xy, heading, state = it.sample(times)
         if facing is not None:
             heading[state == SITTING] = facing
@@ -145,7 +156,7 @@ def simulate_world(duration_s: float, seed: int = 0) -> World:
     seats = list(KITCHEN_SEATS)
     for k, desk in enumerate(DESKS):
         seat = desk.seat
-        it = _Itinerary(seat)
+        it = Itinerary(seat)
         it.stay(rng.uniform(0.02, 0.1) * duration_s, SITTING)
         lunch = k % 2 == 0 and seats
         n_breaks = max(1, int(duration_s / 900))
@@ -169,7 +180,7 @@ def simulate_world(duration_s: float, seed: int = 0) -> World:
         ends = [(0.3, y), (WIDTH - 0.3, y)]
         if rng.random() < 0.5:
             ends.reverse()
-        it = _Itinerary(ends[0], t)
+        it = Itinerary(ends[0], t)
         it.walk(ends[1], speed=rng.uniform(1.0, 1.5))
         add("passer", it)
         t += rng.exponential(25.0)
@@ -177,7 +188,7 @@ def simulate_world(duration_s: float, seed: int = 0) -> World:
     t = rng.exponential(40.0)
     while t < duration_s:
         y = STREET_Y + rng.uniform(-0.5, 0.5)
-        it = _Itinerary((-6.0, y), t)
+        it = Itinerary((-6.0, y), t)
         parts_path = np.array([(-6.0, y), (WIDTH + 6.0, y)])
         length = float(np.hypot(*(parts_path[1] - parts_path[0])))
         speed = rng.uniform(1.0, 1.5)
@@ -187,15 +198,32 @@ def simulate_world(duration_s: float, seed: int = 0) -> World:
     return World((times * 1e9).round().astype(np.int64), people, _patrol(times))
 
 
+# one patrol stop: where the robot stands, and the headings it holds there (rad, seconds)
+Stop = tuple[tuple[float, float], list[tuple[float, float]]]
+
+
 def _patrol(times: FloatArray) -> FloatArray:
     """The robot's true pose (T, 3): along the corridor, into each room, sweeping its view."""
-    stops = []
+    stops: list[Stop] = []
     for room in ("A", "B", "kitchen", "lounge", "D", "C"):
         x, wall_y, _inner = DOORS[room]
         south = wall_y < 10
-        stops.append(((x, 6.0 if south else 14.0), -math.pi / 2 if south else math.pi / 2))
+        facing = -math.pi / 2 if south else math.pi / 2
+        sweep = [(facing, 4.0), (facing - 0.9, 4.0), (facing + 0.9, 4.0), (facing, 4.0)]
+        stops.append(((x, 6.0 if south else 14.0), sweep))
+    return patrol(times, (1.5, 10.0), lambda _loop: stops, route)
+
+
+def patrol(
+    times: FloatArray,
+    home: tuple[float, float],
+    plan: Callable[[int], list[Stop]],
+    router: Router,
+) -> FloatArray:
+    """The robot's true pose (T, 3) on the time grid: loop k drives through ``plan(k)``'s
+    stops (turning to and holding each heading), then back ``home``, until the time is up."""
     poses: list[tuple[float, float, float, float]] = []  # t, x, y, yaw
-    t, pos, yaw = 0.0, (1.5, 10.0), 0.0
+    t, pos, yaw = 0.0, home, 0.0
     poses.append((t, *pos, yaw))
 
     def turn_to(target: float) -> None:
@@ -207,7 +235,7 @@ def _patrol(times: FloatArray) -> FloatArray:
 
     def drive(to: tuple[float, float]) -> None:
         nonlocal t, pos
-        for wp in route(pos, to)[1:]:
+        for wp in router(pos, to)[1:]:
             dx, dy = wp[0] - pos[0], wp[1] - pos[1]
             if math.hypot(dx, dy) < 1e-6:
                 continue
@@ -216,14 +244,16 @@ def _patrol(times: FloatArray) -> FloatArray:
             pos = wp
             poses.append((t, *pos, yaw))
 
+    loop = 0
     while t < times[-1] + 1.0:
-        for point, facing in stops:
+        for point, sweep in plan(loop):
             drive(point)
-            for target in (facing, facing - 0.9, facing + 0.9, facing):
+            for target, hold in sweep:
                 turn_to(target)
-                t += 4.0
+                t += hold
                 poses.append((t, *pos, yaw))
-        drive((1.5, 10.0))
+        drive(home)
+        loop += 1
     arr = np.array(poses)
     out = np.empty((len(times), 3))
     out[:, 0] = np.interp(times, arr[:, 0], arr[:, 1])

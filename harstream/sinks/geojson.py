@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any
 
@@ -17,10 +18,17 @@ CRS_NOTE = "map-frame metres (REP-105 'map'), not WGS84 longitude/latitude"
 
 
 def hars_to_geojson(hars: list[Har], meta: dict[str, Any] | None = None) -> dict[str, Any]:
-    """A FeatureCollection, one Polygon feature per HAR (closed ring, counter-clockwise)."""
+    """A FeatureCollection, one Polygon feature per HAR (closed ring, counter-clockwise); the
+    presence method's HARs also carry dwell_s (person-seconds), observed_s, rate (person-seconds
+    per observed second) and rate_low (its lower credible bound)."""
     features = []
     for h in hars:
         ring = np.vstack([h.polygon, h.polygon[:1]]).round(6).tolist()
+        presence = {
+            k: round(float(getattr(h, k)), 6)
+            for k in ("dwell_s", "observed_s", "rate", "rate_low")
+            if math.isfinite(getattr(h, k))
+        }
         features.append(
             {
                 "type": "Feature",
@@ -33,6 +41,7 @@ def hars_to_geojson(hars: list[Har], meta: dict[str, Any] | None = None) -> dict
                     "n_positions": h.n_positions,
                     "first_seen_ns": h.first_seen_ns,
                     "last_seen_ns": h.last_seen_ns,
+                    **presence,
                     "frame": "map",
                     "units": "m",
                 },

@@ -17,7 +17,7 @@ import rerun.blueprint as rrb
 
 from harstream.clustering.hars import Har
 from harstream.engine.regions import RegionsResult
-from harstream.engine.store import FILTERED_CODE, KEPT_CODE, STATUS_CODE, STATUS_NAMES
+from harstream.engine.store import STATUS_CODE, STATUS_NAMES
 from harstream.engine.stream import Clustering
 from harstream.errors import SinkError
 from harstream.geometry.occupancy import OccupancyMap
@@ -34,7 +34,18 @@ STATUS_COLORS = {
     "occupied": (140, 110, 110),
     "no_depth": (90, 90, 90),
     "no_tf": (90, 90, 90),
+    "dwell": (40, 170, 70),
+    "transit": (70, 140, 230),
 }
+HEATMAPS = {"density": E.DENSITY, "coverage": E.COVERAGE, "rate": E.RATE}
+HEATMAP_OPACITY = {"density": 0.55, "coverage": 0.35, "rate": 0.55}
+DECIDED = {
+    "kept": E.POSITIONS_KEPT,
+    "filtered": E.POSITIONS_FILTERED,
+    "dwell": E.POSITIONS_DWELL,
+    "transit": E.POSITIONS_TRANSIT,
+}
+POSITION_PATHS = (*DECIDED.values(), E.POSITIONS_REJECTED)
 HAR_COLOR = (220, 40, 40)
 SCAN_COLOR = (60, 120, 230)
 
@@ -70,21 +81,19 @@ def log_status_context(rec: rr.RecordingStream) -> None:
         ),
         static=True,
     )
-    for path in (E.POSITIONS_KEPT, E.POSITIONS_FILTERED, E.POSITIONS_REJECTED):
+    for path in POSITION_PATHS:
         rec.log(path, rr.Points3D.from_fields(radii=[0.05]), static=True)
 
 
 def send_positions(
     rec: rr.RecordingStream, t_ns: IntArray, xy: FloatArray, codes: npt.NDArray[np.int8]
 ) -> None:
-    """Each drawable position at its own bag time, under kept / filtered / rejected, with its
-    status as class id (rejected positions with no coordinates cannot be drawn)."""
+    """Each drawable position at its own bag time, under kept / filtered (thesis), dwell /
+    transit (presence) or rejected, with its status as class id (rejected positions with no
+    coordinates cannot be drawn)."""
     finite = np.isfinite(xy).all(axis=1)
-    groups = {
-        E.POSITIONS_KEPT: codes == KEPT_CODE,
-        E.POSITIONS_FILTERED: codes == FILTERED_CODE,
-        E.POSITIONS_REJECTED: (codes != KEPT_CODE) & (codes != FILTERED_CODE),
-    }
+    groups = {path: codes == STATUS_CODE[name] for name, path in DECIDED.items()}
+    groups[E.POSITIONS_REJECTED] = ~np.isin(codes, [STATUS_CODE[k] for k in DECIDED])
     for path, mask in groups.items():
         idx = np.flatnonzero(mask & finite)
         for s in range(0, len(idx), BLOCK):
@@ -113,15 +122,24 @@ def log_hars(rec: rr.RecordingStream, hars: list[Har], t_ns: int) -> None:
             strips, labels=[f"HAR {h.id}" for h in hars], colors=[HAR_COLOR], radii=[0.04]
         ),
     )
-    rows = [
-        "| id | centroid x (m) | centroid y (m) | area (m²) | positions | first seen | last seen |",
-        "|---:|---:|---:|---:|---:|---|---|",
-    ]
-    rows += [
-        f"| {h.id} | {h.centroid[0]:.2f} | {h.centroid[1]:.2f} | {h.area_m2:.2f} | "
-        f"{h.n_positions} | {_iso(h.first_seen_ns)} | {_iso(h.last_seen_ns)} |"
-        for h in hars
-    ]
+    presence = any(math.isfinite(h.rate) for h in hars)
+    head = "| id | centroid x (m) | centroid y (m) | area (m²) | positions |"
+    line = "|---:|---:|---:|---:|---:|"
+    if presence:
+        head += " dwell (min) | observed (min) | rate | rate ≥ (95 %) |"
+        line += "---:|---:|---:|---:|"
+    rows = [head + " first seen | last seen |", line + "---|---|"]
+    for h in hars:
+        row = (
+            f"| {h.id} | {h.centroid[0]:.2f} | {h.centroid[1]:.2f} | {h.area_m2:.2f} | "
+            f"{h.n_positions} |"
+        )
+        if presence:
+            row += (
+                f" {h.dwell_s / 60:.1f} | {h.observed_s / 60:.1f} | {h.rate:.2f} | "
+                f"{h.rate_low:.2f} |"
+            )
+        rows.append(row + f" {_iso(h.first_seen_ns)} | {_iso(h.last_seen_ns)} |")
     rec.log(
         E.HAR_TABLE,
         rr.TextDocument(
@@ -146,12 +164,7 @@ def default_blueprint() -> rrb.Blueprint:
     world = rrb.Spatial3DView(
         origin=E.WORLD,
         name="map (top-down)",
-        overrides={
-            E.POSITIONS_KEPT: history,
-            E.POSITIONS_FILTERED: history,
-            E.POSITIONS_REJECTED: history,
-            E.ROBOT_PATH: history,
-        },
+        overrides={**dict.fromkeys(POSITION_PATHS, history), E.ROBOT_PATH: history},
         eye_controls=rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital),
     )
     return rrb.Blueprint(
@@ -204,7 +217,7 @@ class RerunSink:
         self.rec.log(E.BOXES, rr.Boxes2D.from_fields(colors=[(255, 60, 60)]), static=True)
         for path_, name in (
             (E.METRIC_RATE, "positions per second (bag time)"),
-            (E.METRIC_KEPT, "kept fraction"),
+            (E.METRIC_KEPT, "share of valid positions kept (thesis) or dwelling (presence)"),
             (E.METRIC_HARS, "HARs"),
         ):
             self.rec.log(path_, rr.SeriesLines(names=name), static=True)
@@ -290,12 +303,11 @@ class RerunSink:
     def regions(self, t_ns: int, c: Clustering) -> None:
         """A re-clustering: outlines, table, heatmap, events and metrics at bag time ``t_ns``."""
         log_hars(self.rec, c.hars, t_ns)
-        if c.heatmap is not None:
-            h = c.heatmap
-            u8 = (np.clip(h.values, 0.0, 1.0) * 255).astype(np.uint8)
+        for name, h in c.heatmaps.items():
+            u8 = (np.clip(h.values / h.top, 0.0, 1.0) * 255).astype(np.uint8)
             hh, ww = u8.shape
             self.rec.log(
-                E.DENSITY,
+                HEATMAPS[name],
                 rr.GridMap(
                     data=u8.tobytes(),
                     format=rr.components.ImageFormat(
@@ -304,16 +316,17 @@ class RerunSink:
                     cell_size=h.cell,
                     translation=[h.origin[0], h.origin[1], 0.0],
                     colormap=rr.components.Colormap.Viridis,
-                    opacity=0.55,
+                    opacity=HEATMAP_OPACITY[name],
                 ),
             )
         for ev in c.events:
             self.rec.log(E.EVENTS, rr.TextLog(ev.describe(), level=rr.TextLogLevel.INFO))
+        used = "kept" if c.method == "thesis" else "dwell"
         self.rec.log(
             E.EVENTS,
             rr.TextLog(
-                f"re-clustered: {len(c.hars)} HARs, {c.n_kept:,} of {c.n_positions:,} positions "
-                f"kept",
+                f"re-clustered: {len(c.hars)} HARs, {c.n_kept:,} of {c.n_valid:,} valid "
+                f"positions {used}",
                 level=rr.TextLogLevel.DEBUG,
             ),
         )

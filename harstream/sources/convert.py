@@ -7,7 +7,7 @@ with ``sec``/``nanosec``). Times are int nanoseconds, lengths metres, angles rad
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -106,12 +106,14 @@ def camera_info(msg: Any) -> Intrinsics:
 
 @dataclass(frozen=True)
 class Scan:
-    """A LaserScan: angles (N,), ranges (N,) with invalid beams NaN, points (N, 2) laser frame."""
+    """A LaserScan: angles (N,), ranges (N,) with invalid beams NaN, points (N, 2) laser frame;
+    ``no_return`` (N,) marks beams that saw nothing within range_max (+inf or beyond it)."""
 
     t_ns: int
     frame: str
     angles: FloatArray
     ranges: FloatArray
+    no_return: npt.NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, bool))
 
     @property
     def points(self) -> FloatArray:
@@ -126,8 +128,9 @@ def laser_scan(msg: Any) -> Scan:
     angles = msg.angle_min + msg.angle_increment * np.arange(len(r))
     with np.errstate(invalid="ignore"):
         bad = ~np.isfinite(r) | (r < msg.range_min) | (r > msg.range_max)
+        far = np.isposinf(r) | (r > msg.range_max)
     r[bad] = np.nan
-    return Scan(stamp_ns(msg.header), frame(msg.header.frame_id), angles, r)
+    return Scan(stamp_ns(msg.header), frame(msg.header.frame_id), angles, r, far)
 
 
 def occupancy_grid(msg: Any) -> OccupancyMap:

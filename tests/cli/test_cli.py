@@ -50,6 +50,8 @@ def test_regions_writes_points_in_input_order_and_hars(tmp_path, positions):
     proc = _run(
         "regions",
         str(positions),
+        "--method",
+        "thesis",
         "--sigma",
         "0.5",
         "--points-out",
@@ -67,6 +69,46 @@ def test_regions_writes_points_in_input_order_and_hars(tmp_path, positions):
     assert all(r["cluster"] == "-1" for r in rows if r["kept"] == "0")
     doc = json.loads(hars.read_text())
     assert len(doc["features"]) == 2
+    assert doc["properties"]["method"] == "thesis"
+
+
+@pytest.fixture
+def seated(tmp_path):
+    """Two people seated 60 % of the time at (2, 2) and (8, 3) seen by a robot at (5, 2.5) at
+    5 Hz for 10 minutes, and passers-by walking along y = 6 (all within its 5 m)."""
+    rng = np.random.default_rng(1)
+    rows = ["t,x,y,robot_x,robot_y"]
+    for k in range(3000):
+        t = k / 5
+        for cx, cy, phase in ((2.0, 2.0, 0.0), (8.0, 3.0, 0.5)):
+            if (t / 100 + phase) % 1 < 0.6:
+                x, y = rng.normal((cx, cy), 0.05)
+                rows.append(f"{t:.2f},{x:.4f},{y:.4f},5,2.5")
+        if (t % 20) < 6:  # a walker at 1.2 m/s every 20 s
+            rows.append(f"{t:.2f},{2.0 + 1.2 * (t % 20):.4f},6.0,5,2.5")
+    path = tmp_path / "seated.csv"
+    path.write_text("\n".join(rows) + "\n")
+    return path
+
+
+def test_regions_presence_finds_the_seats_not_the_walkers(tmp_path, seated):
+    pts, hars = tmp_path / "points.csv", tmp_path / "hars.geojson"
+    proc = _run("regions", str(seated), "--points-out", str(pts), "--hars-out", str(hars))
+    assert proc.returncode == 0, proc.stderr
+    assert "dwell" in proc.stdout and "rate >= 0.08" in proc.stdout
+    doc = json.loads(hars.read_text())
+    assert doc["properties"]["method"] == "presence"
+    centres = sorted(tuple(round(v) for v in f["properties"]["centroid"]) for f in doc["features"])
+    assert centres == [(2, 2), (8, 3)]
+    for f in doc["features"]:
+        props = f["properties"]
+        assert 1.0 < props["area_m2"] < 5.0  # desk-sized, not a sliver
+        assert 0.3 < props["rate"] < 1.2 and 0 < props["rate_low"] < props["rate"]
+    rows = list(csv.DictReader(pts.open()))
+    assert list(rows[0]) == ["t", "x", "y", "track", "status", "rate", "cluster"]
+    walkers = [r for r in rows if float(r["y"]) == 6.0 and r["status"] != "out_of_range"]
+    assert walkers and all(r["status"] == "transit" for r in walkers)
+    assert {r["cluster"] for r in walkers} == {"-1"}
 
 
 def test_regions_on_real_edinburgh_day():
@@ -91,6 +133,8 @@ def _eval(positions: Path, *extra: str) -> subprocess.CompletedProcess[str]:
     return _run(
         "eval",
         str(positions),
+        "--method",
+        "thesis",
         "--truth",
         str(positions),
         "--sigma",
@@ -148,7 +192,14 @@ def _square_regions(folder: Path) -> Path:
         (["regions", "{pos}", "--format", "xml"], "invalid choice"),
         (["regions", "{bad}"], "cannot tell the format"),
         (["regions", "{pos}", "--map", "none.yaml"], "no such file"),
-        (["eval", "{pos}", "--truth", "{bad}", "--regions", "{bad}"], "no 'truth' column"),
+        (
+            ["eval", "{pos}", "--method", "thesis", "--truth", "{bad}", "--regions", "{bad}"],
+            "not a GeoJSON file",
+        ),
+        (["eval", "{pos}"], "needs POSITIONS and --regions"),
+        (["eval", "--worlds", "1", "--sources", "sonar"], "--sources must be some of"),
+        (["regions", "{pos}", "--rate-threshold", "-1"], "must be >= 0"),
+        (["regions", "{pos}", "--method", "density"], "invalid choice"),
         (["frobnicate"], "invalid choice"),
     ],
 )
@@ -184,6 +235,8 @@ def test_demo_writes_everything(tmp_path):
     for entity in ("camera/image", "camera/image/boxes", "world/scan", "world/hars"):
         assert rrd["rows"]["/" + entity] > 0, entity
     assert rrd["static"]["/world/map"] == 1
-    assert rrd["rows"]["/world/positions/kept"] > 0
+    assert rrd["rows"]["/world/positions/dwell"] > 0
+    for entity in ("world/coverage", "world/rate", "world/density"):
+        assert rrd["rows"]["/" + entity] > 0, entity
     assert rrd["strips"] and len(rrd["strips"][-1][1]) > 0
     assert "rerun " in proc.stdout and "HARs in the corridor: none" in proc.stdout

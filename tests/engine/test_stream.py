@@ -29,6 +29,7 @@ from tests.conftest import shared
 from tests.engine import office_bag
 
 DONE_WHEN = ["--sigma", "0.5", "--theta", "0.4", "--eps", "1.4", "--min-pts", "3"]
+THESIS = ["--method", "thesis", *DONE_WHEN]
 
 
 def read_rrd(path: Path) -> dict:
@@ -73,11 +74,17 @@ def run_cli(tmp: Path, recording: Path, *extra: str) -> tuple[dict[str, Path], s
 
 
 @pytest.fixture(scope="module")
-def sim_run(tmp_path_factory):
+def sim_bag(tmp_path_factory):
+    return simulate_recording(tmp_path_factory.mktemp("simbag") / "office.bag", "bag", 75.0, seed=2)
+
+
+@pytest.fixture(scope="module", params=["presence", "thesis"])
+def sim_run(request, sim_bag, tmp_path_factory):
+    """The simulated office run with the defaults (presence) and with the thesis method."""
     tmp = tmp_path_factory.mktemp("simrun")
-    sim = simulate_recording(tmp / "office.bag", "bag", 75.0, seed=2)
-    out, text = run_cli(tmp, sim.path, *DONE_WHEN, "--recluster-every", "20")
-    return sim, out, text
+    extra = THESIS if request.param == "thesis" else []
+    out, text = run_cli(tmp, sim_bag.path, *extra, "--recluster-every", "20")
+    return sim_bag, out, text
 
 
 def test_sim_run_rrd_has_every_entity_and_spans_the_recording(sim_run):
@@ -106,27 +113,38 @@ def test_sim_run_rrd_has_every_entity_and_spans_the_recording(sim_run):
 def test_sim_run_positions_agree_between_rrd_table_and_geojson(sim_run):
     _, out, _ = sim_run
     rrd = read_rrd(out["rrd"])
+    summary = json.loads(out["summary"].read_text())
     with out["positions"].open() as fh:
         table = list(csv.DictReader(fh))
-    assert table and set(table[0]) == {
-        "t",
-        "x",
-        "y",
-        "source",
-        "status",
-        "density",
-        "cluster",
-        "score",
-    }
+    thesis = summary["method"] == "thesis"
+    columns = ["t", "x", "y", "source", "status", "density", "cluster", "score"]
+    if not thesis:
+        columns = ["t", "x", "y", "source", "status", "track", "rate", "cluster", "score"]
+    assert table and list(table[0]) == columns
     drawable = [r for r in table if r["x"] != ""]
-    n_rrd = sum(
-        rrd["rows"]["/" + p] for p in (E.POSITIONS_KEPT, E.POSITIONS_FILTERED, E.POSITIONS_REJECTED)
+    paths = (
+        (E.POSITIONS_KEPT, E.POSITIONS_FILTERED)
+        if thesis
+        else (E.POSITIONS_DWELL, E.POSITIONS_TRANSIT)
     )
+    n_rrd = sum(rrd["rows"]["/" + p] for p in (*paths, E.POSITIONS_REJECTED))
     assert n_rrd == len(drawable) > 0
+    assert all(rrd["rows"]["/" + p] > 0 for p in paths)
     clustered = [r for r in table if int(r["cluster"]) >= 0]
-    assert clustered and all(r["status"] == "kept" for r in clustered)
-    summary = json.loads(out["summary"].read_text())
-    assert len(clustered) == sum(h["n_positions"] for h in summary["hars"])
+    if thesis:
+        assert clustered and all(r["status"] == "kept" for r in clustered)
+        assert len(clustered) == sum(h["n_positions"] for h in summary["hars"])
+    else:
+        # a HAR's positions are the dwell detections in its cells; every one has a track
+        dwell_in = [r for r in clustered if r["status"] == "dwell"]
+        assert len(dwell_in) == sum(h["n_positions"] for h in summary["hars"]) > 0
+        assert all(int(r["track"]) > 0 for r in table if r["status"] in ("dwell", "transit"))
+        for h in summary["hars"]:
+            assert h["rate_low"] > 0.08 and h["dwell_s"] > 0 and h["observed_s"] > 10
+            assert 1.0 < h["area_m2"] < 6.0
+        assert summary["params"]["rate_threshold"] == 0.08
+        for entity in (E.COVERAGE, E.RATE, E.DENSITY):
+            assert rrd["rows"]["/" + entity] == summary["reclusterings"], entity
     assert sum(summary["by_status"].values()) == len(table)
     # the last outlines in the .rrd are the HARs in the GeoJSON
     regions = read_regions(out["hars"])
@@ -137,19 +155,22 @@ def test_sim_run_positions_agree_between_rrd_table_and_geojson(sim_run):
         assert np.allclose(np.array(strip)[:-1, :2], poly, atol=1e-5), name
 
 
-@pytest.mark.parametrize("kind", ["bag", "mcap"])
-def test_independent_office_recording_finds_the_desks_not_the_corridor(tmp_path, kind):
+@pytest.mark.parametrize(
+    ("kind", "method"), [("bag", "presence"), ("mcap", "presence"), ("bag", "thesis")]
+)
+def test_independent_office_recording_finds_the_desks_not_the_corridor(tmp_path, kind, method):
     """Not written by harstream: people_msgs in base_link, TF map -> odom -> base_link."""
     path = office_bag.write(tmp_path / ("office.bag" if kind == "bag" else "office"), kind)
-    out, _ = run_cli(tmp_path, path, *DONE_WHEN)
+    out, _ = run_cli(tmp_path, path, *(THESIS if method == "thesis" else []))
     hars = json.loads(out["summary"].read_text())["hars"]
     centroids = np.array([h["centroid"] for h in hars])
     near_desk = [np.hypot(*(centroids - d).T).min() < 0.3 for d in office_bag.DESKS]
-    assert sum(near_desk) >= 3
+    assert sum(near_desk) >= (4 if method == "presence" else 3)
     assert not contains(office_bag.CORRIDOR, centroids).any()
     rrd = read_rrd(out["rrd"])
     assert rrd["static"]["/" + E.MAP] == 1
-    assert rrd["rows"]["/" + E.POSITIONS_KEPT] > 0 and rrd["rows"]["/" + E.HARS] > 0
+    used = E.POSITIONS_KEPT if method == "thesis" else E.POSITIONS_DWELL
+    assert rrd["rows"]["/" + used] > 0 and rrd["rows"]["/" + E.HARS] > 0
     all_t = [t for ts in rrd["times"].values() for t in ts]
     with Recording([path]) as rec:
         assert max(all_t) == rec.end_ns and min(all_t) - rec.start_ns < 1e9
@@ -159,7 +180,7 @@ def test_independent_raw_laser_recording(tmp_path, capsys):
     """Not written by harstream: a ray-cast LaserScan in base_laser, TF map -> odom ->
     base_link; the leg model picks itself (the scans look simulated)."""
     path = office_bag.write(tmp_path / "laser.bag", "bag", sensor="laser")
-    out, _ = run_cli(tmp_path, path, *DONE_WHEN)
+    out, _ = run_cli(tmp_path, path)
     assert "the scans look simulated" in capsys.readouterr().err
     summary = json.loads(out["summary"].read_text())
     assert summary["leg_model"] == "real+sim" and summary["by_source"]["laser"] > 200
@@ -236,10 +257,15 @@ def test_config_file_and_flags(tmp_path):
     path = office_bag.write(tmp_path / "office.bag", "bag", duration=40.0)
     cfg = tmp_path / "run.toml"
     cfg.write_text('sigma = 0.7\ntheta = 0.5\nrecluster_every = 10\nsources = ["positions"]\n')
-    out, _ = run_cli(tmp_path, path, "--config", str(cfg), "--theta", "0.3")
+    out, _ = run_cli(tmp_path, path, "--config", str(cfg), "--theta", "0.3", "--method", "thesis")
     s = json.loads(out["summary"].read_text())
     assert s["params"]["sigma_m"] == 0.7 and s["params"]["theta"] == 0.3  # the flag wins
     assert s["reclusterings"] == 4  # at 10, 20 and 30 s, and at the end (39.95 s)
+    cfg.write_text('method = "presence"\nrate_threshold = 0.2\nsigma = 0.6\n')
+    out, _ = run_cli(tmp_path, path, "--config", str(cfg), "--min-observed", "15")
+    s = json.loads(out["summary"].read_text())
+    assert s["method"] == "presence" and s["params"]["rate_threshold"] == 0.2
+    assert s["params"]["sigma_m"] == 0.6 and s["params"]["min_observed_s"] == 15
 
 
 @pytest.mark.parametrize(
@@ -317,24 +343,42 @@ def test_pose_arrays_without_stamp_frame_or_tf(tmp_path, capsys):
             msg = T["geometry_msgs/msg/PoseArray"](header=header, poses=poses)
             t = office_bag.T0 + k * 200_000_000
             w.write(conn, t, store.serialize_ros1(msg, "geometry_msgs/msg/PoseArray"))
-    out, _ = run_cli(tmp_path, path, *DONE_WHEN)
-    err = capsys.readouterr().err
-    assert "header stamps are 0; bag time used" in err and "no frame id" in err
-    s = json.loads(out["summary"].read_text())
-    assert s["positions"] == 400 and s["by_status"]["kept"] > 300
-    assert len(s["hars"]) == 1 and np.allclose(s["hars"][0]["centroid"], [2.0, 1.0], atol=0.1)
+    for extra in ([], THESIS):
+        out, _ = run_cli(tmp_path, path, *extra)
+        err = capsys.readouterr().err
+        if not extra:  # (Python shows a warning once per process)
+            assert "header stamps are 0; bag time used" in err and "no frame id" in err
+        s = json.loads(out["summary"].read_text())
+        used = "kept" if extra else "dwell"
+        assert s["positions"] == 400 and s["by_status"][used] > 300
+        assert len(s["hars"]) == 1 and np.allclose(s["hars"][0]["centroid"], [2.0, 1.0], atol=0.1)
 
 
 def test_positions_table_as_parquet(tmp_path):
     import pyarrow.parquet as pq
 
     path = office_bag.write(tmp_path / "office.bag", "bag", duration=30.0)
-    out, _ = run_cli(tmp_path, path, *DONE_WHEN, "--positions-out", str(tmp_path / "p.parquet"))
+    out, _ = run_cli(tmp_path, path, *THESIS, "--positions-out", str(tmp_path / "p.parquet"))
     table = pq.read_table(tmp_path / "p.parquet").to_pydict()
     summary = json.loads(out["summary"].read_text())
     assert len(table["t_ns"]) == summary["positions"] > 0
     assert set(table) == {"t_ns", "x", "y", "source", "status", "density", "cluster", "score"}
     assert sum(s == "kept" for s in table["status"]) == summary["by_status"]["kept"]
+    out, _ = run_cli(tmp_path, path, "--positions-out", str(tmp_path / "q.parquet"))
+    table = pq.read_table(tmp_path / "q.parquet").to_pydict()
+    summary = json.loads(out["summary"].read_text())
+    assert list(table) == [
+        "t_ns",
+        "x",
+        "y",
+        "source",
+        "status",
+        "track",
+        "rate",
+        "cluster",
+        "score",
+    ]
+    assert sum(s == "dwell" for s in table["status"]) == summary["by_status"]["dwell"] > 0
 
 
 def test_map_to_odom_at_one_hertz_loses_nothing(tmp_path):

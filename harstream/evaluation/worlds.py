@@ -1,0 +1,191 @@
+"""``harstream eval --worlds N``: simulate N random floors, run each method on each, score them.
+
+Every world is a random floor (:mod:`harstream.sim.layout`) with its own people, traffic and
+patrol, written as a real ROS1 bag (laser scans and leg-tracker-style people_msgs positions, TF,
+odometry, a map) and streamed through :class:`harstream.engine.stream.Engine` once per source
+(``positions``: the people_msgs topic; ``laser``: the scans through the leg detector) and per
+method, exactly as ``harstream run`` would. The HARs are scored against the world's marked places
+(:mod:`harstream.evaluation.places`). The worlds' seeds say which floors they are: the defaults
+of the presence method were tuned on seeds 1000 and up, so figures from seeds below that are
+on floors nobody tuned on.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import warnings
+from collections.abc import Callable
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from harstream.engine.config import RunConfig
+from harstream.engine.regions import RegionParams
+from harstream.evaluation.places import PlaceScore, score_places
+
+DURATION_S = 1800.0
+TUNING_SEEDS = 1000  # the presence defaults were chosen on seeds >= this
+SOURCES = ("positions", "laser")
+METHODS: dict[str, RunConfig] = {
+    "presence": RunConfig(heatmap=False),
+    "thesis": RunConfig(method="thesis", heatmap=False),
+    "thesis sigma 0.5": RunConfig(method="thesis", regions=RegionParams(sigma=0.5), heatmap=False),
+}
+
+
+@dataclass(frozen=True)
+class WorldRun:
+    """One method on one source of one world."""
+
+    seed: int
+    source: str
+    method: str
+    score: PlaceScore
+    seconds: float
+
+
+def world_bag(seed: int, duration_s: float, workdir: Path) -> Path:
+    """The world's recording in ``workdir`` (simulated once, kept for later runs)."""
+    from harstream.sim.recording import simulate_recording, truth_path
+
+    bag = workdir / f"world{seed}-{duration_s:g}s.bag"
+    if not (bag.exists() and truth_path(bag).exists()):
+        for old in (bag, truth_path(bag)):
+            old.unlink(missing_ok=True)
+        simulate_recording(
+            bag, "bag", duration_s, seed, layout="random", sensors=("laser", "people")
+        )
+    return bag
+
+
+def run_world(
+    seed: int, duration_s: float, workdir: Path, sources: tuple[str, ...], methods: tuple[str, ...]
+) -> list[WorldRun]:
+    """Simulate (or reuse) one world and score every method on every source."""
+    from harstream.engine.stream import Engine
+    from harstream.sim.recording import truth_path
+
+    bag = world_bag(seed, duration_s, workdir)
+    places = json.loads(truth_path(bag).read_text())["places"]
+    out = []
+    for source in sources:
+        for name in methods:
+            cfg = replace(METHODS[name], sources=(source,))
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                result = Engine(cfg).run([bag])
+            out.append(
+                WorldRun(
+                    seed,
+                    source,
+                    name,
+                    score_places(result.regions.hars, places),
+                    result.stats.seconds,
+                )
+            )
+    return out
+
+
+def evaluate_worlds(
+    n: int,
+    first_seed: int = 0,
+    duration_s: float = DURATION_S,
+    sources: tuple[str, ...] = SOURCES,
+    methods: tuple[str, ...] = tuple(METHODS),
+    workdir: Path | None = None,
+    jobs: int = 1,
+    progress: Callable[[int, int], None] | None = None,
+) -> list[WorldRun]:
+    """Runs of every method on every source of worlds first_seed .. first_seed + n - 1."""
+    import tempfile
+
+    tmp = None
+    if workdir is None:
+        tmp = tempfile.TemporaryDirectory(prefix="harstream-worlds-")
+        workdir = Path(tmp.name)
+    workdir.mkdir(parents=True, exist_ok=True)
+    seeds = list(range(first_seed, first_seed + n))
+    runs: list[WorldRun] = []
+    try:
+        if jobs <= 1:
+            for k, s in enumerate(seeds):
+                runs += run_world(s, duration_s, workdir, sources, methods)
+                if progress:
+                    progress(k + 1, n)
+        else:
+            with ProcessPoolExecutor(max_workers=jobs) as pool:
+                futures = [
+                    pool.submit(run_world, s, duration_s, workdir, sources, methods) for s in seeds
+                ]
+                for k, fut in enumerate(futures):
+                    runs += fut.result()
+                    if progress:
+                        progress(k + 1, n)
+    finally:
+        if tmp is not None:
+            tmp.cleanup()
+    return runs
+
+
+def summarise(runs: list[WorldRun]) -> list[dict[str, Any]]:
+    """Per (source, method): worlds, must-find places found, worlds without a transit HAR,
+    HARs elsewhere, area ratios within a factor 2 and their median, seconds per run."""
+    keys = list(dict.fromkeys((r.source, r.method) for r in runs))
+    rows = []
+    for source, method in keys:
+        mine = [r for r in runs if (r.source, r.method) == (source, method)]
+        must = sum(r.score.must for r in mine)
+        found = sum(r.score.found for r in mine)
+        ratios = [x for r in mine for x in r.score.area_ratios]
+        rows.append(
+            {
+                "source": source,
+                "method": method,
+                "worlds": len(mine),
+                "must_find": must,
+                "found": found,
+                "found_share": found / must if must else math.nan,
+                "worlds_without_transit_har": sum(r.score.transit_hars == 0 for r in mine),
+                "transit_hars": sum(r.score.transit_hars for r in mine),
+                "elsewhere_hars": sum(r.score.elsewhere_hars for r in mine),
+                "area_within_2x": (
+                    sum(0.5 <= x <= 2.0 for x in ratios) / len(ratios) if ratios else math.nan
+                ),
+                "area_ratio_median": float(np.median(ratios)) if ratios else math.nan,
+                "seconds_per_run": float(np.mean([r.seconds for r in mine])),
+            }
+        )
+    return rows
+
+
+def format_summary(rows: list[dict[str, Any]]) -> str:
+    """The summary as a table."""
+    head = (
+        "source     method             worlds  must-find found     no transit HAR  "
+        "elsewhere  area within 2x (median)  s/run"
+    )
+    out = [head]
+    for r in rows:
+        clean = r["worlds_without_transit_har"]
+        out.append(
+            f"{r['source']:<10} {r['method']:<18} {r['worlds']:>6}  "
+            f"{r['found']:>4}/{r['must_find']:<4} {_pct(r['found_share'])}  "
+            f"{clean:>3}/{r['worlds']:<3} {_pct(clean / max(r['worlds'], 1))}  "
+            f"{r['elsewhere_hars']:>9}  {_pct(r['area_within_2x'])} ({r['area_ratio_median']:.2f})"
+            f"{'':>10}{r['seconds_per_run']:5.1f}"
+        )
+    return "\n".join(out)
+
+
+def _pct(v: float) -> str:
+    return "  n/a" if math.isnan(v) else f"{100 * v:4.0f}%"
+
+
+def default_jobs() -> int:
+    """Worker processes for the worlds: the cores there are, at most 2 by default."""
+    return max(1, min(2, os.cpu_count() or 1))

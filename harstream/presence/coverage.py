@@ -1,0 +1,185 @@
+"""Coverage: which cells a sensor looked at, and for how long.
+
+Each sensor message observes a region of the floor, as a polygon in the map frame:
+
+* a **laser scan**: the laser's origin and, along each beam, the point it hit (a beam that hit
+  something at 3 m did not see what lies behind it), cut at ``view_range``; a beam with no
+  return saw free space up to ``view_range``, an invalid one saw nothing;
+* a **camera frame** with depth: the camera's position and, per image column, the point at the
+  depth seen at the camera's height (what hides the floor is not what hides a person), cut at
+  ``view_range``; without depth the frustum up to ``view_range``;
+* a **robot pose** for given positions: the part of a disc of ``view_range`` round the robot
+  that the map's walls do not hide (a plain disc without a map), and a person-sized square
+  round every valid position the message holds (what was seen was observed).
+
+:class:`Coverage` rasterises the polygons onto the cells of a :class:`TileGrid` (a cell is
+observed when its centre lies inside) and adds the seconds each message stands for.
+"""
+
+from __future__ import annotations
+
+import math
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from harstream.geometry.occupancy import OccupancyMap
+from harstream.observation import FloatArray, IntArray
+from harstream.presence.tiles import TileGrid
+
+DISC_RAYS = 180  # rays of a robot's view disc
+FOOTPRINT = 0.25  # metres: half-side of the square round a detection that it proves observed
+GROUP_CELLS = 256  # polygons of one batch are drawn together while they span at most this
+_SHIFT = 4  # fractional bits of the vertices given to OpenCV
+
+
+def beam_reach(
+    ranges: FloatArray, no_return: npt.NDArray[np.bool_], view_range: float
+) -> FloatArray:
+    """(B,) metres each beam observed: up to its hit (NaN: an invalid beam, nothing), all of
+    ``view_range`` for a beam with no return, never beyond ``view_range``."""
+    r = np.asarray(ranges, np.float64)
+    reach = np.where(np.isfinite(r), np.minimum(r, view_range), 0.0)
+    if len(no_return) == len(r):
+        reach[no_return] = view_range
+    return reach
+
+
+def fan(origin: FloatArray, far: FloatArray, full_circle: bool = False) -> FloatArray:
+    """(K, 2) polygon a sensor at ``origin`` (2,) observed up to the points ``far`` (B, 2), in
+    angle order (a 360-degree sensor's polygon is its far points alone)."""
+    return np.asarray(far if full_circle else np.vstack([origin, far]), np.float64)
+
+
+def column_depths(
+    depth_m: FloatArray, cy: float, view_range: float, band: float = 0.1
+) -> FloatArray:
+    """(W,) per image column the farthest valid depth (m) in the rows within ``band`` of the
+    image height around the principal point's row (what the camera sees at its own height),
+    cut at ``view_range``; 0 where a column has no valid depth there."""
+    h = depth_m.shape[0]
+    r0 = max(int(cy - band * h), 0)
+    r1 = min(int(cy + band * h) + 1, h)
+    rows = np.asarray(depth_m[r0:r1], np.float64)
+    rows = np.where(np.isfinite(rows) & (rows > 0), rows, 0.0)
+    return np.minimum(rows.max(axis=0), view_range) if len(rows) else np.zeros(depth_m.shape[1])
+
+
+def disc_reach(
+    centre: FloatArray, view_range: float, occupancy: OccupancyMap | None = None
+) -> FloatArray:
+    """(DISC_RAYS,) how far a robot at ``centre`` sees along rays at 0, 2, 4, ... degrees (map
+    frame) within ``view_range``: rays marched through the map stop at its first occupied cell."""
+    reach = np.full(DISC_RAYS, view_range)
+    if occupancy is not None:
+        d = _ray_directions()
+        step = occupancy.resolution
+        s = np.arange(step, view_range + step / 2, step)
+        pts = centre + d[:, None, :] * s[None, :, None]
+        cells = occupancy.lookup(pts.reshape(-1, 2)).reshape(DISC_RAYS, len(s))
+        hit = cells >= occupancy.occupied_threshold
+        first = np.where(hit.any(axis=1), hit.argmax(axis=1), len(s) - 1)
+        reach = s[first]
+    return reach
+
+
+def sector_polygon(
+    centre: FloatArray, reach: FloatArray, rays: npt.NDArray[np.bool_]
+) -> FloatArray:
+    """(K, 2) the polygon of the rays (DISC_RAYS,) in view: their far points in angle order,
+    the centre between separate runs of rays (all rays: the whole disc)."""
+    far = centre + reach[:, None] * _ray_directions()
+    if rays.all():
+        return np.asarray(far)
+    start = int(np.flatnonzero(rays & ~np.roll(rays, 1))[0])
+    order = np.roll(np.arange(DISC_RAYS), -start)
+    out: list[FloatArray] = []
+    prev = False
+    for i in order.tolist():
+        if rays[i]:
+            if not prev:
+                out.append(centre)
+            out.append(far[i])
+        prev = bool(rays[i])
+    return np.asarray(out)
+
+
+def _ray_directions() -> FloatArray:
+    ang = np.linspace(0.0, 2 * math.pi, DISC_RAYS, endpoint=False)
+    return np.column_stack([np.cos(ang), np.sin(ang)])
+
+
+View = FloatArray | list[FloatArray]
+
+
+def footprints(xy: FloatArray) -> list[FloatArray]:
+    """Squares of FOOTPRINT round detections (N, 2): whoever was seen there was observed,
+    whatever the map says about walls in between (glass, an open door, a map error)."""
+    sq = FOOTPRINT * np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
+    return [np.asarray(p + sq) for p in np.asarray(xy, np.float64).reshape(-1, 2)]
+
+
+class Coverage:
+    """Seconds observed per cell, from view polygons (see the module docstring)."""
+
+    def __init__(self, grid: TileGrid) -> None:
+        self.grid = grid
+        self._discs: dict[tuple[int, int], FloatArray] = {}
+        self._discs_map: OccupancyMap | None = None
+
+    def add(self, views: list[View], seconds: FloatArray, t_ns: IntArray) -> None:
+        """Each view (a polygon, or a list of polygons: their union; map-frame metres) observed
+        its cells for its seconds, at its bag time."""
+        if not views:
+            return
+        groups = [[v] if isinstance(v, np.ndarray) else list(v) for v in views]
+        cell = self.grid.cell
+        lo = np.array([np.vstack(g).min(axis=0) for g in groups]) / cell
+        hi = np.array([np.vstack(g).max(axis=0) for g in groups]) / cell
+        secs = np.asarray(seconds, np.float64)
+        if (hi.max(axis=0) - lo.min(axis=0)).max() <= GROUP_CELLS:
+            self._draw(groups, secs, int(np.max(t_ns)))
+            return
+        for g, s, t in zip(groups, secs.tolist(), np.asarray(t_ns).tolist(), strict=True):
+            self._draw([g], np.array([s]), int(t))
+
+    def _draw(self, groups: list[list[FloatArray]], seconds: FloatArray, t_ns: int) -> None:
+        cell = self.grid.cell
+        allp = np.vstack([p for g in groups for p in g]) / cell
+        i0, j0 = np.floor(allp.min(axis=0)).astype(np.int64).tolist()
+        i1, j1 = np.floor(allp.max(axis=0)).astype(np.int64).tolist()
+        w, h = i1 - i0 + 1, j1 - j0 + 1
+        acc = np.zeros((h, w))
+        mask = np.zeros((h, w), np.uint8)
+        scale = float(1 << _SHIFT)
+        for g, s in zip(groups, seconds.tolist(), strict=True):
+            if s <= 0:
+                continue
+            mask[:] = 0
+            for p in g:
+                if len(p) < 3:
+                    continue
+                # pixel (col, row) = cell (i0 + col, j0 + row), its centre at integer coordinates
+                px = np.round((p / cell - [i0 + 0.5, j0 + 0.5]) * scale).astype(np.int32)
+                cv2.fillPoly(mask, [px.reshape(-1, 1, 2)], 1, lineType=cv2.LINE_8, shift=_SHIFT)
+            acc += mask * s
+        self.grid.add_raster(i0, j0, acc.T, t_ns)
+
+    def disc(
+        self,
+        centre: FloatArray,
+        view_range: float,
+        occupancy: OccupancyMap | None,
+        rays: npt.NDArray[np.bool_] | None = None,
+    ) -> FloatArray:
+        """The view polygon of a robot at ``centre`` (from the centre of its cell; the map
+        ray-cast is cached per cell for one map), over the rays in view (None: all)."""
+        if occupancy is not self._discs_map or len(self._discs) > 100_000:
+            self._discs, self._discs_map = {}, occupancy
+        i, j = self.grid.cell_of(np.asarray(centre)[None, :])[0].tolist()
+        c = (np.array([i, j], np.float64) + 0.5) * self.grid.cell
+        reach = self._discs.get((i, j))
+        if reach is None:
+            reach = self._discs[(i, j)] = disc_reach(c, view_range, occupancy)
+        return sector_polygon(c, reach, np.ones(DISC_RAYS, bool) if rays is None else rays)

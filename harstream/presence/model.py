@@ -1,0 +1,401 @@
+"""The presence method as a stage: what the robot looked at, who stayed there, and the regions.
+
+``observe`` takes what each sensor message looked at (coverage), ``detect`` the valid people
+positions with the seconds each stands for; detections are chained into tracks per source and
+settled into dwell or transit (:mod:`harstream.presence.dwell`). ``update`` settles what it can,
+smooths the grids into the rate field, finds the regions and keeps their ids stable. Everything
+it holds is a sparse grid (bounded by occupied tiles), the live tracks and the detections of the
+last few seconds; the grids merge by addition and decay with a half-life.
+"""
+
+from __future__ import annotations
+
+import math
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import numpy.typing as npt
+
+from harstream.clustering.hars import Har, HarTracker, RegionUpdate
+from harstream.density.bandwidth import lscv_sigma
+from harstream.errors import HarstreamError
+from harstream.geometry.occupancy import OccupancyMap
+from harstream.geometry.polygon import area, centroid
+from harstream.geometry.raster import Heatmap, from_cells
+from harstream.observation import FloatArray, IntArray, Observations
+from harstream.presence.coverage import DISC_RAYS, Coverage, View, footprints
+from harstream.presence.dwell import WINDOW_S, DwellClassifier, Settled
+from harstream.presence.fov import MIN_SEEN, FieldOfView
+from harstream.presence.params import NOISE, PresenceParams
+from harstream.presence.regions import Field, outline, regions, smooth
+from harstream.presence.tiles import TileGrid
+from harstream.tracking.chain import TrackChainer
+
+NS = 1_000_000_000
+MIN_AUTO_SIGMA = 30  # thinned dwell positions needed before sigma=auto is chosen
+DWELL, TRANSIT = "dwell", "transit"
+
+
+@dataclass
+class PresenceResult:
+    """Everything the presence method found, one row per input position.
+
+    Attributes:
+        obs: the observations, in input order.
+        status: (N,) ``dwell``, ``transit`` or the rejection reason.
+        track: (N,) track id (-1 for rejected positions).
+        rate: (N,) the rate at the position's cell (NaN where not observed or rejected).
+        cluster: (N,) id of the HAR whose cells hold the position (-1: none).
+        hars: the regions.
+        params: the parameters asked for; sigma (m) the one used, sigma_note how it was chosen.
+        observer: ``sensors`` (coverage from what was looked at) or ``fixed`` (position files
+            without a robot: the data's extent observed for its whole span).
+        totals: seconds observed (summed over cells' area, m2 s), dwell and transit
+            person-seconds, grid tiles.
+        seconds: wall time per stage.
+    """
+
+    obs: Observations
+    status: npt.NDArray[np.str_]
+    track: IntArray
+    rate: FloatArray
+    cluster: IntArray
+    hars: list[Har]
+    params: PresenceParams
+    sigma: float
+    sigma_note: str
+    observer: str
+    totals: dict[str, float]
+    seconds: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def kept(self) -> npt.NDArray[np.bool_]:
+        """(N,) dwell positions inside a HAR."""
+        return np.asarray((self.status == DWELL) & (self.cluster >= 0))
+
+
+class PresenceModel:
+    """Coverage, dwell and transit grids, tracks and HARs (see the module docstring).
+
+    Args:
+        params: the presence method's parameters.
+        heatmap: build the coverage, rate and dwell heatmaps at each update.
+    """
+
+    wants_views = True
+
+    def __init__(self, params: PresenceParams, heatmap: bool = False) -> None:
+        self.params = params
+        self.heatmap = heatmap
+        cell, hl = params.cell, params.half_life_ns
+        self.coverage = Coverage(TileGrid(cell, half_life_ns=hl))
+        self.dwell = TileGrid(cell, half_life_ns=hl)
+        self.transit = TileGrid(cell, half_life_ns=hl)
+        self.count = TileGrid(cell, half_life_ns=hl)  # dwell detections
+        self.first = TileGrid(cell, reduce="min")  # first and last dwell, per cell
+        self.last = TileGrid(cell, reduce="max")
+        self.motion = DwellClassifier(params.dwell_speed, WINDOW_S, params.dwell_min_s)
+        self.tracker = HarTracker()
+        self.sigma = math.nan if params.sigma == "auto" else float(params.sigma)
+        self.sigma_note = "given" if params.sigma != "auto" else "auto: not chosen yet"
+        self.sources: set[str] = set()
+        self.field: Field | None = None
+        self.observer = "sensors"
+        self.fov = FieldOfView()
+        self._sectors: npt.NDArray[np.bool_] | None = None
+        self._chains: dict[str, TrackChainer] = {}
+        self._ids: dict[tuple[str, str, int], int] = {}
+        self._thin_t: dict[int, int] = {}
+        self._thin_xy: list[tuple[float, float]] = []
+        self._regions: list[IntArray] = []
+        self._hars: list[Har] = []
+        self._n_valid = 0
+        self._n_dwell = 0
+
+    # ------------------------------------------------------------------------- learn
+    def observe(self, views: list[View], seconds: FloatArray, t_ns: IntArray) -> None:
+        """Each view (a polygon or a union of them, map-frame metres) was looked at for its
+        seconds, at its bag time."""
+        self.coverage.add(views, seconds, t_ns)
+
+    def observe_discs(
+        self,
+        poses: FloatArray,
+        seconds: FloatArray,
+        t_ns: IntArray,
+        occupancy: OccupancyMap | None,
+        seen: list[FloatArray],
+    ) -> None:
+        """Given positions: the robot at each pose (N, 3: x, y, yaw; yaw NaN when unknown) saw
+        what the map's walls let it see within view_range, over the field of view learnt from
+        where the detector saw people (:mod:`harstream.presence.fov`; the whole disc until it
+        is known, or without a heading), and wherever it saw someone (``seen``: (M, 2) per
+        message)."""
+        poses = np.asarray(poses, np.float64).reshape(-1, 3)
+        for (x, y, yaw), pts in zip(poses.tolist(), seen, strict=True):
+            if len(pts) and math.isfinite(yaw):
+                self.fov.add(np.arctan2(pts[:, 1] - y, pts[:, 0] - x) - yaw)
+        if self._sectors is None and self.fov.seen >= MIN_SEEN:
+            self._sectors = self.fov.sectors()
+        views: list[View] = []
+        secs: list[float] = []
+        times: list[int] = []
+        alone: dict[tuple[int, int, int], int] = {}  # messages that saw nobody share a view
+        cells = self.coverage.grid.cell_of(np.nan_to_num(poses[:, :2], nan=0.0))
+        step = 2 * math.pi / DISC_RAYS
+        for k, (pose, s, t) in enumerate(
+            zip(poses, np.asarray(seconds).tolist(), t_ns.tolist(), strict=True)
+        ):
+            if s <= 0 or not np.isfinite(pose[:2]).all():
+                continue
+            known = self._sectors is not None and math.isfinite(pose[2])
+            key = (int(cells[k, 0]), int(cells[k, 1]), round(pose[2] / step) if known else -1)
+            if len(seen[k]) == 0 and key in alone:
+                secs[alone[key]] += s
+                times[alone[key]] = t
+                continue
+            rays = self.fov.rays(float(pose[2]), DISC_RAYS) if known else None
+            disc = self.coverage.disc(pose[:2], self.params.reach, occupancy, rays)
+            if len(seen[k]) == 0:
+                alone[key] = len(views)
+                views.append(disc)
+            else:
+                views.append([disc, *footprints(seen[k])])
+            secs.append(s)
+            times.append(t)
+        if views:
+            self.coverage.add(views, np.array(secs), np.array(times, np.int64))
+
+    @property
+    def field_of_view_deg(self) -> float:
+        """The given-positions detector's field of view (degrees; 360 until it is known)."""
+        if self._sectors is None:
+            return 360.0
+        return float(self._sectors.sum()) * 360.0 / len(self._sectors)
+
+    def observe_everything(self, lo: FloatArray, hi: FloatArray, seconds: float, t_ns: int) -> None:
+        """A fixed observer: every cell of the box lo..hi (metres) seen for ``seconds``."""
+        c = self.coverage.grid.cell
+        i0, j0 = np.floor(np.asarray(lo) / c).astype(np.int64).tolist()
+        i1, j1 = np.floor(np.asarray(hi) / c).astype(np.int64).tolist()
+        self.coverage.grid.add_raster(i0, j0, np.full((i1 - i0 + 1, j1 - j0 + 1), seconds), t_ns)
+        self.observer = "fixed"
+
+    def detect(
+        self,
+        source: str,
+        rows: IntArray,
+        t_ns: IntArray,
+        xy: FloatArray,
+        seconds: FloatArray,
+        known: IntArray | None = None,
+    ) -> None:
+        """Valid positions of one source (time order), each standing for its seconds.
+
+        ``known``: track ids the input already has (a position file's; -1 where none): those
+        positions are not chained."""
+        if len(rows) == 0:
+            return
+        self.sources.add(source)
+        self._n_valid += len(rows)
+        chain = self._chains.setdefault(source, TrackChainer())
+        t = np.asarray(t_ns, np.int64)
+        local = np.zeros(len(t), np.int64)
+        given = np.zeros(len(t), bool) if known is None else np.asarray(known) >= 0
+        free = np.flatnonzero(~given)
+        for idx in np.split(free, np.flatnonzero(np.diff(t[free])) + 1) if len(free) else []:
+            local[idx] = chain.update(int(t[idx[0]]), xy[idx])
+        names = [(source, "chained", k) for k in local.tolist()]
+        if known is not None:
+            for i in np.flatnonzero(given).tolist():
+                names[i] = (source, "given", int(known[i]))
+        track = np.array([self._ids.setdefault(n, len(self._ids) + 1) for n in names], np.int64)
+        self.motion.add(rows, track, t, xy, seconds)
+
+    def follows(self, source: str, t_ns: IntArray, xy: FloatArray) -> npt.NDArray[np.bool_]:
+        """(N,) which of these weaker detections (lone legs) would continue a live track of
+        ``source``: only those count (a person seen side-on shows one leg)."""
+        chain = self._chains.get(source)
+        out = np.zeros(len(t_ns), bool)
+        if chain is None or len(t_ns) == 0:
+            return out
+        t = np.asarray(t_ns, np.int64)
+        for idx in np.split(np.arange(len(t)), np.flatnonzero(np.diff(t)) + 1):
+            out[idx] = chain.near(int(t[idx[0]]), xy[idx])
+        return out
+
+    def _settle(self, now_ns: int | None) -> Settled:
+        s = self.motion.settle(now_ns)
+        if len(s.key) == 0:
+            return s
+        d = s.dwell
+        if d.any():
+            xy, t = s.xy[d], s.t_ns[d]
+            self.dwell.add_points(xy, s.seconds[d], t)
+            self.count.add_points(xy, np.ones(len(xy)), t)
+            self.first.add_points(xy, t)
+            self.last.add_points(xy, t)
+            self._n_dwell += int(d.sum())
+            if math.isnan(self.sigma):
+                self._thin(s.track[d], t, xy)
+        if (~d).any():
+            self.transit.add_points(s.xy[~d], s.seconds[~d], s.t_ns[~d])
+        return s
+
+    def _thin(self, track: IntArray, t: IntArray, xy: FloatArray) -> None:
+        """One dwell position per track per tau_s, for sigma=auto."""
+        gap = self.params.tau_s * NS
+        for k, tt, (x, y) in zip(track.tolist(), t.tolist(), xy.tolist(), strict=True):
+            if tt - self._thin_t.get(k, -(1 << 62)) >= gap:
+                self._thin_t[k] = tt
+                self._thin_xy.append((x, y))
+
+    def _resolve_sigma(self, final: bool) -> float:
+        """sigma=auto: LSCV on the thinned dwell positions, floored (chosen once)."""
+        floor = max([self.params.cell, *(NOISE.get(s, 0.1) for s in self.sources)])
+        if not math.isnan(self.sigma):
+            return self.sigma
+        pts = np.asarray(self._thin_xy, np.float64).reshape(-1, 2)
+        if len(pts) < MIN_AUTO_SIGMA and not final:
+            return floor
+        lscv = math.nan
+        if len(pts) >= 2 and np.ptp(pts, axis=0).max() > 0:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                try:
+                    lscv = lscv_sigma(pts)
+                except HarstreamError:
+                    lscv = math.nan
+        self.sigma = max(floor, lscv) if math.isfinite(lscv) else floor
+        self.sigma_note = (
+            f"auto: LSCV on {len(pts)} dwell positions (one per track per "
+            f"{self.params.tau_s:g} s) gave {lscv:.3g} m; floor {floor:.3g} m (position noise "
+            "of the sources, cell)"
+        )
+        self._thin_xy, self._thin_t = [], {}
+        return self.sigma
+
+    # ------------------------------------------------------------------------ regions
+    def update(self, t_ns: int, final: bool = False) -> RegionUpdate:
+        """Settle what is known at bag time ``t_ns`` (everything when final), then find HARs."""
+        settled = self._settle(None if final else t_ns)
+        for g in (self.coverage.grid, self.dwell, self.transit, self.count):
+            g.decay_to(t_ns)
+        p = self.params
+        sigma = self._resolve_sigma(final)
+        f = smooth(self.coverage.grid, self.dwell, sigma, tau_s=p.tau_s, credible=p.credible)
+        regs = regions(f, rate_min=p.rate, min_observed_s=p.min_observed_s, outline=p.outline)
+        fresh = [self._har(f, idx, k) for k, idx in enumerate(regs)]
+        members = np.concatenate(regs) if regs else np.zeros(0, np.int64)
+        labels = np.repeat(np.arange(len(regs)), [len(r) for r in regs]).astype(np.int64)
+        hars, events = self.tracker.update(
+            f.centres(members), np.zeros(len(members), np.int64), labels, t_ns, fresh
+        )
+        self.field, self._regions, self._hars = f, regs, hars
+        status = np.where(settled.dwell, DWELL, TRANSIT)
+        return RegionUpdate(
+            t_ns,
+            hars,
+            events,
+            settled.key,
+            status,
+            self._n_dwell,
+            self._n_valid,
+            self._heatmaps(f) if self.heatmap else {},
+            settled.track,
+        )
+
+    def _har(self, f: Field, idx: IntArray, label: int) -> Har:
+        """The provisional HAR of one region of cells."""
+        p = self.params
+        poly = outline(f.ij[idx], f.cell)
+        passing = idx[(f.low[idx] > p.rate) & (f.observed[idx] >= p.min_observed_s)]
+        peak = passing[int(np.argmax(f.rate[passing]))]
+        cells = f.ij[idx]
+        first = self.first.values_at(cells)
+        last = self.last.values_at(cells)
+        seen = last > np.iinfo(np.int64).min
+        return Har(
+            id=label + 1,
+            polygon=poly,
+            centroid=centroid(poly),
+            area_m2=area(poly),
+            n_positions=round(float(self.count.values_at(cells).sum())),
+            first_seen_ns=int(first[seen].min()) if seen.any() else 0,
+            last_seen_ns=int(last[seen].max()) if seen.any() else 0,
+            dwell_s=float(self.dwell.values_at(cells).sum()),
+            observed_s=float(f.observed[peak]),
+            rate=float(f.rate[peak]),
+            rate_low=float(f.low[peak]),
+        )
+
+    def _heatmaps(self, f: Field) -> dict[str, Heatmap]:
+        out: dict[str, Heatmap] = {}
+        for name, values, unit, top in (
+            ("coverage", f.observed, "seconds observed", None),
+            ("rate", f.rate, "person-s per observed s", 1.0),
+            ("density", f.dwell, "dwell person-s within sigma", None),
+        ):
+            h = from_cells(f.ij, values, f.cell, unit=unit, top=top)
+            if h is not None:
+                out[name] = h
+        return out
+
+    def lookup(self, xy: FloatArray) -> tuple[FloatArray, IntArray]:
+        """(N,) rate at each point's cell (NaN where not observed) and the id of the HAR whose
+        cells hold it (-1: none), as of the last update."""
+        n = len(xy)
+        rate = np.full(n, np.nan)
+        har = np.full(n, -1, np.int64)
+        f = self.field
+        finite = np.isfinite(xy).all(axis=1)
+        if f is None or len(f.ij) == 0 or not finite.any():
+            return rate, har
+        key = _key(f.ij)
+        order = np.argsort(key)
+        q = _key(self.coverage.grid.cell_of(xy[finite]))
+        pos = np.minimum(np.searchsorted(key[order], q), len(key) - 1)
+        hit = key[order][pos] == q
+        at = order[pos]
+        idx = np.flatnonzero(finite)
+        rate[idx[hit]] = f.rate[at[hit]]
+        cell_har = np.full(len(f.ij), -1, np.int64)
+        for label, cells in enumerate(self._regions):
+            cell_har[cells] = self.tracker.label_ids[label]
+        har[idx[hit]] = cell_har[at[hit]]
+        return rate, har
+
+    def totals(self) -> dict[str, float]:
+        """Seconds observed x area (m2 s), dwell and transit person-seconds, tiles held."""
+        return {
+            "observed_m2_s": self.coverage.grid.total() * self.params.cell**2,
+            "dwell_person_s": self.dwell.total(),
+            "transit_person_s": self.transit.total(),
+            "tiles": float(self.coverage.grid.n_tiles),
+            "positions_field_of_view_deg": self.field_of_view_deg,
+        }
+
+    def result(self, obs: Observations, status: np.ndarray, track: IntArray) -> PresenceResult:
+        """The final state, one row per position (rejected ones keep their reason)."""
+        rate, har = self.lookup(obs.xy)
+        ok = np.isin(status, (DWELL, TRANSIT))
+        rate[~ok] = np.nan
+        har[~ok] = -1
+        return PresenceResult(
+            obs,
+            status.astype("<U12"),
+            track,
+            rate,
+            har,
+            self._hars,
+            self.params,
+            self.sigma,
+            self.sigma_note,
+            self.observer,
+            self.totals(),
+        )
+
+
+def _key(ij: IntArray) -> IntArray:
+    return np.asarray((ij[:, 0] << 32) + ij[:, 1], np.int64)

@@ -1,0 +1,190 @@
+"""From coverage and dwell grids to regions: the smoothed rate, the cells that pass, outlines.
+
+With a Gaussian kernel K of width σ (K(0) = 1), at every observed cell c:
+
+* observed(c) = Σ K·coverage / Σ K·[observed]: the seconds the neighbourhood was watched
+  (a normalised convolution: walls and furniture, never observed, do not dilute it);
+* dwell(c) = Σ K·dwell: person-seconds of dwell within about σ (a person staying exactly at c
+  for the whole time counts 1 per second: rate 1);
+* rate(c) = dwell / observed, and its lower credible bound (:mod:`harstream.presence.rate`).
+
+Smoothing runs tile by tile with a halo of 3σ, so its cost and memory follow the occupied tiles.
+A cell **passes** when its bound exceeds ``rate_min`` and it was observed ``min_observed_s``.
+A region grows from passing cells over connected cells (8-neighbours) whose rate is at least
+``outline`` times the highest rate among its passing cells: the decision is absolute, the
+outline relative to the place itself (so a desk's region is desk-sized however busy it is, and
+one busy place never hides another). The outline is the boundary of the region's cells.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.ndimage import gaussian_filter
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import connected_components
+
+from harstream.geometry.polygon import area
+from harstream.observation import FloatArray, IntArray
+from harstream.presence.rate import lower_bound
+from harstream.presence.tiles import TILE, TileGrid
+
+MIN_SUPPORT = 0.1  # share of a cell's kernel that must be observed for its rate to count
+
+
+@dataclass(frozen=True)
+class Field:
+    """The smoothed grids on every observed cell (M of them).
+
+    Attributes:
+        cell: cell side (m).
+        ij: (M, 2) int64 cell indices.
+        observed: (M,) seconds observed (kernel-weighted over observed cells).
+        dwell: (M,) kernel sum of dwell person-seconds.
+        rate: (M,) dwell / observed.
+        low: (M,) lower credible bound of the rate.
+    """
+
+    cell: float
+    ij: IntArray
+    observed: FloatArray
+    dwell: FloatArray
+    rate: FloatArray
+    low: FloatArray
+
+    def centres(self, index: IntArray | None = None) -> FloatArray:
+        """(M, 2) map-frame centres of the cells (or of those indexed)."""
+        ij = self.ij if index is None else self.ij[index]
+        return np.asarray((ij + 0.5) * self.cell)
+
+
+def smooth(
+    coverage: TileGrid, dwell: TileGrid, sigma: float, *, tau_s: float, credible: float
+) -> Field:
+    """The rate field of the observed cells (see the module docstring)."""
+    s = sigma / coverage.cell
+    h = max(1, math.ceil(3.0 * s))
+    norm = 2.0 * math.pi * s * s  # sum of the unnormalised kernel over the lattice
+    parts: list[tuple[IntArray, FloatArray, FloatArray]] = []
+    for ti, tj in coverage.tile_keys():
+        i0, j0 = ti * TILE - h, tj * TILE - h
+        size = TILE + 2 * h
+        cov = coverage.window(i0, j0, size, size)
+        seen = (cov > 0).astype(np.float64)
+        if not seen[h:-h, h:-h].any():
+            continue
+        k_cov = gaussian_filter(cov, s, mode="constant", truncate=3.0)[h:-h, h:-h]
+        k_seen = gaussian_filter(seen, s, mode="constant", truncate=3.0)[h:-h, h:-h]
+        k_dwell = gaussian_filter(
+            dwell.window(i0, j0, size, size), s, mode="constant", truncate=3.0
+        )
+        k_dwell = k_dwell[h:-h, h:-h] * norm
+        ok = k_seen >= MIN_SUPPORT
+        a, b = np.nonzero(ok)
+        ij = np.column_stack([a + ti * TILE, b + tj * TILE]).astype(np.int64)
+        parts.append((ij, k_cov[ok] / k_seen[ok], k_dwell[ok]))
+    if not parts:
+        z = np.zeros(0)
+        return Field(coverage.cell, np.zeros((0, 2), np.int64), z, z, z, z)
+    ij = np.vstack([p[0] for p in parts])
+    observed = np.concatenate([p[1] for p in parts])
+    dw = np.maximum(np.concatenate([p[2] for p in parts]), 0.0)
+    rate = dw / np.maximum(observed, 1e-12)
+    low = lower_bound(dw, observed, tau_s=tau_s, credible=credible)
+    return Field(coverage.cell, ij, observed, dw, rate, low)
+
+
+def regions(f: Field, *, rate_min: float, min_observed_s: float, outline: float) -> list[IntArray]:
+    """Indices into ``f`` of each region's cells, in order of their first cell."""
+    seed = (f.low > rate_min) & (f.observed >= min_observed_s)
+    if not seed.any():
+        return []
+    cand = np.flatnonzero(f.rate >= outline * rate_min)
+    out: list[IntArray] = []
+    labels = components(f.ij[cand])
+    for lab in np.unique(labels[seed[cand]]):
+        comp = cand[labels == lab]
+        peak = float(f.rate[comp[seed[comp]]].max())
+        keep = comp[f.rate[comp] >= outline * peak]
+        sub = components(f.ij[keep])
+        out += [np.sort(keep[sub == s]) for s in np.unique(sub[seed[keep]])]
+    return sorted(out, key=lambda idx: (int(f.ij[idx[0], 0]), int(f.ij[idx[0], 1])))
+
+
+def components(ij: IntArray) -> IntArray:
+    """(M,) connected-component label of each cell (8-neighbourhood) of a set of cells."""
+    n = len(ij)
+    if n == 0:
+        return np.zeros(0, np.int64)
+    key = (ij[:, 0] << 32) + ij[:, 1]
+    order = np.argsort(key)
+    skey = key[order]
+    rows, cols = [], []
+    for di, dj in ((1, -1), (1, 0), (1, 1), (0, 1)):
+        nk = key + (di << 32) + dj
+        pos = np.minimum(np.searchsorted(skey, nk), n - 1)
+        hit = skey[pos] == nk
+        rows.append(np.flatnonzero(hit))
+        cols.append(order[pos[hit]])
+    r, c = np.concatenate(rows), np.concatenate(cols)
+    graph = coo_matrix((np.ones(len(r)), (r, c)), shape=(n, n))
+    return np.asarray(connected_components(graph, directed=False)[1], np.int64)
+
+
+def outline(ij: IntArray, cell: float) -> FloatArray:
+    """(K, 2) counter-clockwise outline (map-frame metres) of a connected set of cells: the
+    cells' own boundary (its area is theirs; a notch stays a notch), the outer one if the set
+    has holes. Where two cells touch only at a corner the outline passes through it."""
+    cells = {(int(a), int(b)) for a, b in np.asarray(ij).tolist()}
+    nxt: dict[tuple[int, int], list[tuple[int, int]]] = {}
+    for i, j in cells:  # boundary edges with the cells on their left
+        for (di, dj), a, b in _SIDES:
+            if (i + di, j + dj) not in cells:
+                start = (i + a[0], j + a[1])
+                nxt.setdefault(start, []).append((i + b[0], j + b[1]))
+    loops: list[list[tuple[int, int]]] = []
+    while nxt:
+        first = min(nxt)
+        loop, here, heading = [first], first, (1, 0)
+        while True:
+            ends = nxt[here]
+            # at a corner two cells share, turn right first: one loop round the 8-connected set
+            end = min(ends, key=lambda e: _turn(heading, (e[0] - here[0], e[1] - here[1])))
+            ends.remove(end)
+            if not ends:
+                del nxt[here]
+            heading, here = (end[0] - here[0], end[1] - here[1]), end
+            if here == first:
+                break
+            loop.append(here)
+        loops.append(loop)
+    best = max(loops, key=lambda lp: area(np.asarray(lp, np.float64)))
+    pts = np.asarray(best, np.float64)
+    keep = np.ones(len(pts), bool)  # drop vertices in the middle of straight runs
+    prev, after = np.roll(pts, 1, axis=0), np.roll(pts, -1, axis=0)
+    cross = (pts[:, 0] - prev[:, 0]) * (after[:, 1] - pts[:, 1]) - (pts[:, 1] - prev[:, 1]) * (
+        after[:, 0] - pts[:, 0]
+    )
+    keep &= cross != 0
+    return np.asarray(pts[keep] * cell)
+
+
+# neighbour offset, and the side's start and end corners (counter-clockwise round the cell)
+_SIDES = (
+    ((0, -1), (0, 0), (1, 0)),
+    ((1, 0), (1, 0), (1, 1)),
+    ((0, 1), (1, 1), (0, 1)),
+    ((-1, 0), (0, 1), (0, 0)),
+)
+
+
+def _turn(heading: tuple[int, int], step: tuple[int, int]) -> int:
+    """0 for a right turn, 1 straight on, 2 left (3 back)."""
+    cross = heading[0] * step[1] - heading[1] * step[0]
+    if cross < 0:
+        return 0
+    if cross == 0:
+        return 1 if heading == step else 3
+    return 2

@@ -1,0 +1,132 @@
+"""Detections chained into tracks: nearest neighbour within a gate that grows with the gap.
+
+Detections arrive a sensor message at a time (a scan, a camera frame, a positions message, or
+one time stamp of a position file). Each is matched to a live track by an optimal assignment
+(``scipy.optimize.linear_sum_assignment``) on their distances, gated:
+
+* a track last seen ``dt`` seconds ago takes a detection within ``gate + max_speed * dt``
+  metres, for ``dt`` up to ``max_gap_s``;
+* after that, for up to ``still_gap_s``, only a detection within ``still_gate`` of where the
+  track was last seen: a person sitting still whom the robot looks at again a minute later is
+  the same track (a passer-by who ends up there is harmless: his own speed decides his dwell).
+
+Detections left over start new tracks; ids are 1, 2, ... in order of appearance. This is the
+simplest tracker the dwell/transit split needs, not a people tracker (no motion model, no
+confidence).
+
+>>> chain = TrackChainer()
+>>> chain.update(0, np.array([[0.0, 0.0], [5.0, 0.0]])).tolist()
+[1, 2]
+>>> chain.update(500_000_000, np.array([[5.1, 0.1], [0.2, 0.0]])).tolist()
+[2, 1]
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+from scipy.optimize import linear_sum_assignment
+
+from harstream.errors import ParameterError
+from harstream.observation import FloatArray, IntArray
+
+NS = 1_000_000_000
+GATE = 0.4  # metres between two consecutive detections of a person, plus ...
+MAX_SPEED = 2.5  # ... m/s times the time between them
+MAX_GAP_S = 2.0
+STILL_GATE = 0.5
+STILL_GAP_S = 60.0
+_FAR = 1e6
+
+
+class TrackChainer:
+    """Online nearest-neighbour chaining of timed detections into tracks (see the module)."""
+
+    def __init__(
+        self,
+        *,
+        gate: float = GATE,
+        max_speed: float = MAX_SPEED,
+        max_gap_s: float = MAX_GAP_S,
+        still_gate: float = STILL_GATE,
+        still_gap_s: float = STILL_GAP_S,
+    ) -> None:
+        for name, v in (
+            ("gate", gate),
+            ("max_speed", max_speed),
+            ("max_gap_s", max_gap_s),
+            ("still_gate", still_gate),
+            ("still_gap_s", still_gap_s),
+        ):
+            if not (np.isfinite(v) and v > 0):
+                raise ParameterError(f"{name} must be a finite number > 0, got {v!r}")
+        self.gate, self.max_speed, self.max_gap_s = gate, max_speed, max_gap_s
+        self.still_gate, self.still_gap_s = still_gate, still_gap_s
+        self.next_id = 1
+        self._id = np.zeros(0, np.int64)
+        self._t = np.zeros(0, np.int64)
+        self._xy = np.zeros((0, 2))
+
+    @property
+    def n_live(self) -> int:
+        """Tracks that may still take a detection."""
+        return len(self._id)
+
+    def near(self, t_ns: int, xy: FloatArray) -> npt.NDArray[np.bool_]:
+        """(N,) which detections (N, 2) at ``t_ns`` lie within the gate of a live track (a
+        lone leg may continue a person's track, never start one)."""
+        pts = np.asarray(xy, np.float64).reshape(-1, 2)
+        live = (t_ns - self._t) <= self.still_gap_s * NS
+        if len(pts) == 0 or not live.any():
+            return np.zeros(len(pts), bool)
+        dt = (t_ns - self._t[live]) / NS
+        dist = np.hypot(*(pts[:, None, :] - self._xy[live][None, :, :]).transpose(2, 0, 1))
+        gate = np.where(dt <= self.max_gap_s, self.gate + self.max_speed * dt, self.still_gate)
+        return np.asarray((dist <= gate[None, :]).any(axis=1))
+
+    def update(self, t_ns: int, xy: FloatArray) -> IntArray:
+        """Track ids (N,) of the detections (N, 2) metres seen at bag time ``t_ns``."""
+        pts = np.asarray(xy, np.float64).reshape(-1, 2)
+        keep = (t_ns - self._t) <= self.still_gap_s * NS
+        self._id, self._t, self._xy = self._id[keep], self._t[keep], self._xy[keep]
+        ids = np.zeros(len(pts), np.int64)
+        if len(pts) == 0:
+            return ids
+        taken = np.zeros(len(pts), bool)
+        if len(self._id):
+            dt = (t_ns - self._t) / NS
+            dist = np.hypot(*(pts[:, None, :] - self._xy[None, :, :]).transpose(2, 0, 1))
+            recent = dt <= self.max_gap_s
+            gate = np.where(recent, self.gate + self.max_speed * dt, self.still_gate)
+            cost = np.where(dist <= gate[None, :], dist + np.where(recent, 0.0, 1.0), _FAR)
+            rows, cols = linear_sum_assignment(cost)
+            ok = cost[rows, cols] < _FAR
+            rows, cols = rows[ok], cols[ok]
+            ids[rows] = self._id[cols]
+            self._t[cols] = t_ns
+            self._xy[cols] = pts[rows]
+            taken[rows] = True
+        new = np.flatnonzero(~taken)
+        if len(new):
+            fresh = np.arange(self.next_id, self.next_id + len(new), dtype=np.int64)
+            self.next_id += len(new)
+            ids[new] = fresh
+            self._id = np.r_[self._id, fresh]
+            self._t = np.r_[self._t, np.full(len(new), t_ns, np.int64)]
+            self._xy = np.vstack([self._xy, pts[new]])
+        return ids
+
+
+def chain_tracks(t_ns: IntArray, xy: FloatArray, chainer: TrackChainer | None = None) -> IntArray:
+    """Track ids (N,) for detections given all at once (chained in time order, one time stamp
+    at a time; input order is kept in the result)."""
+    t = np.asarray(t_ns, np.int64)
+    pts = np.asarray(xy, np.float64).reshape(-1, 2)
+    chain = chainer or TrackChainer()
+    ids = np.zeros(len(t), np.int64)
+    order = np.argsort(t, kind="stable")
+    bounds = np.flatnonzero(np.diff(t[order])) + 1
+    for group in np.split(order, bounds):
+        if len(group):
+            ids[group] = chain.update(int(t[group[0]]), pts[group])
+    return ids

@@ -1,0 +1,93 @@
+"""HARs against marked places, and ``harstream eval --worlds``."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from harstream.cli import main
+from harstream.clustering.hars import Har
+from harstream.evaluation.places import score_places
+from harstream.evaluation.worlds import WorldRun, summarise
+from harstream.geometry.polygon import area, centroid, rectangle
+
+
+def _har(k: int, cx: float, cy: float, size: float) -> Har:
+    poly = rectangle(cx, cy, size, size)
+    return Har(k, poly, centroid(poly), area(poly), 10, 0, 1)
+
+
+PLACES = [
+    {
+        "name": "desk 1",
+        "kind": "har",
+        "must_find": True,
+        "polygon": rectangle(2, 2, 1.6, 1.6).tolist(),
+    },
+    {
+        "name": "desk 2",
+        "kind": "har",
+        "must_find": True,
+        "polygon": rectangle(8, 2, 1.6, 1.6).tolist(),
+    },
+    {
+        "name": "desk 3",
+        "kind": "har",
+        "must_find": False,
+        "polygon": rectangle(14, 2, 1.6, 1.6).tolist(),
+    },
+    {"name": "corridor", "kind": "passing", "polygon": rectangle(10, 6, 20, 2).tolist()},
+]
+
+
+def test_found_missed_transit_elsewhere_and_area():
+    hars = [
+        _har(1, 2.1, 2.0, 1.6),
+        _har(2, 14.0, 2.0, 1.0),
+        _har(3, 5.0, 6.0, 2.0),
+        _har(4, 20, 20, 1),
+    ]
+    s = score_places(hars, PLACES)
+    assert (s.must, s.found, s.missed) == (2, 1, ["desk 2"])
+    assert s.transit_hars == 1 and s.elsewhere_hars == 1  # desk 3 is neither credit nor cost
+    assert np.allclose(s.area_ratios, [1.0])
+
+
+def test_summary_counts_worlds_without_a_transit_har():
+    good = score_places([_har(1, 2, 2, 1.6), _har(2, 8, 2, 1.6)], PLACES)
+    bad = score_places([_har(1, 2, 2, 0.8), _har(2, 5, 6, 1)], PLACES)
+    rows = summarise(
+        [WorldRun(0, "laser", "presence", good, 1.0), WorldRun(1, "laser", "presence", bad, 3.0)]
+    )
+    (row,) = rows
+    assert (row["must_find"], row["found"], row["worlds_without_transit_har"]) == (4, 3, 1)
+    assert row["area_within_2x"] == 2 / 3 and row["seconds_per_run"] == 2.0
+
+
+def test_eval_worlds_command(tmp_path, capsys):
+    argv = [
+        "eval",
+        "--worlds",
+        "1",
+        "--seed",
+        "7",
+        "--duration",
+        "240",
+        "--sources",
+        "positions",
+        "--methods",
+        "presence,thesis",
+        "--keep",
+        str(tmp_path),
+        "--jobs",
+        "1",
+    ]
+    assert main([*argv, "--json"]) == 0
+    doc = json.loads(capsys.readouterr().out)
+    assert [r["method"] for r in doc["summary"]] == ["presence", "thesis"]
+    assert {r["seed"] for r in doc["runs"]} == {7}
+    assert list(tmp_path.glob("world7-*.bag"))  # kept, and reused by the next call
+    assert main(argv) == 0
+    out = capsys.readouterr().out
+    assert "seeds 7..7" in out and "presence" in out and "must-find" in out

@@ -1,0 +1,90 @@
+"""Coverage: what one scan, camera frame or robot pose observed, against hand-built cases."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from harstream.geometry.occupancy import OccupancyMap
+from harstream.presence.coverage import (
+    DISC_RAYS,
+    Coverage,
+    beam_reach,
+    column_depths,
+    disc_reach,
+    fan,
+    footprints,
+)
+from harstream.presence.tiles import TileGrid
+
+
+def _seen(cov: Coverage, *points: tuple[float, float]) -> list[float]:
+    return cov.grid.values_at(cov.grid.cell_of(np.array(points))).tolist()
+
+
+def test_a_scan_observes_up_to_its_hits_not_behind_them():
+    """A laser at the origin looks along +x (beams -45..45 degrees). A wall stands at x = 4; a
+    box at x = 1, 0.6 m wide, hides the wedge |y| < 0.3 x behind it."""
+    angles = np.radians(np.linspace(-45, 45, 361))
+    ranges = 4.0 / np.cos(angles)  # the wall
+    box = np.abs(np.tan(angles)) * 1.0 < 0.3
+    ranges[box] = 1.0 / np.cos(angles[box])
+    no_return = np.zeros(len(angles), bool)
+    reach = beam_reach(ranges, no_return, view_range=5.0)
+    assert np.allclose(reach, np.minimum(ranges, 5.0))
+    cov = Coverage(TileGrid(0.1))
+    cov.add(
+        [fan(np.zeros(2), reach[:, None] * np.column_stack([np.cos(angles), np.sin(angles)]))],
+        np.array([0.1]),
+        np.array([0]),
+    )
+    assert _seen(cov, (0.5, 0.0), (3.5, 1.5), (3.5, -1.5)) == [0.1, 0.1, 0.1]  # free space
+    assert _seen(cov, (2.0, 0.0), (3.0, 0.05)) == [0.0, 0.0]  # behind the box
+    assert _seen(cov, (4.5, 0.0), (2.0, 3.0)) == [0.0, 0.0]  # behind the wall, outside the fan
+
+
+def test_beams_without_return_see_view_range_and_invalid_ones_nothing():
+    r = np.array([2.0, np.nan, np.inf, 30.0, 0.0])
+    no_return = np.array([False, False, True, True, False])
+    assert beam_reach(r, no_return, 5.0).tolist() == [2.0, 0.0, 5.0, 5.0, 0.0]
+
+
+def test_seconds_add_up_and_a_full_circle_has_no_apex():
+    cov = Coverage(TileGrid(0.2))
+    ang = np.linspace(0, 2 * math.pi, 100, endpoint=False)
+    ring = np.column_stack([np.cos(ang), np.sin(ang)]) * 2.0
+    cov.add([fan(np.zeros(2), ring, full_circle=True)] * 3, np.array([0.1, 0.2, 0.3]), np.arange(3))
+    assert np.allclose(_seen(cov, (0.05, 0.05), (-1.5, 0.1), (0.1, -1.5)), 0.6)
+    assert _seen(cov, (2.5, 0.0)) == [0.0]
+
+
+def test_disc_stops_at_walls_of_the_map():
+    data = np.zeros((100, 100), np.int8)  # 5 x 5 m at 5 cm
+    data[:, 60] = 100  # a wall at x = 3.0 .. 3.05
+    occ = OccupancyMap(data, 0.05)
+    reach = disc_reach(np.array([1.0, 2.5]), 4.0, occ)
+    assert len(reach) == DISC_RAYS
+    assert abs(reach[0] - 2.0) < 0.1  # east: the wall
+    assert reach[DISC_RAYS // 2] == 4.0  # west: all of view_range
+    cov = Coverage(TileGrid(0.1))
+    cov.add([cov.disc(np.array([1.0, 2.5]), 4.0, occ)], np.array([1.0]), np.array([0]))
+    assert _seen(cov, (2.5, 2.5), (3.5, 2.5)) == [1.0, 0.0]
+
+
+def test_a_view_with_footprints_is_their_union_counted_once():
+    cov = Coverage(TileGrid(0.1))
+    disc = cov.disc(np.array([0.0, 0.0]), 2.0, None)
+    seen = np.array([[1.0, 0.0], [4.0, 0.0]])  # one inside the disc, one beyond it
+    cov.add([[disc, *footprints(seen)]], np.array([0.5]), np.array([0]))
+    assert _seen(cov, (1.0, 0.0), (4.0, 0.0), (3.0, 0.0)) == [0.5, 0.5, 0.0]
+
+
+def test_camera_columns_see_the_depth_at_their_own_height():
+    depth = np.zeros((240, 320), np.float32)
+    depth[100:140, :160] = 2.0  # something at 2 m in front of the left half, at camera height
+    depth[100:140, 160:] = 7.0
+    depth[200:, :] = 1.0  # the floor near the bottom rows is not what hides a person
+    d = column_depths(depth, cy=119.5, view_range=5.0)
+    assert d[:160].tolist() == [2.0] * 160 and d[160:].tolist() == [5.0] * 160
+    assert column_depths(np.zeros((240, 320), np.float32), 119.5, 5.0).max() == 0.0

@@ -1,0 +1,85 @@
+"""The presence stage as a whole: batch positions, a fixed observer, sigma=auto, the field of
+view of a positions-only detector."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from harstream.observation import Observations
+from harstream.presence.batch import find_presence
+from harstream.presence.fov import FieldOfView
+from harstream.presence.model import PresenceModel
+from harstream.presence.params import PresenceParams
+
+NS = 1_000_000_000
+
+
+def _seated_and_walkers(robot: bool, seconds: float = 600.0, rate_hz: float = 2.0):
+    """Two desks (one busy, one used a third of the time) and walkers along y = 6."""
+    rng = np.random.default_rng(3)
+    t, xy = [], []
+    for k in range(int(seconds * rate_hz)):
+        s = k / rate_hz
+        if (s / 120) % 1 < 0.9:
+            t.append(s)
+            xy.append(rng.normal((2.0, 2.0), 0.1))
+        if (s / 90) % 1 < 0.35:
+            t.append(s)
+            xy.append(rng.normal((7.0, 2.0), 0.1))
+        if s % 15 < 8:
+            t.append(s)
+            xy.append((1.0 + 1.0 * (s % 15), 6.0))
+    t_ns = np.round(np.array(t) * NS).astype(np.int64)
+    robot_xy = np.tile([4.5, 3.5], (len(t), 1)) if robot else None
+    return Observations.create(t_ns, np.array(xy), "positions", robot_xy)
+
+
+@pytest.mark.parametrize("robot", [True, False])
+def test_batch_finds_both_desks_not_the_walkers(robot):
+    obs = _seated_and_walkers(robot)
+    r = find_presence(obs, PresenceParams())
+    assert r.observer == ("sensors" if robot else "fixed")
+    centres = sorted(tuple(np.round(h.centroid).astype(int).tolist()) for h in r.hars)
+    assert centres == [(2, 2), (7, 2)]
+    walkers = np.isclose(obs.xy[:, 1], 6.0)
+    assert (r.status[walkers] == "transit").mean() > 0.95
+    assert (r.cluster[walkers] == -1).all()
+    busy, quiet = sorted(r.hars, key=lambda h: h.centroid[0])
+    assert busy.rate > quiet.rate > 0.2 and quiet.rate_low > 0.08
+    assert 0.5 < busy.area_m2 / quiet.area_m2 < 2.0  # the outline follows each place, not the peak
+
+
+def test_sigma_auto_never_collapses_below_the_noise_and_says_how_it_chose():
+    obs = _seated_and_walkers(True)
+    r = find_presence(obs, PresenceParams(sigma="auto"))
+    assert r.sigma >= 0.2  # the cell; the positions' noise floor is 0.1 m
+    assert r.sigma_note.startswith("auto: LSCV on") and "floor" in r.sigma_note
+
+
+def test_field_of_view_is_learnt_from_where_people_were_seen():
+    fov = FieldOfView()
+    fov.add(np.radians(np.random.default_rng(0).uniform(-30, 30, 1000)))  # a camera
+    rays = fov.rays(yaw=math.pi / 2, n_rays=36)  # robot facing +y: rays near 90 degrees
+    seen = np.flatnonzero(rays) * 10
+    assert seen.min() >= 50 and seen.max() <= 130
+    model = PresenceModel(PresenceParams())
+    rng = np.random.default_rng(1)
+    poses = np.tile([0.0, 0.0, 0.0], (400, 1))
+    seen_pts = [np.array([[2.0, rng.uniform(-0.5, 0.5)]]) for _ in range(400)]  # all ahead
+    model.observe_discs(poses, np.full(400, 0.1), np.arange(400) * NS // 10, None, seen_pts)
+    assert model.field_of_view_deg <= 60  # +-14 degrees seen, a sector more either side
+    grid = model.coverage.grid
+    ahead, behind = grid.values_at(grid.cell_of(np.array([[3.0, 0.0], [-3.0, 0.0]])))
+    assert ahead == pytest.approx(40.0) and behind == 0.0
+
+
+def test_lone_detections_only_continue_live_tracks():
+    model = PresenceModel(PresenceParams())
+    t = np.array([0, NS // 10], np.int64)
+    model.detect("laser", np.array([0, 1]), t, np.array([[1.0, 1.0], [1.0, 1.0]]), np.full(2, 0.1))
+    follows = model.follows("laser", np.full(2, NS // 5), np.array([[1.1, 1.0], [4.0, 4.0]]))
+    assert follows.tolist() == [True, False]
+    assert not model.follows("camera", np.array([0]), np.array([[1.0, 1.0]])).any()

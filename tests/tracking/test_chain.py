@@ -1,0 +1,51 @@
+"""Track chaining: nearest neighbour within a gate that grows with the time between detections."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from harstream.errors import ParameterError
+from harstream.tracking.chain import TrackChainer, chain_tracks
+
+NS = 1_000_000_000
+
+
+def test_two_walkers_crossing_keep_their_tracks():
+    t = np.arange(0, 10, 0.2)
+    a = np.column_stack([t * 1.0, np.full_like(t, 0.0)])  # east at 1 m/s, y = 0
+    b = np.column_stack([10 - t * 1.0, np.full_like(t, 1.0)])  # west at 1 m/s, y = 1
+    ts = (np.r_[t, t] * NS).round().astype(np.int64)
+    ids = chain_tracks(ts, np.vstack([a, b]))
+    assert len(set(ids[: len(t)].tolist())) == 1 and len(set(ids[len(t) :].tolist())) == 1
+    assert ids[0] != ids[-1]
+
+
+def test_a_gap_ends_a_walking_track_but_a_still_person_is_found_again():
+    chain = TrackChainer()
+    first = chain.update(0, np.array([[0.0, 0.0], [5.0, 5.0]]))
+    # 30 s later: someone at the first spot again (within the still gate), someone 2 m away
+    later = chain.update(30 * NS, np.array([[0.1, 0.0], [7.0, 5.0]]))
+    assert later[0] == first[0] and later[1] not in first.tolist()
+    # beyond the still gap nobody is the same track
+    assert chain.update(200 * NS, np.array([[0.1, 0.0]]))[0] not in (
+        first.tolist() + later.tolist()
+    )
+
+
+def test_the_gate_grows_with_the_time_between_detections():
+    chain = TrackChainer(gate=0.4, max_speed=2.5)
+    a = chain.update(0, np.array([[0.0, 0.0]]))
+    assert chain.update(NS // 10, np.array([[0.6, 0.0]]))[0] == a[0]  # 0.4 + 0.25 m
+    b = chain.update(NS // 10 + NS // 10, np.array([[2.0, 0.0]]))  # 1.4 m in 0.1 s: someone else
+    assert b[0] != a[0]
+    assert chain.near(NS // 5, np.array([[0.7, 0.1], [9.0, 9.0]])).tolist() == [True, False]
+
+
+def test_input_order_is_kept_and_bad_parameters_refused():
+    t = np.array([2, 0, 1, 0]) * NS // 5
+    xy = np.array([[0.2, 0], [0.0, 0], [0.1, 0], [5.0, 5.0]])
+    ids = chain_tracks(t, xy)
+    assert ids[0] == ids[1] == ids[2] != ids[3]
+    with pytest.raises(ParameterError, match="gate"):
+        TrackChainer(gate=0.0)
