@@ -36,7 +36,7 @@ from harstream.geometry.tf import TfBuffer, frame
 from harstream.observation import FloatArray, IntArray, Observations
 from harstream.perception.people import CameraPeople, LaserPeople, jpeg
 from harstream.preprocess.reject import preprocess
-from harstream.presence.coverage import View, beam_reach, column_depths, fan
+from harstream.presence.coverage import View, camera_view, scan_view
 from harstream.presence.model import PresenceModel, PresenceResult
 from harstream.presence.params import MAX_PERIOD_S
 from harstream.sources import convert
@@ -46,7 +46,6 @@ NS = 1_000_000_000
 PAIR_NS = 60_000_000  # an RGB and a depth frame this close in stamp are one frame
 TICK_NS = 2 * NS  # process the queue at most this often (bag time): batches of scans
 ROBOT_NS = 200_000_000  # robot pose samples for the sink: 5 per second of bag time
-CAMERA_COLUMNS = 4  # a camera view's polygon takes every 4th image column
 
 
 class Sink(Protocol):
@@ -382,10 +381,7 @@ class Engine:
                 log_t.append(s.t_ns)
                 log_pts.append(apply2(tr, s.points[np.isfinite(s.ranges)]))
             if tr is not None and self.model.wants_views and period > 0:
-                r = beam_reach(s.ranges, s.no_return, reach)
-                far = apply2(tr, r[:, None] * np.column_stack([np.cos(s.angles), np.sin(s.angles)]))
-                full = len(s.angles) > 1 and np.ptp(s.angles) >= 2 * np.pi - 1e-3
-                views.append(fan(tr.translation[:2], far, bool(full)))
+                views.append(scan_view(tr, s, reach))
                 view_s.append(period)
                 view_t.append(s.t_ns)
             if len(people) == 0:
@@ -466,9 +462,9 @@ class Engine:
         period = self._period("camera", stamp)
         tr = self.place.transform(image_frame, stamp)
         if tr is not None and self.model.wants_views and period > 0:
-            self.model.observe(
-                [self._camera_view(tr, info, depth)], np.array([period]), np.array([stamp])
-            )
+            width = info.width or int(2 * info.K[0, 2] + 1)
+            view = camera_view(tr, info.K, width, depth, self.cfg.presence.reach)
+            self.model.observe([view], np.array([period]), np.array([stamp]))
         if self.sink is not None and rgb_msg is not None:
             self.sink.boxes(convert.stamp_ns(rgb_msg.header), boxes)
         if len(boxes) == 0:
@@ -498,20 +494,6 @@ class Engine:
             "camera", np.full(n, stamp, np.int64), xy, boxes[:, 4], reason, np.full(n, period)
         )
 
-    def _camera_view(self, tr: Any, info: convert.Intrinsics, depth: Any) -> FloatArray:
-        """The floor a camera frame looked at: per column, out to the depth seen at the
-        camera's height (or to view_range without depth)."""
-        K = info.K
-        width = depth.shape[1] if depth is not None else (info.width or int(2 * K[0, 2] + 1))
-        u = np.arange(0, width, CAMERA_COLUMNS, dtype=np.float64)
-        reach = self.cfg.presence.reach
-        if depth is not None:
-            d = column_depths(depth, float(K[1, 2]), reach)[u.astype(np.int64)]
-        else:
-            d = np.full(len(u), reach)
-        pts = np.column_stack([d * (u - K[0, 2]) / K[0, 0], np.zeros(len(u)), d])
-        return fan(tr.translation[:2], tr.apply(pts)[:, :2])
-
     def _on_given(self, batch: list[_Pending]) -> None:
         """people_msgs/PositionMeasurementArray or PoseArray messages, in whatever frame they
         come (an unset stamp takes the bag time; an empty frame id is the world frame). For the
@@ -520,15 +502,12 @@ class Engine:
         views: list[tuple[int, float, int, int]] = []  # stamp, seconds, rows of its detections
         rows = 0
         for p in batch:
-            msg, topic = p.msg, p.topic
-            if hasattr(msg, "people"):
-                t, fr, xyz, score = convert.position_measurements(msg)
-            elif hasattr(msg, "poses"):
-                t, fr, xyz = convert.pose_array(msg)
-                score = np.full(len(xyz), np.nan)
-            else:
+            topic = p.topic
+            given = convert.given_positions(p.msg)
+            if given is None:
                 self.place.warn_once(f"type-{topic}", f"{topic}: not a positions message; skipped")
                 continue
+            t, fr, xyz, score = given
             if t == 0:
                 self.place.warn_once(
                     f"stamp-{topic}", f"{topic}: header stamps are 0; bag time used"

@@ -19,16 +19,21 @@ observed when its centre lies inside) and adds the seconds each message stands f
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import cv2
 import numpy as np
 import numpy.typing as npt
 
 from harstream.geometry.occupancy import OccupancyMap
+from harstream.geometry.placement import apply2
+from harstream.geometry.tf import Transform
 from harstream.observation import FloatArray, IntArray
 from harstream.presence.tiles import TileGrid
+from harstream.sources.convert import Scan
 
 DISC_RAYS = 180  # rays of a robot's view disc
+CAMERA_COLUMNS = 4  # a camera view's polygon takes every 4th image column
 FOOTPRINT = 0.25  # metres: half-side of the square round a detection that it proves observed
 GROUP_CELLS = 256  # polygons of one batch are drawn together while they span at most this
 _SHIFT = 4  # fractional bits of the vertices given to OpenCV
@@ -52,8 +57,37 @@ def fan(origin: FloatArray, far: FloatArray, full_circle: bool = False) -> Float
     return np.asarray(far if full_circle else np.vstack([origin, far]), np.float64)
 
 
+def scan_view(tr: Transform, scan: Scan, view_range: float) -> FloatArray:
+    """The polygon (map frame) a LaserScan observed, its laser placed by ``tr``."""
+    r = beam_reach(scan.ranges, scan.no_return, view_range)
+    far = apply2(tr, r[:, None] * np.column_stack([np.cos(scan.angles), np.sin(scan.angles)]))
+    full = len(scan.angles) > 1 and np.ptp(scan.angles) >= 2 * math.pi - 1e-3
+    return fan(tr.translation[:2], far, bool(full))
+
+
+def camera_view(
+    tr: Transform,
+    K: FloatArray,
+    width: int,
+    depth_m: npt.NDArray[np.floating[Any]] | None,
+    view_range: float,
+) -> FloatArray:
+    """The polygon (map frame) a camera frame observed, its optical frame placed by ``tr``: per
+    every CAMERA_COLUMNS-th column, out to the depth seen at the camera's height (or to
+    ``view_range`` without depth)."""
+    if depth_m is not None:
+        width = depth_m.shape[1]
+    u = np.arange(0, width, CAMERA_COLUMNS, dtype=np.float64)
+    if depth_m is not None:
+        d = column_depths(depth_m, float(K[1, 2]), view_range)[u.astype(np.int64)]
+    else:
+        d = np.full(len(u), view_range)
+    pts = np.column_stack([d * (u - K[0, 2]) / K[0, 0], np.zeros(len(u)), d])
+    return fan(tr.translation[:2], tr.apply(pts)[:, :2])
+
+
 def column_depths(
-    depth_m: FloatArray, cy: float, view_range: float, band: float = 0.1
+    depth_m: npt.NDArray[np.floating[Any]], cy: float, view_range: float, band: float = 0.1
 ) -> FloatArray:
     """(W,) per image column the farthest valid depth (m) in the rows within ``band`` of the
     image height around the principal point's row (what the camera sees at its own height),

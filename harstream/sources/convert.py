@@ -183,6 +183,17 @@ def position_measurements(msg: Any) -> tuple[int, str, FloatArray, FloatArray]:
     return stamp_ns(msg.header), frame(fr), xyz, rel
 
 
+def given_positions(msg: Any) -> tuple[int, str, FloatArray, FloatArray] | None:
+    """A positions message (people_msgs/PositionMeasurementArray or PoseArray): (stamp ns,
+    frame, (N, 3) positions, (N,) scores: reliability, NaN for poses); None for anything else."""
+    if hasattr(msg, "people"):
+        return position_measurements(msg)
+    if hasattr(msg, "poses"):
+        t, fr, xyz = pose_array(msg)
+        return t, fr, xyz, np.full(len(xyz), np.nan)
+    return None
+
+
 def yaw_to_quat(yaw: float) -> FloatArray:
     """Quaternion (x, y, z, w) of a rotation about z."""
     return np.array([0.0, 0.0, math.sin(yaw / 2), math.cos(yaw / 2)])
