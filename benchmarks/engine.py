@@ -1,6 +1,8 @@
-"""End-to-end ``harstream run`` throughput and memory (issue 5), for ``benchmarks/run.py``.
+"""End-to-end ``harstream run`` throughput and memory (issues 5 and 9), for ``benchmarks/run.py``.
 
-Throughput, best of 3 in this process, against two baselines on the same file:
+Throughput of the default run (the presence method), best of 3 in this process, against
+baselines on the same file:
+  * the thesis method at sigma 0.5 (issue 9: the default must be no slower);
   * read-only: plain rosbags (AnyReader + deserialize) of the topics the run reads, and of
     every topic of the bag;
   * detector-only: the detector over frames/scans already decoded in memory.
@@ -47,18 +49,23 @@ def _rosbags_read(path: Path, topics: set[str] | None) -> float:
     return _best(go)
 
 
-def _engine(path: Path, sources: tuple[str, ...], rrd: Path, n: int = 3) -> tuple[float, Any]:
+def _engine(
+    path: Path, sources: tuple[str, ...], rrd: Path, n: int = 3, method: str = "presence"
+) -> tuple[float, Any]:
+    """A run with the .rrd written: the defaults (presence), or the thesis at sigma 0.5."""
     from harstream.engine.config import RunConfig
     from harstream.engine.regions import RegionParams
     from harstream.engine.stream import Engine
     from harstream.sinks.rerun_sink import RerunSink
 
     out: list[Any] = []
+    cfg = RunConfig(sources=sources)
+    if method == "thesis":
+        cfg = RunConfig(method="thesis", regions=RegionParams(sigma=SIGMA), sources=sources)
 
     def go() -> None:
         sink = RerunSink(rrd)
         try:
-            cfg = RunConfig(regions=RegionParams(sigma=SIGMA), sources=sources)
             out.append(Engine(cfg, sink).run([path]))
         finally:
             sink.close()
@@ -119,30 +126,43 @@ def bench_engine(tmp: Path, shared_laser: Path, with_memory: bool = True) -> Non
 
         write(indep, "bag", sensor="laser")
     cases.append(("independent office, 4 min", indep, ("laser",)))
+    world = tmp / "engine-world3-1800s.bag"
+    if not world.exists():  # a random floor, 30 minutes, laser and people_msgs
+        simulate_recording(world, "bag", 1800.0, 3, layout="random", sensors=("laser", "people"))
+    cases += [
+        ("random floor 3, 30 min", world, ("laser",)),
+        ("random floor 3, 30 min", world, ("positions",)),
+    ]
     real = shared_laser / "leg_tracker" / "demo_stationary_simple_environment.bag"
     if real.exists():
         cases.append(("leg_tracker demo bag (real)", real, ("laser",)))
     print()
     print(
-        "End to end: harstream run (sigma 0.5, .rrd written) against reading the same bag "
-        "with plain rosbags, best of 3"
+        "End to end: harstream run with the defaults (presence, .rrd written) against the "
+        "thesis method at sigma 0.5 and against reading the same bag with plain rosbags, "
+        "best of 3"
     )
     print(
-        f"{'recording':<28} {'sources':<7} {'units':>12} {'run s':>7} {'read s':>7} "
-        f"{'ratio':>6} {'all-topics read s':>17} {'detector-only s':>15}"
+        f"{'recording':<28} {'sources':<9} {'units':>13} {'run s':>6} {'thesis s':>8} "
+        f"{'run/thesis':>10} {'read s':>7} {'run/read':>8} {'all-topics read s':>17} "
+        f"{'detector-only s':>15}"
     )
     for name, path, sources in cases:
         seconds, result = _engine(path, sources, tmp / "engine.rrd")
+        thesis, _ = _engine(path, sources, tmp / "engine-thesis.rrd", method="thesis")
         topics = {t for ts in result.topics.values() for t in ts}
         read = _rosbags_read(path, topics)
         read_all = _rosbags_read(path, None)
         if sources == ("laser",):
-            units, det = f"{result.stats.scans:,} scans", _legs_only(path)
+            units, det = f"{result.stats.scans:,} scans", f"{_legs_only(path):.2f}"
+        elif sources == ("camera",):
+            units, det = f"{result.stats.frames:,} frames", f"{_depth_only(path):.2f}"
         else:
-            units, det = f"{result.stats.frames:,} frames", _depth_only(path)
+            units, det = f"{len(result.regions.obs):,} positions", "-"
         print(
-            f"{name:<28} {sources[0]:<7} {units:>12} {seconds:>7.2f} {read:>7.3f} "
-            f"{seconds / read:>5.1f}x {read_all:>17.3f} {det:>15.2f}"
+            f"{name:<28} {sources[0]:<9} {units:>13} {seconds:>6.2f} {thesis:>8.2f} "
+            f"{seconds / thesis:>9.2f}x {read:>7.3f} {seconds / read:>7.1f}x {read_all:>17.3f} "
+            f"{det:>15}"
         )
         sys.stdout.flush()
     if with_memory:
@@ -152,7 +172,7 @@ def bench_engine(tmp: Path, shared_laser: Path, with_memory: bool = True) -> Non
 def bench_memory(tmp: Path) -> None:
     """Peak memory of full runs on 10- and 60-minute simulated recordings (child processes)."""
     print()
-    print("Memory: full run (camera + laser, .rrd written) in a child process")
+    print("Memory: full run with the defaults (camera + laser, .rrd written) in a child process")
     print(f"{'recording':<24} {'messages':>9} {'positions':>9} {'run s':>7} {'peak MB':>8}")
     for minutes in (10, 60):
         bag = tmp / f"engine-office-{minutes}min.bag"

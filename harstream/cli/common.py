@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -91,12 +92,13 @@ def add_input_options(p: argparse.ArgumentParser, required: bool = True) -> None
     )
 
 
-def add_region_options(p: argparse.ArgumentParser) -> None:
-    """The method and its parameters (None where not given: each method has its defaults)."""
+def add_method_options(p: argparse.ArgumentParser, method: str | None = "presence") -> Any:
+    """--method, the presence method's options and --sigma; returns the group of options both
+    methods share, for more to join it."""
     p.add_argument(
         "--method",
         choices=METHODS,
-        default="presence",
+        default=method,
         help="presence (default): dwell per observed second; thesis: density filter + DBSCAN",
     )
     g = p.add_argument_group("presence method")
@@ -121,6 +123,12 @@ def add_region_options(p: argparse.ArgumentParser) -> None:
         type=number_or_auto,
         help=f"kernel width in metres, or 'auto' (presence: {SIGMA:g}; thesis: auto, LSCV)",
     )
+    return g
+
+
+def add_region_options(p: argparse.ArgumentParser) -> None:
+    """The method and its parameters (None where not given: each method has its defaults)."""
+    g = add_method_options(p)
     g.add_argument(
         "--max-range",
         type=positive,

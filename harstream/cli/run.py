@@ -12,20 +12,18 @@ from typing import Any
 import numpy as np
 
 from harstream.cli.common import (
+    add_method_options,
     count,
     fraction,
     har_table,
-    non_negative,
     number_or_auto,
     positive,
     presence_rule,
 )
 from harstream.cli.regions import meta_of, presence_params
-from harstream.engine.config import DETECTORS, KEYS, METHODS, RunConfig, build_config, read_toml
+from harstream.engine.config import DETECTORS, KEYS, RunConfig, build_config, read_toml
 from harstream.errors import ParameterError
-from harstream.presence.dwell import MIN_S, SPEED
 from harstream.presence.model import PresenceResult
-from harstream.presence.params import MIN_OBSERVED_S, RATE, SIGMA
 
 NS = 1_000_000_000
 
@@ -49,31 +47,7 @@ def register(sub: Any) -> None:
     p.add_argument("--hars-out", type=Path, metavar="F.geojson")
     p.add_argument("--positions-out", type=Path, metavar="F.csv", help="or F.parquet")
     p.add_argument("--summary-out", type=Path, metavar="F.json")
-    p.add_argument(
-        "--method",
-        choices=METHODS,
-        help="presence (default): dwell per observed second; thesis: density filter + DBSCAN",
-    )
-    g = p.add_argument_group("presence method")
-    g.add_argument(
-        "--rate-threshold",
-        type=non_negative,
-        help=f"HAR where the rate's lower bound exceeds this (person-s per observed s; {RATE:g})",
-    )
-    g.add_argument(
-        "--min-observed",
-        type=non_negative,
-        help=f"seconds a cell must be observed ({MIN_OBSERVED_S:g})",
-    )
-    g.add_argument("--view-range", type=positive, help="metres a sensor observes (--max-range)")
-    g.add_argument("--dwell-speed", type=positive, help=f"m/s; slower is staying ({SPEED:g})")
-    g.add_argument("--dwell-min", type=positive, help=f"seconds a stay must last ({MIN_S:g})")
-    g = p.add_argument_group("both methods")
-    g.add_argument(
-        "--sigma",
-        type=number_or_auto,
-        help=f"kernel width m, or auto (presence {SIGMA:g}; thesis auto, LSCV)",
-    )
+    add_method_options(p, method=None)
     g = p.add_argument_group("thesis method")
     g.add_argument("--theta", type=fraction, help="keep density > theta * peak (0.4)")
     g.add_argument("--eps", type=number_or_auto, help="DBSCAN radius m, or auto (1.4)")

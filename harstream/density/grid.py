@@ -29,7 +29,6 @@ added to the error bound).
 from __future__ import annotations
 
 import functools
-import json
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,6 +36,7 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from harstream.density.state import decay_factor, load_state, save_state
 from harstream.errors import DensityError, ParameterError
 from harstream.observation import FloatArray, IntArray
 
@@ -269,12 +269,9 @@ class GridDensity:
 
     # ------------------------------------------------------------------ decay
     def _now_factor(self, at_ns: int | None = None) -> float:
-        if self.half_life_ns is None:
-            return 1.0
-        t = self._t_last if at_ns is None else at_ns
-        if t is None:
-            return 1.0
-        return float(np.exp2(-(t - self._t_ref) / self.half_life_ns))
+        return decay_factor(
+            self._t_last if at_ns is None else at_ns, self._t_ref, self.half_life_ns
+        )
 
     def _rebase(self, t_new: int) -> None:
         """Move the reference time to ``t_new`` and forget cells that became negligible."""
@@ -490,7 +487,6 @@ class GridDensity:
         """Write the state to an ``.npz`` file (no pickles)."""
         n = self._size
         meta = {
-            "format": _FORMAT,
             "sigma": self.sigma,
             "tol": self.tol,
             "half_life_ns": self.half_life_ns,
@@ -501,27 +497,20 @@ class GridDensity:
             "t_last": self._t_last,
             "dropped": self._dropped,
         }
-        with open(path, "wb") as fh:
-            np.savez_compressed(
-                fh,
-                meta=np.array(json.dumps(meta)),
-                cells=self._cells[:n],
-                moments=self._moments[:n],
-                weight=self._weight[:n],
-            )
+        save_state(
+            path,
+            _FORMAT,
+            meta,
+            cells=self._cells[:n],
+            moments=self._moments[:n],
+            weight=self._weight[:n],
+        )
 
     @classmethod
     def load(cls, path: str | Path) -> GridDensity:
         """Read a state written by :meth:`save`."""
-        try:
-            with np.load(path, allow_pickle=False) as npz:
-                meta = json.loads(str(npz["meta"]))
-                if not isinstance(meta, dict) or meta.get("format") != _FORMAT:
-                    found = meta.get("format") if isinstance(meta, dict) else None
-                    raise DensityError(f"{path}: unknown density state format {found!r}")
-                cells, moments, weight = npz["cells"], npz["moments"], npz["weight"]
-        except (OSError, ValueError, KeyError) as err:
-            raise DensityError(f"{path}: not a harstream density state ({err})") from err
+        names = ("cells", "moments", "weight")
+        meta, (cells, moments, weight) = load_state(path, _FORMAT, "density state", names)
         out = cls(
             meta["sigma"],
             tol=meta["tol"],

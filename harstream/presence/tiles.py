@@ -27,7 +27,6 @@ Cell (i, j) covers x in [i c, (i + 1) c), y in [j c, (j + 1) c) in the map frame
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Iterator
 from pathlib import Path
@@ -36,6 +35,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from harstream.density.state import decay_factor, load_state, save_state
 from harstream.errors import DensityError, ParameterError
 from harstream.observation import FloatArray, IntArray
 
@@ -240,12 +240,8 @@ class TileGrid:
         return block if f == 1.0 else np.asarray(block * f)
 
     def _factor(self, at_ns: int | None = None) -> float:
-        if self.half_life_ns is None or self._t_ref is None:
-            return 1.0
         t = self._t_last if at_ns is None else at_ns
-        if t is None:
-            return 1.0
-        return float(np.exp2(-(t - self._t_ref) / self.half_life_ns))
+        return decay_factor(t, self._t_ref, self.half_life_ns)
 
     def _rebase(self, t_new: int) -> None:
         """Move the reference time to ``t_new``; forget tiles that became negligible."""
@@ -307,7 +303,6 @@ class TileGrid:
     def save(self, path: str | Path) -> None:
         """Write the grid to an ``.npz`` file (no pickles)."""
         meta = {
-            "format": _FORMAT,
             "cell": self.cell,
             "half_life_ns": self.half_life_ns,
             "prune": self.prune,
@@ -316,23 +311,13 @@ class TileGrid:
             "t_last": self._t_last,
         }
         n = self.n_tiles
-        with open(path, "wb") as fh:
-            np.savez_compressed(
-                fh, meta=np.array(json.dumps(meta)), ij=self._ij[:n], data=self._data[:n]
-            )
+        save_state(path, _FORMAT, meta, ij=self._ij[:n], data=self._data[:n])
 
     @classmethod
     def load(cls, path: str | Path) -> TileGrid:
         """Read a grid written by :meth:`save`."""
-        try:
-            with np.load(path, allow_pickle=False) as npz:
-                meta = json.loads(str(npz["meta"]))
-                if not isinstance(meta, dict) or meta.get("format") != _FORMAT:
-                    found = meta.get("format") if isinstance(meta, dict) else None
-                    raise DensityError(f"{path}: unknown grid format {found!r}")
-                ij, data = npz["ij"].astype(np.int64), npz["data"]
-        except (OSError, ValueError, KeyError) as err:
-            raise DensityError(f"{path}: not a harstream grid ({err})") from err
+        meta, (ij, data) = load_state(path, _FORMAT, "grid", ("ij", "data"))
+        ij = ij.astype(np.int64)
         if data.shape[1:] != (TILE, TILE) or ij.shape != (len(data), 2):
             raise DensityError(f"{path}: inconsistent grid arrays")
         out = cls(

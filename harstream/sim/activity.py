@@ -26,6 +26,7 @@ from harstream.sim.world import (
     Person,
     Stop,
     World,
+    make_person,
     patrol,
 )
 
@@ -45,11 +46,7 @@ def simulate_activity(
     exits = [(0.3, layout.corridor_y), (layout.width - 0.3, layout.corridor_y)]
 
     def add(kind: str, it: Itinerary, facing: float | None = None) -> None:
-        xy, heading, state = it.sample(times)
-        if facing is not None:
-            heading[state == SITTING] = facing
-        xy += rng.normal(0, 0.015, xy.shape) * (state[:, None] != WALKING)  # fidgeting
-        people.append(Person(len(people) + 1, kind, xy, heading, state))
+        people.append(make_person(len(people) + 1, kind, it, times, rng, facing))
 
     lunch_seats = list(layout.kitchen_seats)
     lunch_at = rng.uniform(0.3, 0.6) * duration_s

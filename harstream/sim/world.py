@@ -138,6 +138,23 @@ class Itinerary:
         return xy, heading, state
 
 
+def make_person(
+    pid: int,
+    kind: str,
+    it: Itinerary,
+    times: FloatArray,
+    rng: np.random.Generator,
+    facing: float | None = None,
+) -> Person:
+    """A person from an itinerary sampled on the time grid (seated facing ``facing``), with
+    a little fidgeting whenever they are not walking."""
+    xy, heading, state = it.sample(times)
+    if facing is not None:
+        heading[state == SITTING] = facing
+    xy += rng.normal(0, 0.015, xy.shape) * (state[:, None] != WALKING)
+    return Person(pid, kind, xy, heading, state)
+
+
 def simulate_world(duration_s: float, seed: int = 0) -> World:
     """People and robot for ``duration_s`` seconds."""
     rng = np.random.default_rng(seed)
@@ -145,11 +162,7 @@ def simulate_world(duration_s: float, seed: int = 0) -> World:
     people: list[Person] = []
 
     def add(kind: str, it: Itinerary, facing: float | None = None) -> None:
-        xy, heading, state = it.sample(times)
-        if facing is not None:
-            heading[state == SITTING] = facing
-        xy += rng.normal(0, 0.015, xy.shape) * (state[:, None] != WALKING)  # fidgeting
-        people.append(Person(len(people) + 1, kind, xy, heading, state))
+        people.append(make_person(len(people) + 1, kind, it, times, rng, facing))
 
     # workers: at their desks, with breaks at the kitchen counter; some lunch at the table
     lunch_at = 0.45 * duration_s

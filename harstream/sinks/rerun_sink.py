@@ -39,6 +39,7 @@ STATUS_COLORS = {
 }
 HEATMAPS = {"density": E.DENSITY, "coverage": E.COVERAGE, "rate": E.RATE}
 HEATMAP_OPACITY = {"density": 0.55, "coverage": 0.35, "rate": 0.55}
+HEATMAP_Z = {"density": 0.0, "coverage": -0.005, "rate": 0.005}  # coverage under, rate on top
 DECIDED = {
     "kept": E.POSITIONS_KEPT,
     "filtered": E.POSITIONS_FILTERED,
@@ -314,7 +315,7 @@ class RerunSink:
                         width=ww, height=hh, color_model="L", channel_datatype="U8"
                     ),
                     cell_size=h.cell,
-                    translation=[h.origin[0], h.origin[1], 0.0],
+                    translation=[h.origin[0], h.origin[1], HEATMAP_Z[name]],
                     colormap=rr.components.Colormap.Viridis,
                     opacity=HEATMAP_OPACITY[name],
                 ),
