@@ -10,14 +10,16 @@ With a Gaussian kernel K of width σ (K(0) = 1), at every observed cell c:
 
 Smoothing runs tile by tile with a halo of 3σ, so its cost and memory follow the occupied tiles.
 A cell **passes** when its bound exceeds ``rate_min`` and it was observed ``min_observed_s``.
-A region grows from passing cells over connected cells (8-neighbours) whose rate is at least
-``outline`` times the highest rate among its passing cells: the decision is absolute, the
-outline relative to the place itself (so a desk's region is desk-sized however busy it is, and
-one busy place never hides another). The outline is the boundary of the region's cells.
+A region grows from a group of passing cells over connected cells (8-neighbours) whose rate is
+at least ``outline`` times the group's highest rate (shared with neighbouring groups by a
+watershed): the decision is absolute, the outline relative to the place itself (so a desk's
+region is desk-sized however busy it is, and one busy place never hides another). The outline
+is the boundary of the region's cells.
 """
 
 from __future__ import annotations
 
+import heapq
 import math
 from dataclasses import dataclass
 
@@ -97,7 +99,13 @@ def smooth(
 
 
 def regions(f: Field, *, rate_min: float, min_observed_s: float, outline: float) -> list[IntArray]:
-    """Indices into ``f`` of each region's cells, in order of their first cell."""
+    """Indices into ``f`` of each region's cells, in order of their first cell.
+
+    Every connected group of passing cells is a place with its own peak rate. Cells that could
+    belong to a region (rate at least ``outline * rate_min``) are shared out among the places
+    they connect to by flooding from each place downhill, highest rate first (a watershed), so
+    that a quiet place next to a busy one keeps its own outline; each place then keeps its
+    connected cells at ``outline`` times its own peak or more."""
     seed = (f.low > rate_min) & (f.observed >= min_observed_s)
     if not seed.any():
         return []
@@ -106,11 +114,44 @@ def regions(f: Field, *, rate_min: float, min_observed_s: float, outline: float)
     labels = components(f.ij[cand])
     for lab in np.unique(labels[seed[cand]]):
         comp = cand[labels == lab]
-        peak = float(f.rate[comp[seed[comp]]].max())
-        keep = comp[f.rate[comp] >= outline * peak]
-        sub = components(f.ij[keep])
-        out += [np.sort(keep[sub == s]) for s in np.unique(sub[seed[keep]])]
+        places = components(f.ij[comp[seed[comp]]])
+        owner = np.zeros(len(comp), np.int64)  # one place: all of the component is its own
+        if places.max() > 0:
+            owner = _watershed(f, comp, seed[comp], places)
+        for k in range(int(places.max()) + 1):
+            mine = comp[owner == k]
+            peak = float(f.rate[mine[seed[mine]]].max())
+            keep = mine[f.rate[mine] >= outline * peak]
+            sub = components(f.ij[keep])
+            out += [np.sort(keep[sub == s]) for s in np.unique(sub[seed[keep]])]
     return sorted(out, key=lambda idx: (int(f.ij[idx[0], 0]), int(f.ij[idx[0], 1])))
+
+
+def _watershed(f: Field, comp: IntArray, is_seed: np.ndarray, places: IntArray) -> IntArray:
+    """(C,) the place each cell of a component floods to, highest rate first (-1: none)."""
+    where = {(int(i), int(j)): k for k, (i, j) in enumerate(f.ij[comp].tolist())}
+    rate = f.rate[comp]
+    owner = np.full(len(comp), -1, np.int64)
+    owner[np.flatnonzero(is_seed)] = places
+    heap: list[tuple[float, int, int]] = []
+
+    def push_neighbours(k: int) -> None:
+        i, j = f.ij[comp[k]]
+        for di in (-1, 0, 1):
+            for dj in (-1, 0, 1):
+                n = where.get((int(i) + di, int(j) + dj))
+                if n is not None and owner[n] < 0:
+                    heapq.heappush(heap, (-float(rate[n]), n, int(owner[k])))
+
+    for k in np.flatnonzero(owner >= 0).tolist():
+        push_neighbours(k)
+    while heap:
+        _, n, place = heapq.heappop(heap)
+        if owner[n] >= 0:
+            continue
+        owner[n] = place
+        push_neighbours(n)
+    return owner
 
 
 def components(ij: IntArray) -> IntArray:

@@ -87,3 +87,15 @@ def test_a_region_needs_evidence_and_its_outline_is_relative_to_itself():
     sizes = [len(r) for r in regs]
     assert max(sizes) / min(sizes) < 1.3
     assert 1.3 < sizes[0] * CELL**2 < 4.0
+
+
+def test_a_quiet_place_beside_a_busy_one_keeps_its_own_outline():
+    """2.6 m apart, one used 90 % and one 25 % of the 20 minutes watched: the quiet one's
+    outline is cut at its own peak (a watershed shares the cells between them)."""
+    cov, dw = _grids({(0, 0, 12, 10): 1200.0}, [(4.0, 5.0, 1080.0), (6.6, 5.0, 300.0)])
+    f = smooth(cov, dw, 0.5, tau_s=10, credible=0.95)
+    regs = regions(f, rate_min=0.08, min_observed_s=10, outline=0.25)
+    assert len(regs) == 2
+    sizes = sorted(len(r) for r in regs)
+    assert sizes[1] / sizes[0] < 1.3
+    assert not set(regs[0].tolist()) & set(regs[1].tolist())
