@@ -75,6 +75,19 @@ def _engine(
         return _best(go, n), out[-1]
 
 
+def _both(path: Path, sources: tuple[str, ...], tmp: Path, n: int = 5) -> tuple[float, float, Any]:
+    """Best of n of the default run and of the thesis run, taken in turns (the machine is
+    shared: turns keep a burst of load from favouring one of them)."""
+    best = {"presence": float("inf"), "thesis": float("inf")}
+    result = None
+    for _ in range(n):
+        for method in best:
+            t, r = _engine(path, sources, tmp / f"engine-{method}.rrd", 1, method)
+            best[method] = min(best[method], t)
+            result = r if method == "presence" else result
+    return best["presence"], best["thesis"], result
+
+
 def _legs_only(path: Path) -> float:
     from harstream.perception.leg_model import LegClassifier
     from harstream.perception.legs import MAX_LEG_WIDTH, segment
@@ -139,8 +152,8 @@ def bench_engine(tmp: Path, shared_laser: Path, with_memory: bool = True) -> Non
     print()
     print(
         "End to end: harstream run with the defaults (presence, .rrd written) against the "
-        "thesis method at sigma 0.5 and against reading the same bag with plain rosbags, "
-        "best of 3"
+        "thesis method at sigma 0.5 (best of 5, in turns) and against reading the same bag with "
+        "plain rosbags (best of 3)"
     )
     print(
         f"{'recording':<28} {'sources':<9} {'units':>13} {'run s':>6} {'thesis s':>8} "
@@ -148,8 +161,7 @@ def bench_engine(tmp: Path, shared_laser: Path, with_memory: bool = True) -> Non
         f"{'detector-only s':>15}"
     )
     for name, path, sources in cases:
-        seconds, result = _engine(path, sources, tmp / "engine.rrd")
-        thesis, _ = _engine(path, sources, tmp / "engine-thesis.rrd", method="thesis")
+        seconds, thesis, result = _both(path, sources, tmp)
         topics = {t for ts in result.topics.values() for t in ts}
         read = _rosbags_read(path, topics)
         read_all = _rosbags_read(path, None)

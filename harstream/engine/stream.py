@@ -46,6 +46,7 @@ NS = 1_000_000_000
 PAIR_NS = 60_000_000  # an RGB and a depth frame this close in stamp are one frame
 TICK_NS = 2 * NS  # process the queue at most this often (bag time): batches of scans
 ROBOT_NS = 200_000_000  # robot pose samples for the sink: 5 per second of bag time
+VIEW_NS = 200_000_000  # a laser's coverage is taken from one scan per 0.2 s of bag time
 
 
 class Sink(Protocol):
@@ -157,6 +158,7 @@ class Engine:
         self._depth: deque[tuple[int, Any]] = deque(maxlen=16)
         self._info: dict[str, convert.Intrinsics] = {}
         self._last_stamp: dict[str, int] = {}
+        self._next_view: dict[str, int] = {}
         self._frames_seen = 0
         self._images_seen = 0
         self._scans_seen = 0
@@ -320,12 +322,14 @@ class Engine:
         score: FloatArray,
         reason: Any,
         seconds: FloatArray,
+        robot: FloatArray | None = None,
     ) -> npt.NDArray[np.bool_]:
-        """Pre-process a batch of world positions, store it, give the valid ones to the model;
-        returns which were valid."""
+        """Pre-process a batch of world positions (the robot's place at each: TF's when not
+        given), store it, give the valid ones to the model; returns which were valid."""
         if len(t_ns) == 0:
             return np.zeros(0, bool)
-        robot = self.place.robot_xy(t_ns)
+        if robot is None:
+            robot = self.place.robot_xy(t_ns)
         obs = Observations.create(t_ns, xy, source, robot, score)
         status = preprocess(
             obs,
@@ -364,26 +368,29 @@ class Engine:
         views: list[View] = []
         view_s, view_t = [], []
         reach = self.cfg.presence.reach
-        for legs, s in zip(found, scans, strict=True):
+        placed = [self.place.transform(s.frame, s.t_ns) for s in scans]
+        if presence and not self.cfg.lone_legs:
+            found = self._follow(found, scans, placed)
+        for legs, s, tr in zip(found, scans, placed, strict=True):
             people, pscore = legs[0], legs[1]
-            tr = self.place.transform(s.frame, s.t_ns)
-            if presence and tr is not None and len(legs[2]) and not self.cfg.lone_legs:
-                # lone legs that continue a tracked person (seen side-on) count too
-                lone = apply2(tr, legs[2])
-                follow = self.model.follows("laser", np.full(len(lone), s.t_ns), lone)  # type: ignore[union-attr]
-                people = np.vstack([people, legs[2][follow]])
-                pscore = np.r_[pscore, legs[3][follow]]
-            elif presence and self.cfg.lone_legs:
+            if presence and self.cfg.lone_legs:
                 people, pscore = np.vstack([people, legs[2]]), np.r_[pscore, legs[3]]
             period = self._period("scan:" + s.frame, s.t_ns)
             if tr is not None and self.sink is not None and s.t_ns >= self._next_scan_log:
                 self._next_scan_log = s.t_ns + self._scan_log_gap
                 log_t.append(s.t_ns)
                 log_pts.append(apply2(tr, s.points[np.isfinite(s.ranges)]))
-            if tr is not None and self.model.wants_views and period > 0:
-                views.append(scan_view(tr, s, reach))
-                view_s.append(period)
-                view_t.append(s.t_ns)
+            if (
+                tr is not None
+                and self.model.wants_views
+                and s.t_ns >= self._next_view.get(s.frame, s.t_ns)
+            ):  # what a laser looked at, every VIEW_NS: consecutive scans agree
+                self._next_view[s.frame] = s.t_ns + VIEW_NS
+                seconds = self._period("view:" + s.frame, s.t_ns)
+                if seconds > 0:
+                    views.append(scan_view(tr, s, reach))
+                    view_s.append(seconds)
+                    view_t.append(s.t_ns)
             if len(people) == 0:
                 continue
             ts.append(np.full(len(people), s.t_ns, np.int64))
@@ -409,6 +416,33 @@ class Engine:
         if self.sink and log_t:
             self.sink.scans(np.array(log_t, np.int64), log_pts)
 
+    def _follow(self, found: list[Any], scans: list[Any], placed: list[Any]) -> list[Any]:
+        """Lone legs that continue a tracked person (someone seated side-on shows one leg)
+        join their scan's people."""
+        lone = [
+            (k, apply2(tr, legs[2]))
+            for k, (legs, tr) in enumerate(zip(found, placed, strict=True))
+            if tr is not None and len(legs[2])
+        ]
+        if not lone:
+            return found
+        xy = np.vstack([p for _, p in lone])
+        t = np.concatenate([np.full(len(p), scans[k].t_ns, np.int64) for k, p in lone])
+        follow = self.model.follows("laser", t, xy)  # type: ignore[union-attr]
+        out = list(found)
+        at = 0
+        for k, p in lone:
+            people, sc, single, single_sc = found[k]
+            keep = follow[at : at + len(p)]
+            at += len(p)
+            out[k] = (
+                np.vstack([people, single[keep]]),
+                np.r_[sc, single_sc[keep]],
+                single,
+                single_sc,
+            )
+        return out
+
     def _sample_robot(self, until: int) -> None:
         """Robot poses from TF every ROBOT_NS of bag time up to ``until``, to the sink."""
         if self.sink is None or not self.tf.frames or self.place.base() is None:
@@ -419,7 +453,7 @@ class Engine:
         if len(times) == 0:
             return
         self._next_robot = int(times[-1]) + ROBOT_NS
-        poses = np.array([self.place.pose(int(t)) for t in times]).reshape(-1, 3)
+        poses = self.place.poses(times)
         ok = np.isfinite(poses).all(axis=1)
         if ok.any():
             self.sink.robot(times[ok], poses[ok])
@@ -534,19 +568,22 @@ class Engine:
             secs.append(np.full(len(xyz), period))
             rows += len(xyz)
         valid = np.zeros(0, bool)
+        stamps = np.array([v[0] for v in views], np.int64)
+        poses = self.place.poses(stamps)  # the robot at every message, once
         if ts:
             all_xy = np.concatenate(xys)
+            t_all = np.concatenate(ts)
+            robot = poses[np.repeat(np.arange(len(views)), [b - a for _, _, a, b in views]), :2]
             valid = self._add(
                 "positions",
-                np.concatenate(ts),
+                t_all,
                 all_xy,
                 np.concatenate(scores),
                 np.concatenate(reasons),
                 np.concatenate(secs),
+                robot,
             )
         if isinstance(self.model, PresenceModel) and views:
-            stamps = np.array([v[0] for v in views], np.int64)
-            poses = np.array([self.place.pose(int(t)) for t in stamps.tolist()]).reshape(-1, 3)
             seen = [all_xy[a:b][valid[a:b]] if b > a else np.zeros((0, 2)) for _, _, a, b in views]
             self.model.observe_discs(
                 poses, np.array([v[1] for v in views]), stamps, self.occupancy, seen

@@ -9,7 +9,6 @@ warned about once.
 from __future__ import annotations
 
 import contextlib
-import math
 import warnings
 
 import numpy as np
@@ -78,7 +77,12 @@ class Placement:
 
     def robot_xy(self, t_ns: IntArray) -> FloatArray:
         """(N, 2) the robot's world position at each stamp (NaN where TF cannot tell)."""
-        out = np.full((len(t_ns), 2), np.nan)
+        return self.poses(t_ns)[:, :2]
+
+    def poses(self, t_ns: IntArray) -> FloatArray:
+        """(N, 3) the robot's world (x, y, yaw) at each stamp, one lookup per distinct stamp
+        (NaN where TF cannot tell; the origin without any TF)."""
+        out = np.full((len(t_ns), 3), np.nan)
         if not self.tf.frames:
             out[:] = 0.0
             return out
@@ -86,25 +90,19 @@ class Placement:
         if base is None:
             return out
         world = self.tf.world_frame()
-        stamps, inverse = np.unique(t_ns, return_inverse=True)  # one lookup per stamp
-        at = np.full((len(stamps), 2), np.nan)
+        stamps, inverse = np.unique(np.asarray(t_ns, np.int64), return_inverse=True)
+        at = np.full((len(stamps), 3), np.nan)
         for k, t in enumerate(stamps.tolist()):
             with contextlib.suppress(TfError):
-                at[k] = self.tf.lookup(world, base, t).translation[:2]
+                tr = self.tf.lookup(world, base, t)
+                at[k] = (tr.translation[0], tr.translation[1], tr.yaw)
         out[:] = at[inverse.reshape(-1)]
         return out
 
     def pose(self, t_ns: int) -> tuple[float, float, float]:
         """The robot's (x, y, yaw) at ``t_ns`` (NaN where TF cannot tell)."""
-        base = self.base()
-        if not self.tf.frames:
-            return (0.0, 0.0, 0.0)
-        if base is None:
-            return (math.nan, math.nan, math.nan)
-        try:
-            return self.tf.robot_pose(t_ns, base)
-        except TfError:
-            return (math.nan, math.nan, math.nan)
+        x, y, yaw = self.poses(np.array([t_ns], np.int64))[0].tolist()
+        return x, y, yaw
 
     def height(self, sensor_frame: str, t_ns: int) -> float | None:
         """A sensor's height above the world frame's z = 0 (the floor), from TF; None when TF

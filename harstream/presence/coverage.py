@@ -37,6 +37,8 @@ CAMERA_COLUMNS = 4  # a camera view's polygon takes every 4th image column
 FOOTPRINT = 0.25  # metres: half-side of the square round a detection that it proves observed
 GROUP_CELLS = 256  # polygons of one batch are drawn together while they span at most this
 _SHIFT = 4  # fractional bits of the vertices given to OpenCV
+_ANGLES = np.linspace(0.0, 2 * math.pi, DISC_RAYS, endpoint=False)
+_DIRECTIONS = np.column_stack([np.cos(_ANGLES), np.sin(_ANGLES)])  # the disc's rays
 
 
 def beam_reach(
@@ -107,7 +109,7 @@ def disc_reach(
     frame) within ``view_range``: rays marched through the map stop at its first occupied cell."""
     reach = np.full(DISC_RAYS, view_range)
     if occupancy is not None:
-        d = _ray_directions()
+        d = _DIRECTIONS
         step = occupancy.resolution
         s = np.arange(step, view_range + step / 2, step)
         pts = centre + d[:, None, :] * s[None, :, None]
@@ -122,26 +124,20 @@ def sector_polygon(
     centre: FloatArray, reach: FloatArray, rays: npt.NDArray[np.bool_]
 ) -> FloatArray:
     """(K, 2) the polygon of the rays (DISC_RAYS,) in view: their far points in angle order,
-    the centre between separate runs of rays (all rays: the whole disc)."""
-    far = centre + reach[:, None] * _ray_directions()
+    the centre before each separate run of rays (all rays: the whole disc)."""
+    far = centre + reach[:, None] * _DIRECTIONS
     if rays.all():
         return np.asarray(far)
     start = int(np.flatnonzero(rays & ~np.roll(rays, 1))[0])
     order = np.roll(np.arange(DISC_RAYS), -start)
-    out: list[FloatArray] = []
-    prev = False
-    for i in order.tolist():
-        if rays[i]:
-            if not prev:
-                out.append(centre)
-            out.append(far[i])
-        prev = bool(rays[i])
-    return np.asarray(out)
-
-
-def _ray_directions() -> FloatArray:
-    ang = np.linspace(0.0, 2 * math.pi, DISC_RAYS, endpoint=False)
-    return np.column_stack([np.cos(ang), np.sin(ang)])
+    r = rays[order]
+    sel = order[r]
+    first = (r & ~np.roll(r, 1))[r]  # the rays that open a run
+    out = np.empty((len(sel) + int(first.sum()), 2))
+    at = np.arange(len(sel)) + np.cumsum(first)
+    out[at] = far[sel]
+    out[at[first] - 1] = centre
+    return out
 
 
 View = FloatArray | list[FloatArray]
@@ -168,36 +164,39 @@ class Coverage:
         if not views:
             return
         groups = [[v] if isinstance(v, np.ndarray) else list(v) for v in views]
-        cell = self.grid.cell
-        lo = np.array([np.vstack(g).min(axis=0) for g in groups]) / cell
-        hi = np.array([np.vstack(g).max(axis=0) for g in groups]) / cell
         secs = np.asarray(seconds, np.float64)
-        if (hi.max(axis=0) - lo.min(axis=0)).max() <= GROUP_CELLS:
-            self._draw(groups, secs, int(np.max(t_ns)))
+        allp = np.vstack([p for g in groups for p in g]) / self.grid.cell
+        if np.ptp(allp, axis=0).max() <= GROUP_CELLS:
+            self._draw(groups, secs, int(np.max(t_ns)), allp)
             return
         for g, s, t in zip(groups, secs.tolist(), np.asarray(t_ns).tolist(), strict=True):
-            self._draw([g], np.array([s]), int(t))
+            self._draw([g], np.array([s]), int(t), np.vstack(g) / self.grid.cell)
 
-    def _draw(self, groups: list[list[FloatArray]], seconds: FloatArray, t_ns: int) -> None:
+    def _draw(
+        self, groups: list[list[FloatArray]], seconds: FloatArray, t_ns: int, allp: FloatArray
+    ) -> None:
+        """Rasterise the groups (their points ``allp`` in cell units) and add their seconds."""
         cell = self.grid.cell
-        allp = np.vstack([p for g in groups for p in g]) / cell
         i0, j0 = np.floor(allp.min(axis=0)).astype(np.int64).tolist()
         i1, j1 = np.floor(allp.max(axis=0)).astype(np.int64).tolist()
         w, h = i1 - i0 + 1, j1 - j0 + 1
         acc = np.zeros((h, w))
-        mask = np.zeros((h, w), np.uint8)
+        layer = np.zeros((h, w))
         scale = float(1 << _SHIFT)
+        offset = np.array([i0 + 0.5, j0 + 0.5])
         for g, s in zip(groups, seconds.tolist(), strict=True):
             if s <= 0:
                 continue
-            mask[:] = 0
-            for p in g:
-                if len(p) < 3:
-                    continue
-                # pixel (col, row) = cell (i0 + col, j0 + row), its centre at integer coordinates
-                px = np.round((p / cell - [i0 + 0.5, j0 + 0.5]) * scale).astype(np.int32)
-                cv2.fillPoly(mask, [px.reshape(-1, 1, 2)], 1, lineType=cv2.LINE_8, shift=_SHIFT)
-            acc += mask * s
+            # pixel (col, row) = cell (i0 + col, j0 + row), its centre at integer coordinates
+            px = [
+                np.round((p / cell - offset) * scale).astype(np.int32).reshape(-1, 1, 2)
+                for p in g
+                if len(p) >= 3
+            ]
+            layer[:] = 0.0
+            for q in px:  # a union: each polygon drawn on its own, so overlaps count once
+                cv2.fillPoly(layer, [q], s, lineType=cv2.LINE_8, shift=_SHIFT)
+            acc += layer
         self.grid.add_raster(i0, j0, acc.T, t_ns)
 
     def disc(

@@ -82,19 +82,21 @@ class DwellClassifier:
         self, key: IntArray, track: IntArray, t_ns: IntArray, xy: FloatArray, seconds: FloatArray
     ) -> None:
         """Detections (each track's in time order), their keys and the seconds each stands for."""
-        for k, tr, t, (x, y), s in zip(
-            np.asarray(key).tolist(),
-            np.asarray(track).tolist(),
-            np.asarray(t_ns).tolist(),
-            np.asarray(xy, np.float64).reshape(-1, 2).tolist(),
-            np.asarray(seconds, np.float64).tolist(),
-            strict=True,
-        ):
-            rec = self._tracks.setdefault(tr, _Track())
-            rec.t.append(t)
-            rec.xy.append((x, y))
-            rec.key.append(k)
-            rec.seconds.append(s)
+        tracks = np.asarray(track, np.int64)
+        if len(tracks) == 0:
+            return
+        ids, inverse = np.unique(tracks, return_inverse=True)
+        order = np.argsort(inverse, kind="stable")  # each track's detections keep their order
+        bounds = np.flatnonzero(np.diff(inverse[order])) + 1
+        keys, times = np.asarray(key)[order], np.asarray(t_ns, np.int64)[order]
+        pts = np.asarray(xy, np.float64).reshape(-1, 2)[order]
+        secs = np.asarray(seconds, np.float64)[order]
+        for tid, idx in zip(ids.tolist(), np.split(np.arange(len(order)), bounds), strict=True):
+            rec = self._tracks.setdefault(tid, _Track())
+            rec.t += times[idx].tolist()
+            rec.xy += [(x, y) for x, y in pts[idx].tolist()]
+            rec.key += keys[idx].tolist()
+            rec.seconds += secs[idx].tolist()
 
     def settle(self, now_ns: int | None) -> Settled:
         """Decide every detection whose future is known at bag time ``now_ns`` (None: all)."""

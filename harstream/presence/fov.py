@@ -65,6 +65,12 @@ class FieldOfView:
     def rays(self, yaw: float, n_rays: int) -> npt.NDArray[np.bool_]:
         """(n_rays,) which map-frame rays at 0, 360/n_rays, ... degrees a robot heading ``yaw``
         sees."""
-        ang = np.linspace(0.0, 2 * math.pi, n_rays, endpoint=False) - yaw
-        k = np.floor((ang % (2 * math.pi)) / (2 * math.pi) * SECTORS).astype(np.int64) % SECTORS
-        return np.asarray(self.sectors()[k])
+        return rays_in_view(self.sectors(), yaw, n_rays)
+
+
+def rays_in_view(sectors: npt.NDArray[np.bool_], yaw: float, n_rays: int) -> npt.NDArray[np.bool_]:
+    """(n_rays,) which map-frame rays at 0, 360/n_rays, ... degrees fall in the ``sectors``
+    (robot frame) of a robot heading ``yaw``."""
+    ang = np.linspace(0.0, 2 * math.pi, n_rays, endpoint=False) - yaw
+    k = np.floor((ang % (2 * math.pi)) / (2 * math.pi) * SECTORS).astype(np.int64) % SECTORS
+    return np.asarray(sectors[k])

@@ -26,7 +26,7 @@ from harstream.geometry.raster import Heatmap, from_cells
 from harstream.observation import FloatArray, IntArray, Observations
 from harstream.presence.coverage import DISC_RAYS, Coverage, View, footprints
 from harstream.presence.dwell import WINDOW_S, DwellClassifier, Settled
-from harstream.presence.fov import MIN_SEEN, FieldOfView
+from harstream.presence.fov import MIN_SEEN, FieldOfView, rays_in_view
 from harstream.presence.params import NOISE, PresenceParams
 from harstream.presence.regions import Field, outline, regions, smooth
 from harstream.presence.tiles import TileGrid
@@ -34,6 +34,7 @@ from harstream.tracking.chain import TrackChainer
 
 NS = 1_000_000_000
 MIN_AUTO_SIGMA = 30  # thinned dwell positions needed before sigma=auto is chosen
+DISC_VIEW_NS = 500_000_000  # given positions: messages this close share one view
 DWELL, TRANSIT = "dwell", "transit"
 
 
@@ -138,24 +139,37 @@ class PresenceModel:
                 self.fov.add(np.arctan2(pts[:, 1] - y, pts[:, 0] - x) - yaw)
         if self._sectors is None and self.fov.seen >= MIN_SEEN:
             self._sectors = self.fov.sectors()
+        # messages within DISC_VIEW_NS of each other share one view (the robot barely moved)
+        t = np.asarray(t_ns, np.int64)
+        window = (t - t[0]) // DISC_VIEW_NS if len(t) else t
+        cut = np.flatnonzero(np.diff(window)) + 1
+        groups = np.split(np.arange(len(t)), cut)
+        poses = np.array([poses[g[0]] for g in groups]).reshape(-1, 3)
+        seconds = np.array([float(np.sum(np.asarray(seconds)[g])) for g in groups])
+        seen = [np.vstack([seen[k] for k in g]) for g in groups]
+        t_ns = np.array([t[g[-1]] for g in groups], np.int64)
         views: list[View] = []
         secs: list[float] = []
         times: list[int] = []
         alone: dict[tuple[int, int, int], int] = {}  # messages that saw nobody share a view
         cells = self.coverage.grid.cell_of(np.nan_to_num(poses[:, :2], nan=0.0))
         step = 2 * math.pi / DISC_RAYS
-        for k, (pose, s, t) in enumerate(
-            zip(poses, np.asarray(seconds).tolist(), t_ns.tolist(), strict=True)
+        for k, (pose, s, stamp) in enumerate(
+            zip(poses, seconds.tolist(), t_ns.tolist(), strict=True)
         ):
             if s <= 0 or not np.isfinite(pose[:2]).all():
                 continue
-            known = self._sectors is not None and math.isfinite(pose[2])
-            key = (int(cells[k, 0]), int(cells[k, 1]), round(pose[2] / step) if known else -1)
+            sectors = self._sectors if math.isfinite(pose[2]) else None
+            key = (
+                int(cells[k, 0]),
+                int(cells[k, 1]),
+                -1 if sectors is None else round(pose[2] / step),
+            )
             if len(seen[k]) == 0 and key in alone:
                 secs[alone[key]] += s
-                times[alone[key]] = t
+                times[alone[key]] = stamp
                 continue
-            rays = self.fov.rays(float(pose[2]), DISC_RAYS) if known else None
+            rays = None if sectors is None else rays_in_view(sectors, float(pose[2]), DISC_RAYS)
             disc = self.coverage.disc(pose[:2], self.params.reach, occupancy, rays)
             if len(seen[k]) == 0:
                 alone[key] = len(views)
@@ -163,7 +177,7 @@ class PresenceModel:
             else:
                 views.append([disc, *footprints(seen[k])])
             secs.append(s)
-            times.append(t)
+            times.append(stamp)
         if views:
             self.coverage.add(views, np.array(secs), np.array(times, np.int64))
 
@@ -217,13 +231,9 @@ class PresenceModel:
         """(N,) which of these weaker detections (lone legs) would continue a live track of
         ``source``: only those count (a person seen side-on shows one leg)."""
         chain = self._chains.get(source)
-        out = np.zeros(len(t_ns), bool)
         if chain is None or len(t_ns) == 0:
-            return out
-        t = np.asarray(t_ns, np.int64)
-        for idx in np.split(np.arange(len(t)), np.flatnonzero(np.diff(t)) + 1):
-            out[idx] = chain.near(int(t[idx[0]]), xy[idx])
-        return out
+            return np.zeros(len(t_ns), bool)
+        return chain.near(t_ns, xy)
 
     def _settle(self, now_ns: int | None) -> Settled:
         s = self.motion.settle(now_ns)

@@ -72,17 +72,17 @@ class TrackChainer:
         """Tracks that may still take a detection."""
         return len(self._id)
 
-    def near(self, t_ns: int, xy: FloatArray) -> npt.NDArray[np.bool_]:
-        """(N,) which detections (N, 2) at ``t_ns`` lie within the gate of a live track (a
-        lone leg may continue a person's track, never start one)."""
+    def near(self, t_ns: npt.ArrayLike, xy: FloatArray) -> npt.NDArray[np.bool_]:
+        """(N,) which detections (N, 2) at bag times ``t_ns`` (one, or (N,)) lie within the gate
+        of a track live then (a lone leg may continue a person's track, never start one)."""
         pts = np.asarray(xy, np.float64).reshape(-1, 2)
-        live = (t_ns - self._t) <= self.still_gap_s * NS
-        if len(pts) == 0 or not live.any():
+        t = np.broadcast_to(np.asarray(t_ns, np.int64), (len(pts),))
+        if len(pts) == 0 or len(self._id) == 0:
             return np.zeros(len(pts), bool)
-        dt = (t_ns - self._t[live]) / NS
-        dist = np.hypot(*(pts[:, None, :] - self._xy[live][None, :, :]).transpose(2, 0, 1))
+        dt = (t[:, None] - self._t[None, :]) / NS  # (N, M)
+        dist = np.hypot(*(pts[:, None, :] - self._xy[None, :, :]).transpose(2, 0, 1))
         gate = np.where(dt <= self.max_gap_s, self.gate + self.max_speed * dt, self.still_gate)
-        return np.asarray((dist <= gate[None, :]).any(axis=1))
+        return np.asarray(((dist <= gate) & (dt <= self.still_gap_s)).any(axis=1))
 
     def update(self, t_ns: int, xy: FloatArray) -> IntArray:
         """Track ids (N,) of the detections (N, 2) metres seen at bag time ``t_ns``."""
@@ -99,9 +99,7 @@ class TrackChainer:
             recent = dt <= self.max_gap_s
             gate = np.where(recent, self.gate + self.max_speed * dt, self.still_gate)
             cost = np.where(dist <= gate[None, :], dist + np.where(recent, 0.0, 1.0), _FAR)
-            rows, cols = linear_sum_assignment(cost)
-            ok = cost[rows, cols] < _FAR
-            rows, cols = rows[ok], cols[ok]
+            rows, cols = _assign(cost)
             ids[rows] = self._id[cols]
             self._t[cols] = t_ns
             self._xy[cols] = pts[rows]
@@ -115,6 +113,21 @@ class TrackChainer:
             self._t = np.r_[self._t, np.full(len(new), t_ns, np.int64)]
             self._xy = np.vstack([self._xy, pts[new]])
         return ids
+
+
+def _assign(cost: FloatArray) -> tuple[IntArray, IntArray]:
+    """The optimal assignment of rows to columns below _FAR (mutual nearest neighbours, the
+    common case, need no search)."""
+    best_col = cost.argmin(axis=1)
+    best_row = cost.argmin(axis=0)
+    rows = np.arange(cost.shape[0])
+    mutual = best_row[best_col] == rows
+    if mutual.all() or cost.shape[0] == 1:
+        ok = cost[rows, best_col] < _FAR
+        return rows[ok], best_col[ok]
+    r, c = linear_sum_assignment(cost)
+    ok = cost[r, c] < _FAR
+    return r[ok], c[ok]
 
 
 def chain_tracks(t_ns: IntArray, xy: FloatArray, chainer: TrackChainer | None = None) -> IntArray:
