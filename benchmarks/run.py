@@ -380,7 +380,12 @@ def _timed(fn: object) -> float:
 
 
 def _bench_legs() -> None:
-    """Segments + 18 features + the shipped AdaBoost (ONNX) over a batch of real scans."""
+    """Segments + 18 features + the shipped AdaBoost (ONNX) over a batch of real scans; and
+    ``harstream legs`` end to end (legs, pairs, the people tracker, its JSON entries) over a
+    7,590-scan real recording, against the classifier alone."""
+    from dataclasses import replace
+
+    from harstream.cli.legs import people_per_scan
     from harstream.perception import leg_model as L
     from harstream.perception.legs import MAX_LEG_WIDTH, segment
 
@@ -398,6 +403,22 @@ def _bench_legs() -> None:
         f"segments + 18 features "
         f"{len(scans) / best_seg:,.0f} scans/s, + the shipped AdaBoost (one ONNX tree ensemble) "
         f"{len(scans) / (best_seg + best_clf):,.0f} scans/s"
+    )
+    demo = bag.parent / "demo_stationary_simple_environment.bag"
+    if not demo.exists():
+        return
+    one = L.read_labelled(demo, negative=True).scans  # 1,265 scans, people walking past
+    span = one[-1].t_ns - one[0].t_ns + 100_000_000
+    long = [replace(s, t_ns=s.t_ns + k * span) for k in range(6) for s in one]
+    base = min(
+        _timed(lambda: clf.scores(segment(long, max_width=MAX_LEG_WIDTH).features))
+        for _ in range(3)
+    )
+    full = min(_timed(lambda: people_per_scan(long, clf, L.THRESHOLD)) for _ in range(3))
+    print(
+        f"harstream legs (tracker included, start-up and reading excluded) on {len(long):,} "
+        f"real scans: {len(long) / full:,.0f} scans/s; the classifier alone "
+        f"{len(long) / base:,.0f} scans/s (ratio {full / base:.2f})"
     )
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -12,6 +13,7 @@ import numpy as np
 from harstream.cli.common import count, fraction
 from harstream.errors import ParameterError
 from harstream.perception.leg_model import THRESHOLD
+from harstream.perception.legs import DEFAULT_FEATURES, FEATURE_SETS
 
 
 def register(sub: Any) -> None:
@@ -25,12 +27,21 @@ def register(sub: Any) -> None:
     )
     t.add_argument("--positive", nargs="+", type=Path, default=[], metavar="BAG")
     t.add_argument("--negative", nargs="*", type=Path, default=[], metavar="BAG")
+    t.add_argument(
+        "--raw",
+        nargs="*",
+        type=Path,
+        default=[],
+        metavar="BAG",
+        help="unlabelled recordings of people walking in a box (leg_tracker's raw positive "
+        "bags): every segment outside the box is a negative",
+    )
     t.add_argument("--out", type=Path, required=True, metavar="legs.onnx")
     t.add_argument(
         "--test-fraction",
         type=fraction,
         default=0.3,
-        help="last part of each bag held out for the report (default 0.3)",
+        help="last part of each bag held out for the in-bag score (default 0.3)",
     )
     t.add_argument("--estimators", type=count, default=200)
     t.add_argument(
@@ -40,6 +51,20 @@ def register(sub: Any) -> None:
         help="AdaBoost over small trees (the thesis's) or a random forest",
     )
     t.add_argument("--depth", type=count, default=3, help="AdaBoost tree depth (default 3)")
+    t.add_argument(
+        "--features",
+        choices=sorted(FEATURE_SETS),
+        default=DEFAULT_FEATURES,
+        help=f"feature set (default {DEFAULT_FEATURES}; see harstream/perception/legs.py)",
+    )
+    t.add_argument(
+        "--augment",
+        type=int,
+        default=0,
+        metavar="N",
+        help="train on N perturbed copies of every scan too (range noise, half the beams, "
+        "drop-outs)",
+    )
     t.add_argument(
         "--threshold", type=fraction, default=THRESHOLD, help=f"leg probability ({THRESHOLD})"
     )
@@ -61,8 +86,10 @@ def register(sub: Any) -> None:
     p = sub.add_parser(
         "legs",
         help="legs and people per scan (laser frame)",
-        description="Detect legs in every LaserScan of a recording and pair them "
-        "into people; positions in the laser frame.",
+        description="Detect legs in every LaserScan of a recording, pair them into "
+        "people and track them (a constant-velocity Kalman filter per person); positions in "
+        "the laser frame. JSON: one entry per scan, legs = [[x, y, p]], people = [[x, y, "
+        "confidence, track id]] (the confirmed tracks at that scan).",
     )
     p.add_argument("recording", type=Path, metavar="RECORDING")
     p.add_argument("--topic", help="LaserScan topic (default: every scan topic)")
@@ -75,127 +102,224 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--threshold", type=fraction, default=THRESHOLD, help=f"leg probability ({THRESHOLD})"
     )
-    p.add_argument("--lone-legs", action="store_true", help="count unpaired legs as people")
+    p.add_argument(
+        "--lone-legs",
+        action="store_true",
+        help="also list unpaired legs no track took, as people with track 0",
+    )
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(run=run_legs)
 
 
 def run_train(args: argparse.Namespace) -> int:
-    """Train, report, export."""
+    """Score by leave-one-bag-out (and the in-bag split), train on everything, export."""
     from harstream.perception import leg_model as L
+    from harstream.perception import leg_training as T
 
     if not args.positive and not args.simulated:
         raise ParameterError("--positive needs at least one labelled bag (or --simulated S)")
-    train_parts, test_parts = [], []
-    for path in args.positive:
-        a, b = L.split(L.read_labelled(path), args.test_fraction)
-        train_parts.append(a)
-        test_parts.append(b)
-    for path in args.negative:
-        a, b = L.split(L.read_labelled(path, negative=True), args.test_fraction)
-        train_parts.append(a)
-        test_parts.append(b)
-
-    def joined(parts: list[Any]) -> Any:
-        return L.LabelledScans(
-            [s for p in parts for s in p.scans], [lab for p in parts for lab in p.labels]
-        )
-
-    train = joined(train_parts)
-    seg_tr, y_tr = L.features_of(train)
-    test = joined(test_parts)
-    seg_te, _ = L.features_of(test)
-    feats, ys, weights = seg_tr.features, y_tr, np.ones(len(y_tr))
-    sim_test = None
+    if args.augment < 0:
+        raise ParameterError(f"--augment must be >= 0, got {args.augment}")
+    bags = T.load_bags(args.positive, args.negative, args.raw)
     if args.simulated > 0:
         from harstream.sim.labelled import simulated_labelled
 
-        sim_tr, sim_test = L.split(
-            L.LabelledScans(*simulated_labelled(args.simulated, args.seed)), args.test_fraction
+        sim = L.LabelledScans(*simulated_labelled(args.simulated, args.seed))
+        bags.append(
+            T.TrainingBag(
+                "simulated", "simulated", "labelled", sim, weight=args.sim_weight, held_out=False
+            )
         )
-        seg_s, y_s = L.features_of(sim_tr)
-        feats = np.vstack([feats, seg_s.features])
-        ys = np.concatenate([ys, y_s])
-        weights = np.concatenate([weights, np.full(len(y_s), args.sim_weight)])
-        print(
-            f"simulated: {len(sim_tr.scans):,} scans, {int((y_s == 1).sum()):,} leg and "
-            f"{int((y_s == 0).sum()):,} other segments (weight {args.sim_weight:g})"
+    cols = list(FEATURE_SETS[args.features])
+
+    def fit(x: np.ndarray, y: np.ndarray, w: np.ndarray) -> Any:
+        model = L.train(
+            x[:, cols], y, args.estimators, kind=args.classifier, depth=args.depth, weights=w
         )
+        return lambda f: model.predict_proba(f[:, cols])[:, 1]
+
+    kinds = ", ".join(f"{sum(b.kind == k for b in bags if b.held_out)} {k}" for k in T.KINDS)
+    print(f"bags: {kinds}; {len({b.group for b in bags if b.held_out})} recordings")
+    print(
+        f"features: {args.features} ({len(cols)}), {args.classifier}, "
+        f"{args.estimators} x depth {args.depth}, augment {args.augment}; legs matched within "
+        f"{L.MATCH_RADIUS} m at p >= {args.threshold:g}"
+    )
+    _lobo(bags, fit, args)
+    _in_bag(bags, fit, args)
+    feats, ys, ws = _stack([b.segments(args.augment, seed=k) for k, b in enumerate(bags)], bags)
     model = L.train(
-        feats, ys, args.estimators, kind=args.classifier, depth=args.depth, weights=weights
+        feats[:, cols], ys, args.estimators, kind=args.classifier, depth=args.depth, weights=ws
     )
-    L.export_onnx(model, args.out)
-    clf = L.LegClassifier(args.out)
-    scores = clf.scores(seg_te.features)
-    negative = np.array([lab is None for lab in test.labels], dtype=bool)[seg_te.scan]
-    res = L.evaluate(seg_te, np.where(negative, 0.0, scores), test.labels, args.threshold)
-    fp_negative = int(((scores >= args.threshold) & negative).sum())
-    n_negative = sum(lab is None for lab in test.labels)
+    L.export_onnx(model, args.out, cols if args.classifier == "adaboost" else None)
     print(
-        f"bags: trained on {len(train.scans):,} scans: {int((y_tr == 1).sum()):,} leg and "
-        f"{int((y_tr == 0).sum()):,} other segments"
+        f"model: trained on every bag ({int((ys == 1).sum()):,} leg and "
+        f"{int((ys == 0).sum()):,} other segments): {args.out}"
     )
-    print(
-        f"held out ({args.test_fraction:g} of each bag), labelled scans, legs matched within "
-        f"{L.MATCH_RADIUS} m at p >= {args.threshold:g}:"
-    )
-    print("     TP      FP      FN  precision  recall")
-    if test.scans:
-        print(f"{res.tp:7d} {res.fp:7d} {res.fn:7d}     {res.precision:6.3f}  {res.recall:6.3f}")
-    if sim_test is not None:
-        seg_q, _ = L.features_of(sim_test)
-        q = L.evaluate(seg_q, clf.scores(seg_q.features), sim_test.labels, args.threshold)
-        print(
-            f"{q.tp:7d} {q.fp:7d} {q.fn:7d}     {q.precision:6.3f}  {q.recall:6.3f}"
-            "   (simulated scans)"
-        )
-    if n_negative:
-        print(
-            f"negative scans held out: {n_negative:,}, false legs {fp_negative:,} "
-            f"({fp_negative / n_negative:.2f} per scan)"
-        )
-    print(f"model: {args.out}")
     return 0
+
+
+def _stack(parts: list[tuple[Any, Any]], bags: list[Any]) -> tuple[Any, Any, Any]:
+    feats = np.vstack([f for f, _ in parts])
+    ys = np.concatenate([y for _, y in parts])
+    ws = np.concatenate([np.full(len(y), b.weight) for (_, y), b in zip(parts, bags, strict=True)])
+    return feats, ys, ws
+
+
+def _lobo(bags: list[Any], fit: Any, args: argparse.Namespace) -> None:
+    """The headline: every recording scored by a model that never saw it."""
+    from harstream.perception import leg_training as T
+
+    groups = list(dict.fromkeys(b.group for b in bags if b.held_out))
+    if len(groups) < 2:
+        print("leave one bag out: needs two recordings or more")
+        return
+    folds = T.leave_one_bag_out(bags, fit, args.threshold, args.augment)
+    print("leave one bag out (each recording scored by a model trained on the others):")
+    print(
+        f"  {'recording':<28} {'TP':>6} {'FP':>6} {'FN':>6}  precision  recall  "
+        "false legs/empty scan"
+    )
+    for f in folds:
+        if f.skipped:
+            print(f"  {f.group:<28} not scored: the other bags hold no legs or no others")
+            continue
+        s = f.score
+        legs = (
+            f"{s.tp:6d} {s.fp:6d} {s.fn:6d}  {s.precision:9.3f}  {s.recall:6.3f}"
+            if s is not None
+            else f"{'':20}  {'':9}  {'':6}"
+        )
+        note = (
+            f"{f.false_legs / f.empty_scans:.2f} ({f.empty_scans:,} scans)" if f.empty_scans else ""
+        )
+        print(f"  {f.group:<28} {legs}  {note}")
+    p = T.pooled(folds)
+    false = sum(f.false_legs for f in folds)
+    empty = sum(f.empty_scans for f in folds)
+    print(
+        f"  {'all':<28} {p.tp:6d} {p.fp:6d} {p.fn:6d}  {p.precision:9.3f}  {p.recall:6.3f}"
+        + (f"  {false / empty:.2f} ({empty:,} scans)" if empty else "")
+    )
+
+
+def _in_bag(bags: list[Any], fit: Any, args: argparse.Namespace) -> None:
+    """Trained on the first part of every bag, scored on the rest: memory of the bags'
+    backgrounds, printed beside the headline, not instead of it."""
+    from harstream.perception import leg_model as L
+    from harstream.perception.legs import segment
+
+    heads, tails = [], []
+    for b in bags:
+        a, z = L.split(b.data, args.test_fraction)
+        heads.append(replace(b, data=a))
+        tails.append(replace(b, data=z))
+    feats, ys, ws = _stack([h.segments(args.augment, seed=k) for k, h in enumerate(heads)], heads)
+    if not ((ys == 1).any() and (ys == 0).any()):
+        print("in-bag split: the first parts hold no legs or no others")
+        return
+    score = fit(feats, ys, ws)
+    print(
+        f"in-bag split (first {1 - args.test_fraction:.0%} of each bag trained on, the rest "
+        "scored: how well the bags' own backgrounds are remembered, not generalisation):"
+    )
+    print(
+        f"  {'scans':<28} {'TP':>6} {'FP':>6} {'FN':>6}  precision  recall  false legs/empty scan"
+    )
+    for name, pick in (("real", lambda b: b.held_out), ("simulated", lambda b: not b.held_out)):
+        mine = [t for t in tails if pick(t) and t.kind == "labelled" and t.data.scans]
+        empty_bags = [t for t in tails if pick(t) and t.kind != "labelled" and t.data.scans]
+        if not mine and not empty_bags:
+            continue
+        tp = fp = fn = false = n_empty = 0
+        for t in mine:
+            s = L.evaluate(
+                segment(t.data.scans), score(t.segments()[0]), t.data.labels, args.threshold
+            )
+            tp, fp, fn = tp + s.tp, fp + s.fp, fn + s.fn
+        for t in empty_bags:
+            f, y = t.segments()
+            hit = score(f) >= args.threshold
+            false += int((hit & (y == 0)).sum())
+            n_empty += len(t.data.scans)
+        res = L.LegScore(tp, fp, fn)
+        legs = f"{tp:6d} {fp:6d} {fn:6d}  {res.precision:9.3f}  {res.recall:6.3f}"
+        empty = f"  {false / n_empty:.2f} ({n_empty:,} scans)" if n_empty else ""
+        print(f"  {name:<28} {legs}{empty}")
 
 
 def run_legs(args: argparse.Namespace) -> int:
     """Detect legs and people per scan."""
     from harstream.perception.leg_model import leg_classifier
-    from harstream.perception.legs import MAX_LEG_WIDTH, pair_legs, segment
     from harstream.sources import convert
     from harstream.sources.recording import Recording
 
     clf = leg_classifier(args.model, args.threshold)
-    out: list[dict[str, Any]] = []
     with Recording([args.recording]) as rec:
         topics = [args.topic] if args.topic else [t.topic for t in rec.topics if t.role == "scan"]
         if not topics:
             raise ParameterError(f"{args.recording}: no LaserScan topic")
         scans = [convert.laser_scan(m.msg) for m in rec.messages(set(topics))]
-    seg = segment(scans, max_width=MAX_LEG_WIDTH)
-    scores = clf.scores(seg.features)
-    for rows, s in zip(seg.of_scan(len(scans)), scans, strict=True):
-        idx = np.arange(rows.start, rows.stop)
-        legs = idx[scores[rows] >= args.threshold]
-        people, pscore = pair_legs(seg.centre[legs], scores[legs], lone=args.lone_legs)
-        out.append(
-            {
-                "t": s.t_ns,
-                "frame": s.frame,
-                "legs": [
-                    [round(float(x), 4), round(float(y), 4), round(float(c), 4)]
-                    for (x, y), c in zip(seg.centre[legs], scores[legs], strict=True)
-                ],
-                "people": [
-                    [round(float(x), 4), round(float(y), 4), round(float(c), 4)]
-                    for (x, y), c in zip(people, pscore, strict=True)
-                ],
-            }
-        )
+    out = people_per_scan(scans, clf, args.threshold, args.lone_legs)
     if args.json:
         print(json.dumps(out))
     else:
         n_legs = sum(len(o["legs"]) for o in out)
         n_people = sum(len(o["people"]) for o in out)
-        print(f"{len(out):,} scans: {n_legs:,} legs, {n_people:,} people")
+        n_tracks = len({(o["frame"], p[3]) for o in out for p in o["people"] if p[3] > 0})
+        print(
+            f"{len(out):,} scans: {n_legs:,} legs, {n_people:,} people "
+            f"(confirmed tracks at each scan), {n_tracks:,} tracks"
+        )
     return 0
+
+
+def people_per_scan(
+    scans: list[Any], clf: Any, threshold: float, lone_legs: bool = False
+) -> list[dict[str, Any]]:
+    """``harstream legs``'s entries: per scan its legs and the people tracked in its laser's
+    frame (one tracker per frame)."""
+    from harstream.perception.legs import MAX_LEG_WIDTH, pair_indices, segment
+    from harstream.tracking.people import PeopleTracker
+
+    seg = segment(scans, max_width=MAX_LEG_WIDTH)
+    scores = clf.scores(seg.features)
+    trackers: dict[str, PeopleTracker] = {}
+    out: list[dict[str, Any]] = []
+    for rows, s in zip(seg.of_scan(len(scans)), scans, strict=True):
+        sc = scores[rows]
+        is_leg = sc >= threshold
+        legs, leg_sc = seg.centre[rows][is_leg], sc[is_leg]
+        pairs = pair_indices(legs)
+        if s.frame not in trackers:
+            trackers[s.frame] = PeopleTracker()
+        tracker = trackers[s.frame]
+        got = tracker.update(s.t_ns, legs, leg_sc, pairs, seg.centre[rows][~is_leg])
+        people = [
+            [round(x, 4), round(y, 4), round(c, 4), i]
+            for (x, y), c, i in zip(
+                got.xy.tolist(), got.confidence.tolist(), got.ids.tolist(), strict=True
+            )
+        ]
+        if lone_legs:  # unpaired legs no track took, as people without a track
+            lone = np.ones(len(legs), bool)
+            lone[pairs.reshape(-1)] = False
+            people += [
+                [round(x, 4), round(y, 4), round(c, 4), 0]
+                for (x, y), c, i in zip(
+                    legs[lone].tolist(), leg_sc[lone].tolist(), got.leg_ids.tolist(), strict=True
+                )
+                if i == 0
+            ]
+        out.append(
+            {
+                "t": s.t_ns,
+                "frame": s.frame,
+                "legs": [
+                    [round(x, 4), round(y, 4), round(c, 4)]
+                    for (x, y), c in zip(legs.tolist(), leg_sc.tolist(), strict=True)
+                ],
+                "people": people,
+            }
+        )
+    return out

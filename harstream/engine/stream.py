@@ -41,6 +41,7 @@ from harstream.presence.model import PresenceModel, PresenceResult
 from harstream.presence.params import MAX_PERIOD_S
 from harstream.sources import convert
 from harstream.sources.recording import Message, Recording, TopicInfo
+from harstream.tracking.people import PeopleTracker
 
 NS = 1_000_000_000
 PAIR_NS = 60_000_000  # an RGB and a depth frame this close in stamp are one frame
@@ -166,6 +167,7 @@ class Engine:
         self._next_scan_log = -(1 << 62)
         self._scan_log_gap = int(NS / config.scan_log_hz) if config.scan_log_hz > 0 else 1 << 62
         self._laser = LaserPeople(config.leg_model, config.leg_threshold, config.lone_legs)
+        self._people = PeopleTracker()
         self._camera: CameraPeople | None = None
         self._last_recluster_t = 0
         self._last_recluster_n = 0
@@ -323,9 +325,11 @@ class Engine:
         reason: Any,
         seconds: FloatArray,
         robot: FloatArray | None = None,
+        known: IntArray | None = None,
     ) -> npt.NDArray[np.bool_]:
         """Pre-process a batch of world positions (the robot's place at each: TF's when not
-        given), store it, give the valid ones to the model; returns which were valid."""
+        given), store it, give the valid ones to the model (with their track ids, when
+        ``known``); returns which were valid."""
         if len(t_ns) == 0:
             return np.zeros(0, bool)
         if robot is None:
@@ -345,7 +349,14 @@ class Engine:
         valid = np.asarray(codes == KEPT_CODE, bool)
         ok = np.flatnonzero(valid)
         if len(ok):
-            self.model.detect(source, first + ok, obs.t_ns[ok], obs.xy[ok], seconds[ok])
+            self.model.detect(
+                source,
+                first + ok,
+                obs.t_ns[ok],
+                obs.xy[ok],
+                seconds[ok],
+                None if known is None else np.asarray(known)[ok],
+            )
         return valid
 
     # -- perception -------------------------------------------------------------------------
@@ -362,19 +373,15 @@ class Engine:
             return
         self.stats.scans += len(scans)
         presence = isinstance(self.model, PresenceModel)
-        found = self._laser.split(scans) if presence else self._laser(scans)
-        ts, xys, scs, reasons, secs = [], [], [], [], []
+        placed = [self.place.transform(s.frame, s.t_ns) for s in scans]
+        found = self._track(scans, placed) if presence else self._laser(scans)
+        ts, xys, scs, reasons, secs, ids = [], [], [], [], [], []
         log_t, log_pts = [], []
         views: list[View] = []
         view_s, view_t = [], []
         reach = self.cfg.presence.reach
-        placed = [self.place.transform(s.frame, s.t_ns) for s in scans]
-        if presence and not self.cfg.lone_legs:
-            found = self._follow(found, scans, placed)
         for legs, s, tr in zip(found, scans, placed, strict=True):
             people, pscore = legs[0], legs[1]
-            if presence and self.cfg.lone_legs:
-                people, pscore = np.vstack([people, legs[2]]), np.r_[pscore, legs[3]]
             period = self._period("scan:" + s.frame, s.t_ns)
             if tr is not None and self.sink is not None and s.t_ns >= self._next_scan_log:
                 self._next_scan_log = s.t_ns + self._scan_log_gap
@@ -396,6 +403,8 @@ class Engine:
             ts.append(np.full(len(people), s.t_ns, np.int64))
             scs.append(pscore)
             secs.append(np.full(len(people), period))
+            if presence:
+                ids.append(legs[2])
             if tr is None:
                 xys.append(np.full((len(people), 2), np.nan))
                 reasons.append(np.full(len(people), STATUS_CODE["no_tf"], np.int8))
@@ -412,34 +421,42 @@ class Engine:
                 np.concatenate(scs),
                 np.concatenate(reasons),
                 np.concatenate(secs),
+                known=np.concatenate(ids) if ids else None,
             )
         if self.sink and log_t:
             self.sink.scans(np.array(log_t, np.int64), log_pts)
 
-    def _follow(self, found: list[Any], scans: list[Any], placed: list[Any]) -> list[Any]:
-        """Lone legs that continue a tracked person (someone seated side-on shows one leg)
-        join their scan's people."""
-        lone = [
-            (k, apply2(tr, legs[2]))
-            for k, (legs, tr) in enumerate(zip(found, placed, strict=True))
-            if tr is not None and len(legs[2])
-        ]
-        if not lone:
-            return found
-        xy = np.vstack([p for _, p in lone])
-        t = np.concatenate([np.full(len(p), scans[k].t_ns, np.int64) for k, p in lone])
-        follow = self.model.follows("laser", t, xy)  # type: ignore[union-attr]
-        out = list(found)
-        at = 0
-        for k, p in lone:
-            people, sc, single, single_sc = found[k]
-            keep = follow[at : at + len(p)]
-            at += len(p)
-            out[k] = (
-                np.vstack([people, single[keep]]),
-                np.r_[sc, single_sc[keep]],
-                single,
-                single_sc,
+    def _track(self, scans: list[Any], placed: list[Any]) -> list[Any]:
+        """Presence: legs tracked in the world frame (:mod:`harstream.tracking.people`). A
+        scan's people are the leg pairs and the unpaired legs (someone seated side-on shows one
+        leg) that confirmed tracks took, in the scan's frame, with their track ids; with
+        ``lone_legs`` every other unpaired leg too (track -1)."""
+        out = []
+        for (legs, sc, pairs, others), s, tr in zip(
+            self._laser.legs(scans), scans, placed, strict=True
+        ):
+            lone = np.ones(len(legs), bool)
+            lone[pairs.reshape(-1)] = False
+            mid = legs[pairs].mean(axis=1).reshape(-1, 2) if len(pairs) else np.empty((0, 2))
+            msc = sc[pairs].mean(axis=1) if len(pairs) else np.empty(0)
+            if tr is None:  # recorded as no_tf
+                out.append((mid, msc, np.full(len(mid), -1, np.int64)))
+                continue
+            world = apply2(tr, legs) if len(legs) else legs
+            got = self._people.update(
+                s.t_ns, world, sc, pairs, apply2(tr, others) if len(others) else None
+            )
+            take_p = got.pair_ids > 0
+            take_l = got.leg_ids > 0
+            if self.cfg.lone_legs:
+                take_l[:] = True
+            lone_ids = np.where(got.leg_ids > 0, got.leg_ids, -1)
+            out.append(
+                (
+                    np.vstack([mid[take_p], legs[lone][take_l]]),
+                    np.r_[msc[take_p], sc[lone][take_l]],
+                    np.r_[got.pair_ids[take_p], lone_ids[take_l]].astype(np.int64),
+                )
             )
         return out
 

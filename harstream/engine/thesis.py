@@ -55,9 +55,16 @@ class ThesisStream:
         self._hars: list[Har] = []
 
     def detect(
-        self, source: str, rows: IntArray, t_ns: IntArray, xy: FloatArray, seconds: FloatArray
+        self,
+        source: str,
+        rows: IntArray,
+        t_ns: IntArray,
+        xy: FloatArray,
+        seconds: FloatArray,
+        known: IntArray | None = None,
     ) -> None:
-        """New valid positions (store rows, bag times, map-frame metres)."""
+        """New valid positions (store rows, bag times, map-frame metres; track ids play no
+        part in the thesis method)."""
         self._rows = np.r_[self._rows, rows]
         self._xy = np.vstack([self._xy, xy])
         self._t = np.r_[self._t, t_ns]

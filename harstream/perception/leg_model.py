@@ -17,7 +17,7 @@ import numpy.typing as npt
 
 from harstream.errors import ParameterError, SourceError
 from harstream.observation import FloatArray
-from harstream.perception.legs import Segments, segment
+from harstream.perception.legs import FEATURES, Segments, segment
 from harstream.sources import convert
 from harstream.sources.recording import Recording
 
@@ -237,16 +237,20 @@ def train(
     return model.fit(features[known], yk, sample_weight=weight)
 
 
-def export_onnx(model: Any, path: Path) -> None:
+def export_onnx(model: Any, path: Path, columns: list[int] | None = None) -> None:
     """Write the classifier as ONNX (input ``features`` (N, F) float32, output probabilities).
 
-    AdaBoost over decision trees is written as one additive tree ensemble (see
-    :func:`adaboost_to_onnx`); other models go through skl2onnx."""
+    ``columns``: the feature columns (of all of FEATURES) the model was trained on; the ONNX
+    model takes every feature and reads those. AdaBoost over decision trees is written as one
+    additive tree ensemble (see :func:`adaboost_to_onnx`); other models go through
+    skl2onnx."""
     from sklearn.ensemble import AdaBoostClassifier
 
     if isinstance(model, AdaBoostClassifier):
-        onx = adaboost_to_onnx(model)
+        onx = adaboost_to_onnx(model, columns)
     else:
+        if columns is not None and list(columns) != list(range(len(FEATURES))):
+            raise ParameterError("a feature subset is only exported for AdaBoost")
         from skl2onnx import convert_sklearn
         from skl2onnx.common.data_types import FloatTensorType
 
@@ -260,7 +264,7 @@ def export_onnx(model: Any, path: Path) -> None:
     path.write_bytes(onx.SerializeToString())
 
 
-def adaboost_to_onnx(model: Any) -> Any:
+def adaboost_to_onnx(model: Any, columns: list[int] | None = None) -> Any:
     """Two-class SAMME AdaBoost as a single ONNX TreeEnsembleRegressor plus a sigmoid.
 
     scikit-learn's SAMME decision for two classes is d = 2 sum_t w_t s_t / sum_t w_t, with
@@ -273,6 +277,9 @@ def adaboost_to_onnx(model: Any) -> Any:
     if len(model.classes_) != 2:
         raise ParameterError("the compact AdaBoost export needs exactly two classes")
     total = float(np.sum(model.estimator_weights_)) / 2.0
+    cols = list(range(int(model.n_features_in_))) if columns is None else list(columns)
+    if len(cols) != int(model.n_features_in_):
+        raise ParameterError(f"{len(cols)} columns for a model of {model.n_features_in_} features")
     ids: dict[str, list[Any]] = {
         k: []
         for k in (
@@ -295,7 +302,7 @@ def adaboost_to_onnx(model: Any) -> Any:
             leaf = tr.children_left[node] == -1
             ids["nodes_treeids"].append(t)
             ids["nodes_nodeids"].append(node)
-            ids["nodes_featureids"].append(0 if leaf else int(tr.feature[node]))
+            ids["nodes_featureids"].append(0 if leaf else cols[int(tr.feature[node])])
             ids["nodes_values"].append(0.0 if leaf else float(tr.threshold[node]))
             ids["nodes_modes"].append("LEAF" if leaf else "BRANCH_LEQ")
             ids["nodes_truenodeids"].append(0 if leaf else int(tr.children_left[node]))
@@ -307,7 +314,7 @@ def adaboost_to_onnx(model: Any) -> Any:
                 ids["target_nodeids"].append(node)
                 ids["target_ids"].append(0)
                 ids["target_weights"].append((w if leg else -w) / total)
-    n_features = int(model.n_features_in_)
+    n_features = len(FEATURES) if columns is not None else int(model.n_features_in_)
     nodes = [
         helper.make_node(
             "TreeEnsembleRegressor",

@@ -55,6 +55,20 @@ PARTNER_WIDTH = 0.4  # metres: a segment this narrow may be the other leg
 PARTNER_FAR = 5.0
 PARTNER_WINDOW = 4  # segments either side, in scan order
 FEATURES = THESIS_FEATURES + EXTRA_FEATURES
+# named subsets a model may be trained on (the ONNX model always takes all FEATURES): the jumps
+# to the neighbouring segments describe the background behind a leg, not the leg (leg_tracker
+# drops them for that reason)
+_BACKGROUND = ("jump_prev", "jump_next")
+DEFAULT_FEATURES = "all"
+FEATURE_SETS = {
+    "all": tuple(range(len(FEATURES))),
+    "no-jumps": tuple(i for i, f in enumerate(FEATURES) if f not in _BACKGROUND),
+    "no-jumps-occlusion": tuple(
+        i
+        for i, f in enumerate(FEATURES)
+        if f not in (*_BACKGROUND, "occlusion_prev", "occlusion_next")
+    ),
+}
 
 
 @dataclass(frozen=True)
@@ -314,13 +328,24 @@ def split_legs(
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Leg candidates of one scan as pairs (people at their midpoints, mean scores) and the
     legs left unpaired: ((P, 2), (P,), (L, 2), (L,))."""
+    pairs = pair_indices(legs, max_gap)
+    rest = np.ones(len(legs), bool)
+    rest[pairs.reshape(-1)] = False
+    people = legs[pairs].mean(axis=1) if len(pairs) else np.empty((0, 2))
+    sc = scores[pairs].mean(axis=1) if len(pairs) else np.empty(0)
+    return people.reshape(-1, 2), sc, legs[rest].reshape(-1, 2), scores[rest]
+
+
+def pair_indices(legs: FloatArray, max_gap: float = 0.5) -> IntArray:
+    """(P, 2) indices of the legs (L, 2) of one scan paired greedily, nearest first, while
+    closer than ``max_gap`` metres."""
     n = len(legs)
-    if n == 0:
-        return np.empty((0, 2)), np.empty(0), np.empty((0, 2)), np.empty(0)
+    if n < 2:
+        return np.empty((0, 2), np.int64)
     d = np.hypot(*(legs[:, None, :] - legs[None, :, :]).transpose(2, 0, 1))
     d[np.arange(n), np.arange(n)] = np.inf
     used = np.zeros(n, dtype=bool)
-    out, sc = [], []
+    out: list[tuple[int, int]] = []
     for flat in np.argsort(d, axis=None).tolist():
         i, j = divmod(flat, n)
         if d[i, j] > max_gap:
@@ -328,7 +353,5 @@ def split_legs(
         if used[i] or used[j]:
             continue
         used[i] = used[j] = True
-        out.append((legs[i] + legs[j]) / 2)
-        sc.append((scores[i] + scores[j]) / 2)
-    rest = ~used
-    return np.array(out).reshape(-1, 2), np.array(sc), legs[rest].reshape(-1, 2), scores[rest]
+        out.append((i, j))
+    return np.array(out, np.int64).reshape(-1, 2)

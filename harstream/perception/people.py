@@ -56,8 +56,23 @@ class LaserPeople:
     ) -> list[tuple[FloatArray, FloatArray, FloatArray, FloatArray]]:
         """Per scan: leg pairs as people (P, 2) with scores (P,), and the unpaired legs (L, 2)
         with theirs (L,), in the scan's frame."""
+        out = []
+        for legs, sc, pairs, _ in self.legs(scans):
+            lone = np.ones(len(legs), bool)
+            lone[pairs.reshape(-1)] = False
+            mid = legs[pairs].mean(axis=1) if len(pairs) else np.empty((0, 2))
+            msc = sc[pairs].mean(axis=1) if len(pairs) else np.empty(0)
+            out.append((mid.reshape(-1, 2), msc, legs[lone], sc[lone]))
+        return out
+
+    def legs(
+        self, scans: list[convert.Scan]
+    ) -> list[tuple[FloatArray, FloatArray, npt.NDArray[np.int64], FloatArray]]:
+        """Per scan, in its frame: the legs (L, 2), their probabilities (L,), the pairs (P, 2)
+        of leg indices that make people, and the centres (K, 2) of the segments that are not
+        legs (what a tracker's clutter map learns from)."""
         from harstream.perception.leg_model import leg_classifier
-        from harstream.perception.legs import MAX_LEG_WIDTH, segment, split_legs
+        from harstream.perception.legs import MAX_LEG_WIDTH, pair_indices, segment
 
         if self._clf is None:
             self._clf = leg_classifier(self.model, self.threshold)
@@ -66,8 +81,9 @@ class LaserPeople:
         out = []
         for rows in seg.of_scan(len(scans)):
             sc = scores[rows]
-            legs = sc >= self.threshold
-            out.append(split_legs(seg.centre[rows][legs], sc[legs]))
+            is_leg = sc >= self.threshold
+            legs = seg.centre[rows][is_leg]
+            out.append((legs, sc[is_leg], pair_indices(legs), seg.centre[rows][~is_leg]))
         return out
 
 

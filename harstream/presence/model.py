@@ -227,14 +227,6 @@ class PresenceModel:
         track = np.array([self._ids.setdefault(n, len(self._ids) + 1) for n in names], np.int64)
         self.motion.add(rows, track, t, xy, seconds)
 
-    def follows(self, source: str, t_ns: IntArray, xy: FloatArray) -> npt.NDArray[np.bool_]:
-        """(N,) which of these weaker detections (lone legs) would continue a live track of
-        ``source``: only those count (a person seen side-on shows one leg)."""
-        chain = self._chains.get(source)
-        if chain is None or len(t_ns) == 0:
-            return np.zeros(len(t_ns), bool)
-        return chain.near(t_ns, xy)
-
     def _settle(self, now_ns: int | None) -> Settled:
         s = self.motion.settle(now_ns)
         if len(s.key) == 0:

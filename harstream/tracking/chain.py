@@ -11,8 +11,8 @@ one time stamp of a position file). Each is matched to a live track by an optima
   the same track (a passer-by who ends up there is harmless: his own speed decides his dwell).
 
 Detections left over start new tracks; ids are 1, 2, ... in order of appearance. This is the
-simplest tracker the dwell/transit split needs, not a people tracker (no motion model, no
-confidence).
+simplest tracker the dwell/transit split needs, for the camera and given positions; laser legs
+have a people tracker of their own (:mod:`harstream.tracking.people`).
 
 >>> chain = TrackChainer()
 >>> chain.update(0, np.array([[0.0, 0.0], [5.0, 0.0]])).tolist()
@@ -24,7 +24,6 @@ confidence).
 from __future__ import annotations
 
 import numpy as np
-import numpy.typing as npt
 from scipy.optimize import linear_sum_assignment
 
 from harstream.errors import ParameterError
@@ -72,18 +71,6 @@ class TrackChainer:
         """Tracks that may still take a detection."""
         return len(self._id)
 
-    def near(self, t_ns: npt.ArrayLike, xy: FloatArray) -> npt.NDArray[np.bool_]:
-        """(N,) which detections (N, 2) at bag times ``t_ns`` (one, or (N,)) lie within the gate
-        of a track live then (a lone leg may continue a person's track, never start one)."""
-        pts = np.asarray(xy, np.float64).reshape(-1, 2)
-        t = np.broadcast_to(np.asarray(t_ns, np.int64), (len(pts),))
-        if len(pts) == 0 or len(self._id) == 0:
-            return np.zeros(len(pts), bool)
-        dt = (t[:, None] - self._t[None, :]) / NS  # (N, M)
-        dist = np.hypot(*(pts[:, None, :] - self._xy[None, :, :]).transpose(2, 0, 1))
-        gate = np.where(dt <= self.max_gap_s, self.gate + self.max_speed * dt, self.still_gate)
-        return np.asarray(((dist <= gate) & (dt <= self.still_gap_s)).any(axis=1))
-
     def update(self, t_ns: int, xy: FloatArray) -> IntArray:
         """Track ids (N,) of the detections (N, 2) metres seen at bag time ``t_ns``."""
         pts = np.asarray(xy, np.float64).reshape(-1, 2)
@@ -99,7 +86,7 @@ class TrackChainer:
             recent = dt <= self.max_gap_s
             gate = np.where(recent, self.gate + self.max_speed * dt, self.still_gate)
             cost = np.where(dist <= gate[None, :], dist + np.where(recent, 0.0, 1.0), _FAR)
-            rows, cols = _assign(cost)
+            rows, cols = assign(cost)
             ids[rows] = self._id[cols]
             self._t[cols] = t_ns
             self._xy[cols] = pts[rows]
@@ -115,19 +102,21 @@ class TrackChainer:
         return ids
 
 
-def _assign(cost: FloatArray) -> tuple[IntArray, IntArray]:
-    """The optimal assignment of rows to columns below _FAR (mutual nearest neighbours, the
-    common case, need no search)."""
+def assign(cost: FloatArray, far: float = _FAR) -> tuple[IntArray, IntArray]:
+    """The optimal assignment of rows to columns, pairs costing ``far`` or more left out
+    (mutual nearest neighbours, the common case, need no search)."""
+    if cost.size == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
     best_col = cost.argmin(axis=1)
     best_row = cost.argmin(axis=0)
     rows = np.arange(cost.shape[0])
     mutual = best_row[best_col] == rows
     if mutual.all() or cost.shape[0] == 1:
-        ok = cost[rows, best_col] < _FAR
+        ok = cost[rows, best_col] < far
         return rows[ok], best_col[ok]
     r, c = linear_sum_assignment(cost)
-    ok = cost[r, c] < _FAR
-    return r[ok], c[ok]
+    ok = cost[r, c] < far
+    return r[ok].astype(np.int64), c[ok].astype(np.int64)
 
 
 def chain_tracks(t_ns: IntArray, xy: FloatArray, chainer: TrackChainer | None = None) -> IntArray:

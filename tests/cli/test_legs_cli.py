@@ -34,7 +34,11 @@ def test_train_then_detect(tmp_path):
     )
     assert proc.returncode == 0, proc.stderr
     assert "precision" in proc.stdout and model.stat().st_size > 0
-    tp, _fp, fn = (int(v) for v in proc.stdout.splitlines()[3].split()[:3])
+    lines = proc.stdout.splitlines()
+    # one labelled recording: leave-one-bag-out cannot train without it, and says so
+    assert any("positive_2_extracted.bag" in x and "not scored" in x for x in lines)
+    real = next(x for x in lines if x.split()[:1] == ["real"])
+    tp, _fp, fn = (int(v) for v in real.split()[1:4])
     assert tp + fn > 0  # the held-out part has labelled legs
     proc = _run("legs", str(pos), "--model", str(model), "--json")
     assert proc.returncode == 0, proc.stderr
@@ -43,7 +47,8 @@ def test_train_then_detect(tmp_path):
     assert set(scans[0]) == {"t", "frame", "legs", "people"} and scans[0]["frame"] == "right_laser"
     assert [s["t"] for s in scans] == sorted(s["t"] for s in scans)
     assert sum(len(s["legs"]) for s in scans) > 0
-    assert all(len(p) == 3 for s in scans for p in s["people"])
+    people = [p for s in scans for p in s["people"]]
+    assert all(len(p) == 4 and p[3] >= 1 and 0 < p[2] <= 1 for p in people)
 
 
 def test_legs_with_the_shipped_model():
@@ -64,8 +69,8 @@ def test_train_on_simulated_scans_alone(tmp_path):
     model = tmp_path / "sim.onnx"
     proc = _run("train-legs", "--simulated", "150", "--estimators", "20", "--out", str(model))
     assert proc.returncode == 0, proc.stderr
-    line = next(x for x in proc.stdout.splitlines() if x.endswith("(simulated scans)"))
-    tp, _fp, _fn, precision, recall = line.split()[:5]
+    line = next(x for x in proc.stdout.splitlines() if x.split()[:1] == ["simulated"])
+    tp, _fp, _fn, precision, recall = line.split()[1:6]
     assert int(tp) > 50 and float(precision) > 0.8 and float(recall) > 0.8
 
 

@@ -74,12 +74,3 @@ def test_field_of_view_is_learnt_from_where_people_were_seen():
     grid = model.coverage.grid
     ahead, behind = grid.values_at(grid.cell_of(np.array([[3.0, 0.0], [-3.0, 0.0]])))
     assert ahead == pytest.approx(40.0) and behind == 0.0
-
-
-def test_lone_detections_only_continue_live_tracks():
-    model = PresenceModel(PresenceParams())
-    t = np.array([0, NS // 10], np.int64)
-    model.detect("laser", np.array([0, 1]), t, np.array([[1.0, 1.0], [1.0, 1.0]]), np.full(2, 0.1))
-    follows = model.follows("laser", np.full(2, NS // 5), np.array([[1.1, 1.0], [4.0, 4.0]]))
-    assert follows.tolist() == [True, False]
-    assert not model.follows("camera", np.array([0]), np.array([[1.0, 1.0]])).any()

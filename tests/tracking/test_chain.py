@@ -39,7 +39,6 @@ def test_the_gate_grows_with_the_time_between_detections():
     assert chain.update(NS // 10, np.array([[0.6, 0.0]]))[0] == a[0]  # 0.4 + 0.25 m
     b = chain.update(NS // 10 + NS // 10, np.array([[2.0, 0.0]]))  # 1.4 m in 0.1 s: someone else
     assert b[0] != a[0]
-    assert chain.near(NS // 5, np.array([[0.7, 0.1], [9.0, 9.0]])).tolist() == [True, False]
 
 
 def test_input_order_is_kept_and_bad_parameters_refused():

@@ -1,0 +1,100 @@
+"""The people tracker on scripted motions: crossing people keep their ids, a seated person shown
+one leg or none for a while keeps hers, static clutter starts no track."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from harstream.errors import ParameterError
+from harstream.perception.legs import pair_indices
+from harstream.tracking.people import PeopleTracker
+
+NS = 1_000_000_000
+DT = 100_000_000  # 10 Hz scans
+
+
+def legs_of(centres: list[tuple[float, float]], spread: float = 0.1) -> np.ndarray:
+    """Two legs per person, side by side along y."""
+    return np.array([(x, y + s * spread) for x, y in centres for s in (-1, 1)]).reshape(-1, 2)
+
+
+def step(tr: PeopleTracker, k: int, legs: np.ndarray, others: np.ndarray | None = None):
+    legs = np.asarray(legs, np.float64).reshape(-1, 2)
+    return tr.update(k * DT, legs, np.full(len(legs), 0.8), pair_indices(legs), others)
+
+
+def test_crossing_people_keep_their_ids() -> None:
+    tr = PeopleTracker()
+    seen: dict[int, set[int]] = {0: set(), 1: set()}
+    for k in range(60):  # 6 s at 1.2 m/s towards each other, 0.7 m apart sideways
+        a = (-3.6 + 1.2 * k * 0.1, 0.0)
+        b = (3.6 - 1.2 * k * 0.1, 0.7)
+        out = step(tr, k, legs_of([a, b]))
+        if k >= 3:
+            assert len(out.ids) == 2
+            for who, (x, y) in enumerate((a, b)):
+                near = np.hypot(out.xy[:, 0] - x, out.xy[:, 1] - y).argmin()
+                seen[who].add(int(out.ids[near]))
+    assert len(seen[0]) == 1 and len(seen[1]) == 1 and seen[0] != seen[1]
+
+
+def test_a_seated_person_stays_tracked_with_one_leg_or_none() -> None:
+    rng = np.random.default_rng(3)
+    tr = PeopleTracker()
+    ids: set[int] = set()
+    tracked = 0
+    for k in range(600):  # a minute
+        phase = (k // 50) % 4
+        legs = legs_of([(2.0, 1.0)]) + rng.normal(0, 0.02, (2, 2))
+        if phase == 1:
+            legs = legs[:1]  # seen side-on: one leg
+        elif phase == 3 and k % 50 < 20:
+            legs = legs[:0]  # hidden for 2 s
+        out = step(tr, k, legs)
+        if k >= 3:
+            tracked += len(out.ids) == 1
+            ids.update(out.ids.tolist())
+    assert ids == {1}
+    assert tracked == 597
+    assert len(out.xy) == 1 and np.hypot(*(out.xy[0] - (2.0, 1.0))) < 0.1
+
+
+def test_a_lone_leg_starts_no_track_and_confirmation_takes_hits() -> None:
+    tr = PeopleTracker(confirm_hits=3)
+    for k in range(10):
+        out = tr.update(k * DT, np.array([[1.0, 1.0]]), np.array([0.9]), np.zeros((0, 2)))
+        assert len(out.ids) == 0 and out.leg_ids.tolist() == [0]
+    got = [len(step(tr, 10 + k, legs_of([(3.0, 0.0)])).ids) for k in range(4)]
+    assert got == [0, 0, 1, 1]
+
+
+def test_static_clutter_starts_no_track() -> None:
+    chair = legs_of([(1.0, -1.0)], spread=0.2)
+    for clutter, expected in ((True, 0), (False, 1)):
+        tr = PeopleTracker(clutter=clutter)
+        for k in range(100):  # the chair's legs are mostly seen as what they are ...
+            seen_as_legs = k % 10 >= 7  # ... and now and then taken for legs
+            out = step(tr, k, chair) if seen_as_legs else step(tr, k, np.zeros((0, 2)), chair)
+        assert len(out.ids) == expected
+    # a person walking through the same room is tracked all the same
+    for k in range(100, 120):
+        out = step(tr, k, legs_of([(-2.0 + 0.12 * (k - 100), 2.0)]))
+    assert len(out.ids) >= 1
+
+
+def test_a_track_is_dropped_after_it_is_gone() -> None:
+    tr = PeopleTracker(drop_s=1.0, drop_still_s=4.0)
+    for k in range(20):
+        step(tr, k, legs_of([(0.1 * k, 0.0)]))  # walking at 1 m/s
+    assert tr.n_tracks == 1
+    for k in range(20, 32):
+        step(tr, k, np.zeros((0, 2)))
+    assert tr.n_tracks == 0
+
+
+def test_bad_parameters() -> None:
+    with pytest.raises(ParameterError):
+        PeopleTracker(gate_m=0.0)
+    with pytest.raises(ParameterError):
+        PeopleTracker(confirm_hits=0)
