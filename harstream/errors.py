@@ -29,3 +29,12 @@ class ClusteringError(HarstreamError):
 
 class SinkError(HarstreamError):
     """An output could not be written."""
+
+
+def require_positive(**values: float) -> None:
+    """Raise ParameterError naming the first value that is not a finite number > 0."""
+    import math
+
+    for name, v in values.items():
+        if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+            raise ParameterError(f"{name} must be a finite number > 0, got {v!r}")

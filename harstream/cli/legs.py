@@ -296,29 +296,26 @@ def people_per_scan(
         tracker = trackers[s.frame]
         got = tracker.update(s.t_ns, legs, leg_sc, pairs, seg.centre[rows][~is_leg])
         people = [
-            [round(x, 4), round(y, 4), round(c, 4), i]
-            for (x, y), c, i in zip(
-                got.xy.tolist(), got.confidence.tolist(), got.ids.tolist(), strict=True
+            [*row, i]
+            for row, i in zip(
+                np.round(np.column_stack([got.xy, got.confidence]), 4).tolist(),
+                got.ids.tolist(),
+                strict=True,
             )
         ]
         if lone_legs:  # unpaired legs no track took, as people without a track
             lone = np.ones(len(legs), bool)
             lone[pairs.reshape(-1)] = False
+            free = got.leg_ids == 0
             people += [
-                [round(x, 4), round(y, 4), round(c, 4), 0]
-                for (x, y), c, i in zip(
-                    legs[lone].tolist(), leg_sc[lone].tolist(), got.leg_ids.tolist(), strict=True
-                )
-                if i == 0
+                [*row, 0]
+                for row in np.round(np.column_stack([legs[lone], leg_sc[lone]])[free], 4).tolist()
             ]
         out.append(
             {
                 "t": s.t_ns,
                 "frame": s.frame,
-                "legs": [
-                    [round(x, 4), round(y, 4), round(c, 4)]
-                    for (x, y), c in zip(legs.tolist(), leg_sc.tolist(), strict=True)
-                ],
+                "legs": np.round(np.column_stack([legs, leg_sc]), 4).tolist(),
                 "people": people,
             }
         )

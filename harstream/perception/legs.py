@@ -24,6 +24,7 @@ to the nearest other leg-sized segment (narrower than 0.4 m) of the same scan (5
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -342,6 +343,9 @@ def pair_indices(legs: FloatArray, max_gap: float = 0.5) -> IntArray:
     n = len(legs)
     if n < 2:
         return np.empty((0, 2), np.int64)
+    if n == 2:  # the common case
+        near = math.hypot(*(legs[0] - legs[1]).tolist()) <= max_gap
+        return np.array([[0, 1]] if near else [], np.int64).reshape(-1, 2)
     d = np.hypot(*(legs[:, None, :] - legs[None, :, :]).transpose(2, 0, 1))
     d[np.arange(n), np.arange(n)] = np.inf
     used = np.zeros(n, dtype=bool)

@@ -26,7 +26,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from harstream.errors import ParameterError
+from harstream.errors import require_positive
 from harstream.observation import FloatArray, IntArray
 
 NS = 1_000_000_000
@@ -50,15 +50,13 @@ class TrackChainer:
         still_gate: float = STILL_GATE,
         still_gap_s: float = STILL_GAP_S,
     ) -> None:
-        for name, v in (
-            ("gate", gate),
-            ("max_speed", max_speed),
-            ("max_gap_s", max_gap_s),
-            ("still_gate", still_gate),
-            ("still_gap_s", still_gap_s),
-        ):
-            if not (np.isfinite(v) and v > 0):
-                raise ParameterError(f"{name} must be a finite number > 0, got {v!r}")
+        require_positive(
+            gate=gate,
+            max_speed=max_speed,
+            max_gap_s=max_gap_s,
+            still_gate=still_gate,
+            still_gap_s=still_gap_s,
+        )
         self.gate, self.max_speed, self.max_gap_s = gate, max_speed, max_gap_s
         self.still_gate, self.still_gap_s = still_gate, still_gap_s
         self.next_id = 1

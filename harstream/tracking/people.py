@@ -17,7 +17,7 @@ midpoint) and its unpaired legs, and
    cell (``clutter_cell``) where segments that are not legs keep being seen (a decaying count
    of them against the count of legs seen there) — a chair or table leg the classifier
    sometimes takes for a leg. Seated people do not move, so motion is never required;
-5. confirms a track after ``confirm_hits`` hits with c ≥ ``confirm_c``, and drops a track not
+5. confirms a track after ``confirm_hits`` hits with c ≥ CONFIRM_C, and drops a track not
    seen for ``drop_s`` (a still one for ``drop_still_s``).
 
 Ids are 1, 2, ... in order of creation; a confirmed track keeps its id until dropped.
@@ -31,9 +31,8 @@ from dataclasses import dataclass, field
 import numpy as np
 import numpy.typing as npt
 
-from harstream.errors import ParameterError
+from harstream.errors import ParameterError, require_positive
 from harstream.observation import FloatArray, IntArray
-from harstream.presence.tiles import TileGrid
 from harstream.tracking.chain import assign
 
 NS = 1_000_000_000
@@ -54,6 +53,11 @@ CLUTTER_HALF_LIFE_S = 30.0
 CLUTTER_MIN = 5.0  # non-leg sightings (decayed) that make a cell clutter ...
 CLUTTER_SHARE = 0.5  # ... when they are at least this share of all sightings there
 _FAR = 1e9
+_NO_IDS = np.zeros(0, np.int64)
+COAST_AFTER_NS = 200_000_000
+FLUSH_NS = 1_000_000_000  # the clutter map learns once per second of bag time
+_NO_XY = np.zeros((0, 2))
+_NO_SC = np.zeros(0)
 
 
 @dataclass
@@ -69,6 +73,21 @@ class Tracked:
     confidence: FloatArray = field(default_factory=lambda: np.zeros(0))
 
 
+@dataclass
+class _Track:
+    """One person: state x, y, vx, vy and its 4 x 4 covariance (row-major), in plain floats
+    (a scan sees a handful of people: numpy's per-call cost would dominate)."""
+
+    id: int
+    x: list[float]
+    p: list[float]
+    c: float
+    hits: int
+    seen: int  # bag time of the last hit
+    speed: float = 0.0  # m/s at the last hit
+    confirmed: bool = False
+
+
 class PeopleTracker:
     """Multi-person tracking from legs (see the module docstring)."""
 
@@ -82,14 +101,9 @@ class PeopleTracker:
         drop_still_s: float = DROP_STILL_S,
         clutter: bool = True,
     ) -> None:
-        for name, v in (
-            ("gate_chi2", gate_chi2),
-            ("gate_m", gate_m),
-            ("drop_s", drop_s),
-            ("drop_still_s", drop_still_s),
-        ):
-            if not (math.isfinite(v) and v > 0):
-                raise ParameterError(f"{name} must be a finite number > 0, got {v!r}")
+        require_positive(
+            gate_chi2=gate_chi2, gate_m=gate_m, drop_s=drop_s, drop_still_s=drop_still_s
+        )
         if confirm_hits < 1:
             raise ParameterError(f"confirm_hits must be >= 1, got {confirm_hits}")
         self.gate_chi2, self.gate_m = gate_chi2, gate_m
@@ -97,21 +111,13 @@ class PeopleTracker:
         self.clutter = clutter
         self.next_id = 1
         self._t_ns: int | None = None
-        self._id = np.zeros(0, np.int64)
-        self._x = np.zeros((0, 4))
-        self._p = np.zeros((0, 4, 4))
-        self._c = np.zeros(0)
-        self._hits = np.zeros(0, np.int64)
-        self._seen = np.zeros(0, np.int64)  # bag time of the last hit
-        self._speed = np.zeros(0)  # m/s at the last hit
-        self._confirmed = np.zeros(0, bool)
+        self.tracks: list[_Track] = []
         self._clutter = ClutterMap()
-        self._motion: dict[float, tuple[FloatArray, FloatArray]] = {}  # dt -> (F, Q)
 
     @property
     def n_tracks(self) -> int:
         """Live tracks, tentative ones included."""
-        return len(self._id)
+        return len(self.tracks)
 
     # ------------------------------------------------------------------ one scan
     def update(
@@ -126,161 +132,176 @@ class PeopleTracker:
         probabilities (L,), ``pairs`` (P, 2) indices of the legs paired into people, and
         ``others`` (K, 2): the centres of its segments that are not legs (the clutter map)."""
         legs = np.asarray(legs, np.float64).reshape(-1, 2)
-        if len(legs) == 0 and len(self._id) == 0:  # nobody seen, nobody tracked
-            self._t_ns = t_ns if self._t_ns is None else max(self._t_ns, t_ns)
-            if self.clutter:
-                self._clutter.add(t_ns, legs, others)
-            return Tracked(np.zeros(0, np.int64), np.zeros(0, np.int64))
-        scores = np.asarray(scores, np.float64).reshape(-1)
-        pairs = np.asarray(pairs, np.int64).reshape(-1, 2)
-        lone = np.ones(len(legs), bool)
-        lone[pairs.reshape(-1)] = False
-        mid = legs[pairs].mean(axis=1) if len(pairs) else np.zeros((0, 2))
-        mid_sc = scores[pairs].mean(axis=1) if len(pairs) else np.zeros(0)
-        self._predict(t_ns)
-        matched = np.zeros(len(self._id), bool)
-        pair_ids = np.zeros(len(pairs), np.int64)
-        leg_ids = np.zeros(int(lone.sum()), np.int64)
-        d = np.zeros(len(self._id))
-        for obs, score, noise, out in (
-            (mid, mid_sc, PAIR_NOISE, pair_ids),
-            (legs[lone], scores[lone], LEG_NOISE, leg_ids),
-        ):
-            free = np.flatnonzero(~matched)
-            if len(obs) == 0 or len(free) == 0:
-                continue
-            rows, cols = self._assign(obs, free, noise)
-            tr = free[cols]
-            self._correct(tr, obs[rows], noise)
-            matched[tr] = True
-            d[tr] = score[rows]
-            out[rows] = -1 - tr  # resolved to ids below, once confirmation is known
-        self._c = ALPHA * self._c + (1 - ALPHA) * d
-        self._hits[matched] += 1
-        self._seen[matched] = t_ns
-        self._confirmed |= (self._hits >= self.confirm_hits) & (self._c >= CONFIRM_C)
-        free_pairs = pair_ids == 0
-        for out in (pair_ids, leg_ids):
-            took = out < 0
-            tr = -1 - out[took]
-            out[took] = np.where(self._confirmed[tr], self._id[tr], 0)
         if self.clutter:
             self._clutter.add(t_ns, legs, others)
-        new = np.flatnonzero(free_pairs)
-        if self.clutter and len(new):
-            on = self._clutter.at(np.vstack([legs[pairs[new, 0]], legs[pairs[new, 1]]]), t_ns)
-            new = new[~(on[: len(new)] | on[len(new) :])]
-        self._start(t_ns, mid[new], mid_sc[new])
+        if len(legs) == 0 and not self.tracks:  # nobody seen, nobody tracked
+            self._t_ns = t_ns if self._t_ns is None else max(self._t_ns, t_ns)
+            return Tracked(_NO_IDS, _NO_IDS)
+        self._predict(t_ns)
+        xy = legs.tolist()
+        sc = np.asarray(scores, np.float64).reshape(-1).tolist()
+        pair_list = np.asarray(pairs, np.int64).reshape(-1, 2).tolist()
+        paired = {k for ab in pair_list for k in ab}
+        mid = [((xy[a][0] + xy[b][0]) * 0.5, (xy[a][1] + xy[b][1]) * 0.5) for a, b in pair_list]
+        mid_sc = [(sc[a] + sc[b]) * 0.5 for a, b in pair_list]
+        lone = [k for k in range(len(xy)) if k not in paired]
+        lone_xy = [(xy[k][0], xy[k][1]) for k in lone]
+        lone_sc = [sc[k] for k in lone]
+        free = list(self.tracks)
+        d = {id(t): 0.0 for t in self.tracks}
+        took_pair: list[_Track | None] = [None] * len(mid)
+        took_leg: list[_Track | None] = [None] * len(lone_xy)
+        for obs, score, noise, out in (
+            (mid, mid_sc, PAIR_NOISE, took_pair),
+            (lone_xy, lone_sc, LEG_NOISE, took_leg),
+        ):
+            if not obs or not free:
+                continue
+            for i, j in self._assign(obs, free, noise):
+                t = free[j]
+                _correct(t, obs[i], noise)
+                d[id(t)] = score[i]
+                out[i] = t
+            taken = {id(t) for t in out if t is not None}
+            free = [t for t in free if id(t) not in taken]
+        hit = {id(t) for t in took_pair + took_leg if t is not None}
+        for t in self.tracks:
+            t.c = ALPHA * t.c + (1 - ALPHA) * d[id(t)]
+            if id(t) in hit:
+                t.hits += 1
+                t.seen = t_ns
+                t.speed = math.hypot(t.x[2], t.x[3])
+            if not t.confirmed and t.hits >= self.confirm_hits and t.c >= CONFIRM_C:
+                t.confirmed = True
+        pair_ids = np.array([t.id if t and t.confirmed else 0 for t in took_pair], np.int64)
+        leg_ids = np.array([t.id if t and t.confirmed else 0 for t in took_leg], np.int64)
+        new = [k for k, t in enumerate(took_pair) if t is None]
+        if self.clutter and new:
+            ends = np.array([xy[pair_list[k][e]] for e in (0, 1) for k in new]).reshape(-1, 2)
+            on = self._clutter.at(ends, t_ns).tolist()
+            new = [k for n, k in enumerate(new) if not (on[n] or on[n + len(new)])]
+        for k in new:
+            self._start(t_ns, mid[k], mid_sc[k])
         self._drop(t_ns)
-        ok = self._confirmed
+        shown = [t for t in self.tracks if t.confirmed]
         return Tracked(
-            pair_ids, leg_ids, self._id[ok].copy(), self._x[ok, :2].copy(), self._c[ok].copy()
+            pair_ids,
+            leg_ids,
+            np.array([t.id for t in shown], np.int64),
+            np.array([t.x[:2] for t in shown], np.float64).reshape(-1, 2),
+            np.array([t.c for t in shown], np.float64),
         )
 
     # ---------------------------------------------------------------- the filter
     def _predict(self, t_ns: int) -> None:
-        if self._t_ns is None or len(self._id) == 0:
+        """x <- F x and P <- F P F' + Q for F = [[I, dt I], [0, I]] (by 2 x 2 blocks), and a
+        track unseen for a couple of scans slows down."""
+        if self._t_ns is None or not self.tracks:
             self._t_ns = t_ns if self._t_ns is None else max(self._t_ns, t_ns)
             return
         dt = max(0.0, (t_ns - self._t_ns) / NS)
         self._t_ns = max(self._t_ns, t_ns)
         if dt == 0.0:
             return
-        F, q = self._motion_model(dt)
-        self._x = self._x @ F.T
-        self._p = F @ self._p @ F.T + q
-        unseen = (t_ns - self._seen) / NS
-        coasting = unseen > 0.2  # unseen for a couple of scans: slow down
-        if coasting.any():
-            self._x[coasting, 2:] *= math.exp(-dt / COAST_S)
+        q_pos, q_cross, q_vel = ACCEL * dt**3 / 3, ACCEL * dt * dt / 2, ACCEL * dt
+        slow = math.exp(-dt / COAST_S)
+        for t in self.tracks:
+            x, p = t.x, t.p
+            x[0] += dt * x[2]
+            x[1] += dt * x[3]
+            for i in (0, 1):
+                for j in (0, 1):
+                    a, b, c, e = 4 * i + j, 4 * i + j + 2, 4 * (i + 2) + j, 4 * (i + 2) + j + 2
+                    p[a] += dt * (p[b] + p[c]) + dt * dt * p[e]
+                    p[b] += dt * p[e]
+                    p[c] += dt * p[e]
+            for k in (0, 5):
+                p[k] += q_pos
+            for k in (2, 7, 8, 13):
+                p[k] += q_cross
+            for k in (10, 15):
+                p[k] += q_vel
+            if t_ns - t.seen > COAST_AFTER_NS:
+                x[2] *= slow
+                x[3] *= slow
 
-    def _motion_model(self, dt: float) -> tuple[FloatArray, FloatArray]:
-        """The transition and process noise for a step of dt seconds (cached: scans come at a
-        steady rate)."""
-        key = round(dt, 6)
-        got = self._motion.get(key)
-        if got is None:
-            F = np.eye(4)
-            F[0, 2] = F[1, 3] = dt
-            q = ACCEL * np.array(
-                [
-                    [dt**3 / 3, 0, dt**2 / 2, 0],
-                    [0, dt**3 / 3, 0, dt**2 / 2],
-                    [dt**2 / 2, 0, dt, 0],
-                    [0, dt**2 / 2, 0, dt],
-                ]
+    def _assign(
+        self, obs: list[tuple[float, float]], tracks: list[_Track], noise: float
+    ) -> list[tuple[int, int]]:
+        """Optimal gated assignment of observations to tracks: (observation, track) pairs."""
+        r2 = noise * noise
+        cost = []
+        for ox, oy in obs:
+            row = []
+            for t in tracks:
+                p = t.p
+                a, b, c = p[0] + r2, p[1], p[5] + r2
+                v0, v1 = ox - t.x[0], oy - t.x[1]
+                m2 = (c * v0 * v0 - 2.0 * b * v0 * v1 + a * v1 * v1) / (a * c - b * b)
+                dist = math.hypot(v0, v1)
+                row.append(dist if m2 <= self.gate_chi2 and dist <= self.gate_m else _FAR)
+            cost.append(row)
+        best = [min(range(len(tracks)), key=row.__getitem__) for row in cost]
+        if len(set(best)) == len(best):  # no two observations want one track
+            return [(i, j) for i, j in enumerate(best) if cost[i][j] < _FAR]
+        rows, cols = assign(np.array(cost), _FAR)
+        return list(zip(rows.tolist(), cols.tolist(), strict=True))
+
+    def _start(self, t_ns: int, xy: tuple[float, float], score: float) -> None:
+        p = [0.0] * 16
+        p[0] = p[5] = PAIR_NOISE**2
+        p[10] = p[15] = 1.0
+        self.tracks.append(
+            _Track(
+                self.next_id,
+                [xy[0], xy[1], 0.0, 0.0],
+                p,
+                (1 - ALPHA) * score,
+                1,
+                t_ns,
+                confirmed=self.confirm_hits <= 1,
             )
-            if len(self._motion) > 64:
-                self._motion.clear()
-            self._motion[key] = got = (F, q)
-        return got
-
-    def _assign(self, obs: FloatArray, tracks: IntArray, noise: float) -> tuple[IntArray, IntArray]:
-        """Optimal gated assignment of observations (N, 2) to the given tracks."""
-        p = self._p[tracks]
-        a = p[:, 0, 0] + noise * noise  # the innovation covariance [[a, b], [b, c]]
-        b = p[:, 0, 1]
-        c = p[:, 1, 1] + noise * noise
-        det = a * c - b * b
-        v0 = obs[:, 0, None] - self._x[tracks, 0][None, :]  # (N, M)
-        v1 = obs[:, 1, None] - self._x[tracks, 1][None, :]
-        m2 = (c * v0 * v0 - 2.0 * b * v0 * v1 + a * v1 * v1) / det
-        dist = np.sqrt(v0 * v0 + v1 * v1)
-        cost = np.where((m2 <= self.gate_chi2) & (dist <= self.gate_m), dist, _FAR)
-        return assign(cost, _FAR)
-
-    def _correct(self, tracks: IntArray, z: FloatArray, noise: float) -> None:
-        p = self._p[tracks]
-        a = p[:, 0, 0] + noise * noise
-        b = p[:, 0, 1]
-        c = p[:, 1, 1] + noise * noise
-        det = a * c - b * b
-        s_inv = np.empty((len(tracks), 2, 2))
-        s_inv[:, 0, 0], s_inv[:, 0, 1], s_inv[:, 1, 0], s_inv[:, 1, 1] = c, -b, -b, a
-        s_inv /= det[:, None, None]
-        k = p[:, :, :2] @ s_inv  # (T, 4, 2)
-        innov = z - self._x[tracks, :2]
-        x = self._x[tracks] + (k @ innov[:, :, None])[:, :, 0]
-        self._x[tracks] = x
-        self._speed[tracks] = np.hypot(x[:, 2], x[:, 3])
-        self._p[tracks] = p - k @ p[:, :2, :]
-
-    def _start(self, t_ns: int, xy: FloatArray, score: FloatArray) -> None:
-        n = len(xy)
-        if n == 0:
-            return
-        ids = np.arange(self.next_id, self.next_id + n, dtype=np.int64)
-        self.next_id += n
-        p0 = np.diag([PAIR_NOISE**2, PAIR_NOISE**2, 1.0, 1.0])
-        self._id = np.r_[self._id, ids]
-        self._x = np.vstack([self._x, np.column_stack([xy, np.zeros((n, 2))])])
-        self._p = np.concatenate([self._p, np.broadcast_to(p0, (n, 4, 4))])
-        self._c = np.r_[self._c, (1 - ALPHA) * score]
-        self._hits = np.r_[self._hits, np.ones(n, np.int64)]
-        self._seen = np.r_[self._seen, np.full(n, t_ns, np.int64)]
-        self._speed = np.r_[self._speed, np.zeros(n)]
-        self._confirmed = np.r_[self._confirmed, np.full(n, self.confirm_hits <= 1)]
+        )
+        self.next_id += 1
 
     def _drop(self, t_ns: int) -> None:
-        unseen = (t_ns - self._seen) / NS
-        still = self._speed < STILL_SPEED  # as last seen (coasting slows every track down)
-        keep = unseen <= np.where(still & self._confirmed, self.drop_still_s, self.drop_s)
-        if keep.all():
-            return
-        for name in ("_id", "_x", "_p", "_c", "_hits", "_seen", "_speed", "_confirmed"):
-            setattr(self, name, getattr(self, name)[keep])
+        keep_ns, still_ns = self.drop_s * NS, self.drop_still_s * NS
+        self.tracks = [
+            t
+            for t in self.tracks
+            if t_ns - t.seen <= (still_ns if t.confirmed and t.speed < STILL_SPEED else keep_ns)
+        ]
+
+
+def _correct(t: _Track, z: tuple[float, float], noise: float) -> None:
+    """The Kalman update of a track with a position z (noise: its standard deviation)."""
+    p, x = t.p, t.x
+    r2 = noise * noise
+    a, b, c = p[0] + r2, p[1], p[5] + r2
+    det = a * c - b * b
+    ia, ib, ic = c / det, -b / det, a / det  # S^-1 = [[ia, ib], [ib, ic]]
+    v0, v1 = z[0] - x[0], z[1] - x[1]
+    k = []  # K = P[:, :2] S^-1, (4, 2)
+    for i in range(4):
+        p0, p1 = p[4 * i], p[4 * i + 1]
+        k.append((p0 * ia + p1 * ib, p0 * ib + p1 * ic))
+    for i in range(4):
+        x[i] += k[i][0] * v0 + k[i][1] * v1
+    top = p[0:4], p[4:8]  # P[:2, :], before the update
+    new = [
+        p[4 * i + j] - k[i][0] * top[0][j] - k[i][1] * top[1][j] for i in range(4) for j in range(4)
+    ]
+    p[:] = new
 
 
 class ClutterMap:
-    """Where segments that are not legs keep being seen (decaying counts per cell, learnt in
-    batches: sightings wait until a check needs them)."""
+    """Where segments that are not legs keep being seen: per cell, decaying counts of non-leg
+    and of leg sightings. Sightings are learnt once per FLUSH_NS of bag time, in one batch."""
 
     def __init__(self) -> None:
-        hl = int(CLUTTER_HALF_LIFE_S * NS)
-        self.other = TileGrid(CLUTTER_CELL, half_life_ns=hl, prune=1e-3)
-        self.legs = TileGrid(CLUTTER_CELL, half_life_ns=hl, prune=1e-3)
+        self._cells: dict[tuple[int, int], list[float]] = {}  # [non-leg, leg, t_s]
         self._pending: list[tuple[int, FloatArray, FloatArray]] = []
-        self._n_pending = 0
+        self._since: int | None = None
 
     def add(self, t_ns: int, legs: FloatArray, others: FloatArray | None) -> None:
         """One scan's legs and other segments (centres, the tracker's frame)."""
@@ -288,34 +309,63 @@ class ClutterMap:
         if len(legs) == 0 and len(o) == 0:
             return
         self._pending.append((t_ns, legs, o))
-        self._n_pending += len(legs) + len(o)
-        if self._n_pending > 20_000:
+        if self._since is None:
+            self._since = t_ns
+        elif t_ns - self._since >= FLUSH_NS:
             self._flush()
 
     def _flush(self) -> None:
         if not self._pending:
             return
-        for grid, k in ((self.legs, 1), (self.other, 2)):
-            parts: list[tuple[int, FloatArray]] = [
-                (p[0], p[1] if k == 1 else p[2]) for p in self._pending
-            ]
-            parts = [(t, q) for t, q in parts if len(q)]
-            if parts:
-                xy = np.vstack([q for _, q in parts])
-                t = np.concatenate([np.full(len(q), t, np.int64) for t, q in parts])
-                grid.add_points(xy, np.ones(len(xy)), t)
+        for column in (0, 1):  # non-leg sightings (the scans' others), then legs
+            seen = [(t, o if column == 0 else lg) for t, lg, o in self._pending]
+            seen = [(t, q) for t, q in seen if len(q)]
+            if not seen:
+                continue
+            pts = [q for _, q in seen]
+            times = np.concatenate([np.full(len(q), t, np.int64) for t, q in seen])
+            ij = np.floor(np.vstack(pts) / CLUTTER_CELL).astype(np.int64)
+            cells, inv, n = np.unique(ij, axis=0, return_inverse=True, return_counts=True)
+            last = np.zeros(len(cells), np.int64)
+            np.maximum.at(last, inv.reshape(-1), times)
+            for (i, j), count, t in zip(
+                cells.tolist(), n.tolist(), (last / NS).tolist(), strict=True
+            ):
+                cell = self._cells.get((i, j))
+                if cell is None:
+                    self._cells[(i, j)] = cell = [0.0, 0.0, t]
+                f = 0.5 ** (max(0.0, t - cell[2]) / CLUTTER_HALF_LIFE_S)
+                cell[0] *= f
+                cell[1] *= f
+                cell[2] = max(cell[2], t)
+                cell[column] += count
+        t_now = self._pending[-1][0] / NS
         self._pending.clear()
-        self._n_pending = 0
+        self._since = None
+        if len(self._cells) > 200_000:  # forget cells not seen for many half-lives
+            old = [k for k, c in self._cells.items() if t_now - c[2] > 10 * CLUTTER_HALF_LIFE_S]
+            for key in old:
+                del self._cells[key]
 
     def at(self, xy: FloatArray, t_ns: int) -> npt.NDArray[np.bool_]:
-        """(N,) which points lie on clutter at bag time ``t_ns``."""
-        self._flush()
+        """(N,) which points lie on clutter at bag time ``t_ns`` (the learnt cells plus the
+        sightings still waiting for their batch)."""
         pts = np.asarray(xy, np.float64).reshape(-1, 2)
-        if len(pts) == 0 or self.other.t_last_ns is None:
+        if len(pts) == 0 or (not self._cells and not self._pending):
             return np.zeros(len(pts), bool)
-        self.other.decay_to(t_ns)
-        if self.legs.t_last_ns is not None:
-            self.legs.decay_to(t_ns)
-        non = self.other.values_at(self.other.cell_of(pts))
-        leg = self.legs.values_at(self.legs.cell_of(pts))
+        ij = np.floor(pts / CLUTTER_CELL).astype(np.int64)
+        non = np.zeros(len(pts))
+        leg = np.zeros(len(pts))
+        for column, counts in ((1, non), (2, leg)):
+            waiting = [p[2] if column == 1 else p[1] for p in self._pending]  # others, legs
+            if any(len(w) for w in waiting):
+                cells = np.floor(np.vstack(waiting) / CLUTTER_CELL).astype(np.int64)
+                counts += (ij[:, None, :] == cells[None, :, :]).all(axis=2).sum(axis=1)
+        t = t_ns / NS
+        for k, (i, j) in enumerate(ij.tolist()):
+            cell = self._cells.get((i, j))
+            if cell is not None:
+                f = 0.5 ** (max(0.0, t - cell[2]) / CLUTTER_HALF_LIFE_S)
+                non[k] += cell[0] * f
+                leg[k] += cell[1] * f
         return np.asarray((non >= CLUTTER_MIN) & (non >= CLUTTER_SHARE * (non + leg)))

@@ -98,3 +98,50 @@ def test_bad_parameters() -> None:
         PeopleTracker(gate_m=0.0)
     with pytest.raises(ParameterError):
         PeopleTracker(confirm_hits=0)
+
+
+def test_the_prediction_is_the_constant_velocity_model():
+    """x <- F x, P <- F P F' + Q (white-noise acceleration), checked against the matrices."""
+    from harstream.tracking import people as tp
+
+    rng = np.random.default_rng(0)
+    tr = PeopleTracker()
+    step(tr, 0, legs_of([(1.0, 0.0), (3.0, 1.0)]))
+    a = rng.normal(size=(2, 4, 4))
+    p0 = a @ a.transpose(0, 2, 1)
+    x0 = rng.normal(size=(2, 4))
+    assert tr.n_tracks == 2
+    for t, x, p in zip(tr.tracks, x0, p0, strict=True):
+        t.x, t.p, t.seen = x.tolist(), p.reshape(-1).tolist(), 0
+    dt = 0.1
+    tr._predict(int(dt * NS))
+    F = np.eye(4)
+    F[0, 2] = F[1, 3] = dt
+    q = tp.ACCEL * np.array(
+        [
+            [dt**3 / 3, 0, dt**2 / 2, 0],
+            [0, dt**3 / 3, 0, dt**2 / 2],
+            [dt**2 / 2, 0, dt, 0],
+            [0, dt**2 / 2, 0, dt],
+        ]
+    )
+    np.testing.assert_allclose([t.x for t in tr.tracks], x0 @ F.T, atol=1e-12)
+    got = np.array([t.p for t in tr.tracks]).reshape(2, 4, 4)
+    np.testing.assert_allclose(got, F @ p0 @ F.T + q, atol=1e-12)
+
+
+def test_the_correction_is_the_kalman_update():
+    from harstream.tracking import people as tp
+
+    rng = np.random.default_rng(1)
+    a = rng.normal(size=(4, 4))
+    p = a @ a.T
+    x = rng.normal(size=4)
+    t = tp._Track(1, x.tolist(), p.reshape(-1).tolist(), 0.0, 1, 0)
+    z = np.array([0.3, -0.2])
+    tp._correct(t, (0.3, -0.2), 0.1)
+    H = np.eye(2, 4)
+    S = H @ p @ H.T + 0.01 * np.eye(2)
+    K = p @ H.T @ np.linalg.inv(S)
+    np.testing.assert_allclose(t.x, x + K @ (z - H @ x), atol=1e-12)
+    np.testing.assert_allclose(np.reshape(t.p, (4, 4)), p - K @ H @ p, atol=1e-12)
