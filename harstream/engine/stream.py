@@ -432,14 +432,13 @@ class Engine:
         leg) that confirmed tracks took, in the scan's frame, with their track ids; with
         ``lone_legs`` every other unpaired leg too (track -1)."""
         out = []
+        none = (np.empty((0, 2)), np.empty(0), np.empty(0, np.int64))
         for (legs, sc, pairs, others), s, tr in zip(
             self._laser.legs(scans), scans, placed, strict=True
         ):
-            lone = np.ones(len(legs), bool)
-            lone[pairs.reshape(-1)] = False
-            mid = legs[pairs].mean(axis=1).reshape(-1, 2) if len(pairs) else np.empty((0, 2))
-            msc = sc[pairs].mean(axis=1) if len(pairs) else np.empty(0)
             if tr is None:  # recorded as no_tf
+                mid = legs[pairs].mean(axis=1).reshape(-1, 2) if len(pairs) else none[0]
+                msc = sc[pairs].mean(axis=1) if len(pairs) else none[1]
                 out.append((mid, msc, np.full(len(mid), -1, np.int64)))
                 continue
             world = apply2(tr, legs) if len(legs) else legs
@@ -447,15 +446,20 @@ class Engine:
                 s.t_ns, world, sc, pairs, apply2(tr, others) if len(others) else None
             )
             take_p = got.pair_ids > 0
-            take_l = got.leg_ids > 0
-            if self.cfg.lone_legs:
-                take_l[:] = True
-            lone_ids = np.where(got.leg_ids > 0, got.leg_ids, -1)
+            take_l = got.leg_ids > 0 if not self.cfg.lone_legs else np.ones(len(got.leg_ids), bool)
+            if not (take_p.any() or take_l.any()):
+                out.append(none)
+                continue
+            lone = np.ones(len(legs), bool)
+            lone[pairs.reshape(-1)] = False
+            a, b = pairs[take_p, 0], pairs[take_p, 1]
             out.append(
                 (
-                    np.vstack([mid[take_p], legs[lone][take_l]]),
-                    np.r_[msc[take_p], sc[lone][take_l]],
-                    np.r_[got.pair_ids[take_p], lone_ids[take_l]].astype(np.int64),
+                    np.concatenate([(legs[a] + legs[b]) * 0.5, legs[lone][take_l]]),
+                    np.concatenate([(sc[a] + sc[b]) * 0.5, sc[lone][take_l]]),
+                    np.concatenate(
+                        [got.pair_ids[take_p], np.where(got.leg_ids > 0, got.leg_ids, -1)[take_l]]
+                    ),
                 )
             )
         return out

@@ -325,9 +325,13 @@ class ClutterMap:
             pts = [q for _, q in seen]
             times = np.concatenate([np.full(len(q), t, np.int64) for t, q in seen])
             ij = np.floor(np.vstack(pts) / CLUTTER_CELL).astype(np.int64)
-            cells, inv, n = np.unique(ij, axis=0, return_inverse=True, return_counts=True)
-            last = np.zeros(len(cells), np.int64)
+            key = (ij[:, 0] << 32) + (ij[:, 1] & 0xFFFFFFFF)  # one int64 per cell: a fast unique
+            keys, first, inv, n = np.unique(
+                key, return_index=True, return_inverse=True, return_counts=True
+            )
+            last = np.zeros(len(keys), np.int64)
             np.maximum.at(last, inv.reshape(-1), times)
+            cells = ij[first]
             for (i, j), count, t in zip(
                 cells.tolist(), n.tolist(), (last / NS).tolist(), strict=True
             ):
@@ -344,8 +348,8 @@ class ClutterMap:
         self._since = None
         if len(self._cells) > 200_000:  # forget cells not seen for many half-lives
             old = [k for k, c in self._cells.items() if t_now - c[2] > 10 * CLUTTER_HALF_LIFE_S]
-            for key in old:
-                del self._cells[key]
+            for cell_key in old:
+                del self._cells[cell_key]
 
     def at(self, xy: FloatArray, t_ns: int) -> npt.NDArray[np.bool_]:
         """(N,) which points lie on clutter at bag time ``t_ns`` (the learnt cells plus the
