@@ -41,7 +41,7 @@ from harstream.presence.model import PresenceModel, PresenceResult
 from harstream.presence.params import MAX_PERIOD_S
 from harstream.sources import convert
 from harstream.sources.recording import Message, Recording, TopicInfo
-from harstream.tracking.people import PeopleTracker
+from harstream.tracking.people import PeopleTracker, track_scans
 
 NS = 1_000_000_000
 PAIR_NS = 60_000_000  # an RGB and a depth frame this close in stamp are one frame
@@ -374,7 +374,17 @@ class Engine:
         self.stats.scans += len(scans)
         presence = isinstance(self.model, PresenceModel)
         placed = [self.place.transform(s.frame, s.t_ns) for s in scans]
-        found = self._track(scans, placed) if presence else self._laser(scans)
+        found: list[Any] = (
+            track_scans(
+                self._people,
+                self._laser.legs(scans),
+                [s.t_ns for s in scans],
+                placed,
+                self.cfg.lone_legs,
+            )
+            if presence
+            else self._laser(scans)
+        )
         ts, xys, scs, reasons, secs, ids = [], [], [], [], [], []
         log_t, log_pts = [], []
         views: list[View] = []
@@ -425,44 +435,6 @@ class Engine:
             )
         if self.sink and log_t:
             self.sink.scans(np.array(log_t, np.int64), log_pts)
-
-    def _track(self, scans: list[Any], placed: list[Any]) -> list[Any]:
-        """Presence: legs tracked in the world frame (:mod:`harstream.tracking.people`). A
-        scan's people are the leg pairs and the unpaired legs (someone seated side-on shows one
-        leg) that confirmed tracks took, in the scan's frame, with their track ids; with
-        ``lone_legs`` every other unpaired leg too (track -1)."""
-        out = []
-        none = (np.empty((0, 2)), np.empty(0), np.empty(0, np.int64))
-        for (legs, sc, pairs, others), s, tr in zip(
-            self._laser.legs(scans), scans, placed, strict=True
-        ):
-            if tr is None:  # recorded as no_tf
-                mid = legs[pairs].mean(axis=1).reshape(-1, 2) if len(pairs) else none[0]
-                msc = sc[pairs].mean(axis=1) if len(pairs) else none[1]
-                out.append((mid, msc, np.full(len(mid), -1, np.int64)))
-                continue
-            world = apply2(tr, legs) if len(legs) else legs
-            got = self._people.update(
-                s.t_ns, world, sc, pairs, apply2(tr, others) if len(others) else None
-            )
-            take_p = got.pair_ids > 0
-            take_l = got.leg_ids > 0 if not self.cfg.lone_legs else np.ones(len(got.leg_ids), bool)
-            if not (take_p.any() or take_l.any()):
-                out.append(none)
-                continue
-            lone = np.ones(len(legs), bool)
-            lone[pairs.reshape(-1)] = False
-            a, b = pairs[take_p, 0], pairs[take_p, 1]
-            out.append(
-                (
-                    np.concatenate([(legs[a] + legs[b]) * 0.5, legs[lone][take_l]]),
-                    np.concatenate([(sc[a] + sc[b]) * 0.5, sc[lone][take_l]]),
-                    np.concatenate(
-                        [got.pair_ids[take_p], np.where(got.leg_ids > 0, got.leg_ids, -1)[take_l]]
-                    ),
-                )
-            )
-        return out
 
     def _sample_robot(self, until: int) -> None:
         """Robot poses from TF every ROBOT_NS of bag time up to ``until``, to the sink."""

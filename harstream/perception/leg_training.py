@@ -23,7 +23,7 @@ scanners.
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -59,10 +59,20 @@ class TrainingBag:
     box: tuple[FloatArray, FloatArray] | None = None
     weight: float = 1.0  # of each of its segments against a real one (simulated scans: less)
     held_out: bool = True  # False: always trained on, never scored (simulated scans)
+    _cache: dict[tuple[int, int], tuple[FloatArray, npt.NDArray[np.int8]]] = field(
+        default_factory=dict, init=False, repr=False
+    )
 
     def segments(self, augment: int = 0, seed: int = 0) -> tuple[FloatArray, npt.NDArray[np.int8]]:
         """Features (S, F) and labels (S,) (1 leg, 0 not, -1 unknown) of the bag's segments,
-        with ``augment`` extra copies of every scan (training only)."""
+        with ``augment`` extra copies of every scan (training only); computed once per
+        (augment, seed)."""
+        key = (augment, seed if augment else 0)
+        if key not in self._cache:
+            self._cache[key] = self._segments(augment, seed)
+        return self._cache[key]
+
+    def _segments(self, augment: int, seed: int) -> tuple[FloatArray, npt.NDArray[np.int8]]:
         rng = np.random.default_rng(seed)
         parts = [self.data] + [
             LabelledScans([perturb(s, rng) for s in self.data.scans], self.data.labels)

@@ -329,12 +329,21 @@ def split_legs(
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
     """Leg candidates of one scan as pairs (people at their midpoints, mean scores) and the
     legs left unpaired: ((P, 2), (P,), (L, 2), (L,))."""
-    pairs = pair_indices(legs, max_gap)
-    rest = np.ones(len(legs), bool)
-    rest[pairs.reshape(-1)] = False
-    people = legs[pairs].mean(axis=1) if len(pairs) else np.empty((0, 2))
-    sc = scores[pairs].mean(axis=1) if len(pairs) else np.empty(0)
-    return people.reshape(-1, 2), sc, legs[rest].reshape(-1, 2), scores[rest]
+    mid, sc, lone = split_pairs(legs, scores, pair_indices(legs, max_gap))
+    return mid, sc, legs[lone].reshape(-1, 2), scores[lone]
+
+
+def split_pairs(
+    legs: FloatArray, scores: FloatArray, pairs: IntArray
+) -> tuple[FloatArray, FloatArray, npt.NDArray[np.bool_]]:
+    """The people of leg pairs (P, 2 indices): midpoints (P, 2), mean scores (P,), and which
+    legs (L,) are in no pair."""
+    lone = np.ones(len(legs), bool)
+    lone[pairs.reshape(-1)] = False
+    if len(pairs) == 0:
+        return np.empty((0, 2)), np.empty(0), lone
+    a, b = pairs[:, 0], pairs[:, 1]
+    return (legs[a] + legs[b]) * 0.5, (scores[a] + scores[b]) * 0.5, lone
 
 
 def pair_indices(legs: FloatArray, max_gap: float = 0.5) -> IntArray:

@@ -56,13 +56,12 @@ class LaserPeople:
     ) -> list[tuple[FloatArray, FloatArray, FloatArray, FloatArray]]:
         """Per scan: leg pairs as people (P, 2) with scores (P,), and the unpaired legs (L, 2)
         with theirs (L,), in the scan's frame."""
+        from harstream.perception.legs import split_pairs
+
         out = []
         for legs, sc, pairs, _ in self.legs(scans):
-            lone = np.ones(len(legs), bool)
-            lone[pairs.reshape(-1)] = False
-            mid = legs[pairs].mean(axis=1) if len(pairs) else np.empty((0, 2))
-            msc = sc[pairs].mean(axis=1) if len(pairs) else np.empty(0)
-            out.append((mid.reshape(-1, 2), msc, legs[lone], sc[lone]))
+            mid, msc, lone = split_pairs(legs, sc, pairs)
+            out.append((mid, msc, legs[lone], sc[lone]))
         return out
 
     def legs(

@@ -26,13 +26,16 @@ Ids are 1, 2, ... in order of creation; a confirmed track keeps its id until dro
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from harstream.errors import ParameterError, require_positive
+from harstream.geometry.placement import apply2
 from harstream.observation import FloatArray, IntArray
+from harstream.perception.legs import split_pairs
 from harstream.tracking.chain import assign
 
 NS = 1_000_000_000
@@ -54,10 +57,10 @@ CLUTTER_MIN = 5.0  # non-leg sightings (decayed) that make a cell clutter ...
 CLUTTER_SHARE = 0.5  # ... when they are at least this share of all sightings there
 _FAR = 1e9
 _NO_IDS = np.zeros(0, np.int64)
+_NO_XY = np.zeros((0, 2))
+_NO_SCORES = np.zeros(0)
 COAST_AFTER_NS = 200_000_000
 FLUSH_NS = 1_000_000_000  # the clutter map learns once per second of bag time
-_NO_XY = np.zeros((0, 2))
-_NO_SC = np.zeros(0)
 
 
 @dataclass
@@ -68,9 +71,9 @@ class Tracked:
 
     pair_ids: IntArray
     leg_ids: IntArray
-    ids: IntArray = field(default_factory=lambda: np.zeros(0, np.int64))
-    xy: FloatArray = field(default_factory=lambda: np.zeros((0, 2)))
-    confidence: FloatArray = field(default_factory=lambda: np.zeros(0))
+    ids: IntArray
+    xy: FloatArray
+    confidence: FloatArray
 
 
 @dataclass
@@ -136,7 +139,7 @@ class PeopleTracker:
             self._clutter.add(t_ns, legs, others)
         if len(legs) == 0 and not self.tracks:  # nobody seen, nobody tracked
             self._t_ns = t_ns if self._t_ns is None else max(self._t_ns, t_ns)
-            return Tracked(_NO_IDS, _NO_IDS)
+            return Tracked(_NO_IDS, _NO_IDS, _NO_IDS, _NO_XY, _NO_SCORES)
         self._predict(t_ns)
         xy = legs.tolist()
         sc = np.asarray(scores, np.float64).reshape(-1).tolist()
@@ -271,6 +274,41 @@ class PeopleTracker:
             for t in self.tracks
             if t_ns - t.seen <= (still_ns if t.confirmed and t.speed < STILL_SPEED else keep_ns)
         ]
+
+
+def track_scans(
+    tracker: PeopleTracker,
+    found: list[tuple[FloatArray, FloatArray, IntArray, FloatArray]],
+    t_ns: list[int],
+    placed: list[Any],
+    lone_legs: bool = False,
+) -> list[tuple[FloatArray, FloatArray, IntArray]]:
+    """Scans' legs (per scan: legs, scores, pairs and other segments in the laser's frame, as
+    :meth:`LaserPeople.legs` gives them) tracked in the world frame, each scan placed by its
+    transform (None: no TF). Per scan, in the laser's frame: the leg pairs and unpaired legs
+    that confirmed tracks took (someone seated side-on shows one leg), their scores and track
+    ids; with ``lone_legs`` every other unpaired leg too (track -1); without TF every pair
+    (track -1)."""
+    out: list[tuple[FloatArray, FloatArray, IntArray]] = []
+    for (legs, sc, pairs, others), stamp, tr in zip(found, t_ns, placed, strict=True):
+        mid, msc, lone = split_pairs(legs, sc, pairs)
+        if tr is None:
+            out.append((mid, msc, np.full(len(mid), -1, np.int64)))
+            continue
+        world = apply2(tr, legs) if len(legs) else legs
+        got = tracker.update(stamp, world, sc, pairs, apply2(tr, others) if len(others) else None)
+        take_p = got.pair_ids > 0
+        take_l = np.ones(len(got.leg_ids), bool) if lone_legs else got.leg_ids > 0
+        out.append(
+            (
+                np.concatenate([mid[take_p], legs[lone][take_l]]),
+                np.concatenate([msc[take_p], sc[lone][take_l]]),
+                np.concatenate(
+                    [got.pair_ids[take_p], np.where(got.leg_ids > 0, got.leg_ids, -1)[take_l]]
+                ),
+            )
+        )
+    return out
 
 
 def _correct(t: _Track, z: tuple[float, float], noise: float) -> None:
