@@ -385,9 +385,9 @@ def _bench_legs() -> None:
     7,590-scan real recording, against the classifier alone."""
     from dataclasses import replace
 
-    from harstream.cli.legs import people_per_scan
     from harstream.perception import leg_model as L
     from harstream.perception.legs import MAX_LEG_WIDTH, segment
+    from harstream.tracking.laser import people_per_scan
 
     bag = SHARED.parent / "laser" / "leg_tracker" / "positive_1_extracted.bag"
     if not bag.exists():
@@ -414,7 +414,7 @@ def _bench_legs() -> None:
         _timed(lambda: clf.scores(segment(long, max_width=MAX_LEG_WIDTH).features))
         for _ in range(3)
     )
-    full = min(_timed(lambda: people_per_scan(long, clf, L.THRESHOLD)) for _ in range(3))
+    full = min(_timed(lambda: people_per_scan(long, clf.scores, L.THRESHOLD)) for _ in range(3))
     print(
         f"harstream legs (tracker included, start-up and reading excluded) on {len(long):,} "
         f"real scans: {len(long) / full:,.0f} scans/s; the classifier alone "

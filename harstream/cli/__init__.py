@@ -22,12 +22,22 @@ class _Parser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     """The parser with every subcommand."""
     from harstream import __version__
-    from harstream.cli import demo, detect, evaluate, info, legs, regions, run, simulate
+    from harstream.cli import (
+        demo,
+        detect,
+        eval_people,
+        evaluate,
+        info,
+        legs,
+        regions,
+        run,
+        simulate,
+    )
 
     parser = _Parser(prog="harstream", description="Human Activity Regions from robot recordings.")
     parser.add_argument("--version", action="version", version=f"harstream {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for module in (info, simulate, run, detect, legs, regions, evaluate, demo):
+    for module in (info, simulate, run, detect, legs, regions, evaluate, eval_people, demo):
         module.register(sub)
     return parser
 

@@ -12,6 +12,7 @@ import numpy as np
 
 from harstream.cli.common import count, fraction
 from harstream.errors import ParameterError
+from harstream.evaluation.people import RADIUS
 from harstream.perception.leg_model import THRESHOLD
 from harstream.perception.legs import DEFAULT_FEATURES, FEATURE_SETS
 
@@ -89,7 +90,8 @@ def register(sub: Any) -> None:
         description="Detect legs in every LaserScan of a recording, pair them into "
         "people and track them (a constant-velocity Kalman filter per person); positions in "
         "the laser frame. JSON: one entry per scan, legs = [[x, y, p]], people = [[x, y, "
-        "confidence, track id]] (the confirmed tracks at that scan).",
+        "confidence, track id]] (the confirmed tracks at that scan that were seen in it or "
+        "in the 3 before).",
     )
     p.add_argument("recording", type=Path, metavar="RECORDING")
     p.add_argument("--topic", help="LaserScan topic (default: every scan topic)")
@@ -174,7 +176,13 @@ def _lobo(bags: list[Any], fit: Any, args: argparse.Namespace) -> None:
     if len(groups) < 2:
         print("leave one bag out: needs two recordings or more")
         return
-    folds = T.leave_one_bag_out(bags, fit, args.threshold, args.augment)
+    folds = T.leave_one_bag_out(
+        bags,
+        fit,
+        args.threshold,
+        args.augment,
+        people=lambda held, score: _people(held, score, args),
+    )
     print("leave one bag out (each recording scored by a model trained on the others):")
     print(
         f"  {'recording':<28} {'TP':>6} {'FP':>6} {'FN':>6}  precision  recall  "
@@ -201,6 +209,45 @@ def _lobo(bags: list[Any], fit: Any, args: argparse.Namespace) -> None:
         f"  {'all':<28} {p.tp:6d} {p.fp:6d} {p.fn:6d}  {p.precision:9.3f}  {p.recall:6.3f}"
         + (f"  {false / empty:.2f} ({empty:,} scans)" if empty else "")
     )
+    _print_people(folds)
+
+
+def _people(held: list[Any], score: Any, args: argparse.Namespace) -> Any:
+    """The people tracker on held-out labelled bags, with the held-out model."""
+    from functools import reduce
+
+    from harstream.evaluation.people import clear_mot, hyps_from_legs, truth_from_labels
+    from harstream.tracking.laser import people_per_scan
+
+    scores = []
+    for b in held:
+        scans = b.data.scans
+        truth = truth_from_labels([s.t_ns for s in scans], b.data.labels)
+        scores.append(
+            clear_mot(truth, hyps_from_legs(people_per_scan(scans, score, args.threshold)))
+        )
+    return reduce(lambda a, b: a + b, scores)
+
+
+def _print_people(folds: list[Any]) -> None:
+    scored = [f for f in folds if f.people is not None and not f.skipped]
+    if not scored:
+        return
+    print(
+        f"people (the tracker's confirmed people per held-out scan against the labelled legs "
+        f"paired within 0.5 m, matched within {RADIUS:g} m):"
+    )
+    print(f"  {'recording':<28} {'people':>6} {'found':>6} {'false':>6}  precision  recall")
+    for f in [*scored, None]:
+        name, s = (
+            (f.group, f.people)
+            if f
+            else ("all", sum((g.people for g in scored[1:]), scored[0].people))
+        )
+        print(
+            f"  {name:<28} {s.visible:6d} {s.matches:6d} {s.false_alarms:6d}  "
+            f"{s.precision:9.3f}  {s.recall:6.3f}"
+        )
 
 
 def _in_bag(bags: list[Any], fit: Any, args: argparse.Namespace) -> None:
@@ -253,6 +300,7 @@ def run_legs(args: argparse.Namespace) -> int:
     from harstream.perception.leg_model import leg_classifier
     from harstream.sources import convert
     from harstream.sources.recording import Recording
+    from harstream.tracking.laser import people_per_scan
 
     clf = leg_classifier(args.model, args.threshold)
     with Recording([args.recording]) as rec:
@@ -260,7 +308,7 @@ def run_legs(args: argparse.Namespace) -> int:
         if not topics:
             raise ParameterError(f"{args.recording}: no LaserScan topic")
         scans = [convert.laser_scan(m.msg) for m in rec.messages(set(topics))]
-    out = people_per_scan(scans, clf, args.threshold, args.lone_legs)
+    out = people_per_scan(scans, clf.scores, args.threshold, args.lone_legs)
     if args.json:
         print(json.dumps(out))
     else:
@@ -272,51 +320,3 @@ def run_legs(args: argparse.Namespace) -> int:
             f"(confirmed tracks at each scan), {n_tracks:,} tracks"
         )
     return 0
-
-
-def people_per_scan(
-    scans: list[Any], clf: Any, threshold: float, lone_legs: bool = False
-) -> list[dict[str, Any]]:
-    """``harstream legs``'s entries: per scan its legs and the people tracked in its laser's
-    frame (one tracker per frame)."""
-    from harstream.perception.legs import MAX_LEG_WIDTH, pair_indices, segment
-    from harstream.tracking.people import PeopleTracker
-
-    seg = segment(scans, max_width=MAX_LEG_WIDTH)
-    scores = clf.scores(seg.features)
-    trackers: dict[str, PeopleTracker] = {}
-    out: list[dict[str, Any]] = []
-    for rows, s in zip(seg.of_scan(len(scans)), scans, strict=True):
-        sc = scores[rows]
-        is_leg = sc >= threshold
-        legs, leg_sc = seg.centre[rows][is_leg], sc[is_leg]
-        pairs = pair_indices(legs)
-        if s.frame not in trackers:
-            trackers[s.frame] = PeopleTracker()
-        tracker = trackers[s.frame]
-        got = tracker.update(s.t_ns, legs, leg_sc, pairs, seg.centre[rows][~is_leg])
-        people = [
-            [*row, i]
-            for row, i in zip(
-                np.round(np.column_stack([got.xy, got.confidence]), 4).tolist(),
-                got.ids.tolist(),
-                strict=True,
-            )
-        ]
-        if lone_legs:  # unpaired legs no track took, as people without a track
-            lone = np.ones(len(legs), bool)
-            lone[pairs.reshape(-1)] = False
-            free = got.leg_ids == 0
-            people += [
-                [*row, 0]
-                for row in np.round(np.column_stack([legs[lone], leg_sc[lone]])[free], 4).tolist()
-            ]
-        out.append(
-            {
-                "t": s.t_ns,
-                "frame": s.frame,
-                "legs": np.round(np.column_stack([legs, leg_sc]), 4).tolist(),
-                "people": people,
-            }
-        )
-    return out

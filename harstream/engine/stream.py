@@ -41,7 +41,8 @@ from harstream.presence.model import PresenceModel, PresenceResult
 from harstream.presence.params import MAX_PERIOD_S
 from harstream.sources import convert
 from harstream.sources.recording import Message, Recording, TopicInfo
-from harstream.tracking.people import PeopleTracker, track_scans
+from harstream.tracking.laser import track_scans
+from harstream.tracking.people import PeopleTracker
 
 NS = 1_000_000_000
 PAIR_NS = 60_000_000  # an RGB and a depth frame this close in stamp are one frame

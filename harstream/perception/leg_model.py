@@ -87,14 +87,16 @@ class AutoLegClassifier:
     A simulated leg is a smooth cylinder, which the real-scan model takes for furniture; the
     model that has also seen simulated scans finds it. On the first 300 scans of every real bag
     in ``../shared`` the second model finds 0.4-1.5x the legs the first finds; on simulated
-    recordings (harstream's and an independent ray-cast one) 5.6-43x. So both score the first
+    recordings (harstream's and an independent ray-cast one) 5.6-43x, but on some random floors
+    (seeds 4000-4009, 300 s) only 2.1-2.9x: their furniture has leg-sized corners the real-scan
+    model takes for legs. So both score the first
     segments and once either has found ``DECIDE_AFTER`` legs, the recording is taken to be
     simulated when the second found more than ``RATIO`` x the first (a warning says so); until
     then, the provisional choice follows the same rule.
     """
 
     DECIDE_AFTER = 60
-    RATIO = 3.0
+    RATIO = 1.8  # between the real bags' 1.5 and the random floors' 2.1
 
     def __init__(self, threshold: float = THRESHOLD, threads: int = 2) -> None:
         self.threshold = threshold

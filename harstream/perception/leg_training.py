@@ -25,6 +25,7 @@ from __future__ import annotations
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -171,17 +172,24 @@ class Fold:
     false_legs: int
     empty_scans: int
     skipped: bool = False  # the other groups hold no legs, or no others: nothing to train
+    people: Any = None  # what ``leave_one_bag_out``'s ``people`` made of its labelled bags
 
 
 Fit = Callable[[FloatArray, npt.NDArray[np.int8], FloatArray], Callable[[FloatArray], FloatArray]]
 
 
 def leave_one_bag_out(
-    bags: list[TrainingBag], fit: Fit, threshold: float = THRESHOLD, augment: int = 0
+    bags: list[TrainingBag],
+    fit: Fit,
+    threshold: float = THRESHOLD,
+    augment: int = 0,
+    people: Callable[[list[TrainingBag], Callable[[FloatArray], FloatArray]], Any] | None = None,
 ) -> list[Fold]:
     """Train on every group but one and score the one held out, for every group.
 
-    ``fit(features, labels, weights)`` returns a scorer (features -> leg probability)."""
+    ``fit(features, labels, weights)`` returns a scorer (features -> leg probability);
+    ``people(labelled bags held out, scorer)``, when given, scores more than legs (the people
+    tracker) with the same held-out model."""
     train = {b.name: b.segments(augment, seed=k) for k, b in enumerate(bags)}
     test = {b.name: b.segments(0) if augment else train[b.name] for b in bags}
     folds = []
@@ -216,7 +224,9 @@ def leave_one_bag_out(
             else:  # raw: the segments outside the box, in every scan
                 false_legs += int(((p >= threshold) & (y == 0)).sum())
                 empty += len(b.data.scans)
-        folds.append(Fold(group, legs, false_legs, empty))
+        labelled = [b for b in inside if b.kind == "labelled"]
+        extra = people(labelled, score) if people is not None and labelled else None
+        folds.append(Fold(group, legs, false_legs, empty, people=extra))
     return folds
 
 

@@ -6,7 +6,8 @@ Topics (rates): /map (once), /tf_static (once), /tf (odom -> base_link 20 Hz, ma
 Odometry drifts (scale and heading bias); map -> odom corrects it, except during a few
 localisation-error bursts, when the published correction is off by up to 0.6 m / 8 degrees.
 The truth file (``OUT.truth.json``) holds the people's tracks, the marked regions, the robot's
-true path, the bursts and, per camera frame, every visible person's box.
+true path, the bursts, per camera frame every visible person's box and per scan the people its
+returns fell on (laser frame).
 """
 
 from __future__ import annotations
@@ -35,7 +36,7 @@ from harstream.sim.truth import (
     office_places,
     place_truth,
 )
-from harstream.sim.world import DT, World, simulate_world
+from harstream.sim.world import DT, SITTING, STANDING, WALKING, World, simulate_world
 from harstream.sources.convert import yaw_to_quat
 from harstream.sources.types import base_store
 
@@ -229,6 +230,7 @@ def simulate_recording(
     writer = _Writer(out, fmt)
     f = MessageFactory(writer.store, writer.ros1)
     frames: list[dict[str, Any]] = []
+    scanned: list[list[Any]] = []  # per scan: its stamp and the people its beams fell on
     try:
         t0 = START_NS
         writer.write(
@@ -284,6 +286,26 @@ def simulate_recording(
                         "sensor_msgs/msg/LaserScan",
                         t + 2,
                         f.scan(t, ranges, S.LASER_FOV, S.LASER_MIN, S.LASER_MAX),
+                    )
+                    beams = S.beams_on_people(
+                        world.robot[k], ranges, xy[k], heading[k], state[k], k * DT
+                    )
+                    near = np.flatnonzero(beams | S.in_view(world.robot[k], xy[k], state[k]))
+                    at = S.to_laser(world.robot[k], xy[k][near])
+                    scanned.append(
+                        [
+                            t,
+                            [
+                                [
+                                    int(ids[j]),
+                                    round(float(px), 3),
+                                    round(float(py), 3),
+                                    int(beams[j]),
+                                    int(state[k, j]),
+                                ]
+                                for j, (px, py) in zip(near, at, strict=True)
+                            ],
+                        ]
                     )
                 if "people" in sensors:
                     seen = S.people_seen(office, world.robot[k], xy[k], state[k], people_rng)
@@ -407,6 +429,15 @@ def simulate_recording(
             [START_NS + int(world.t_ns[k]), *(round(float(v), 4) for v in world.robot[k])]
             for k in range(0, n, stride)
         ],
+        "laser_people": {
+            "frame": "laser",
+            "columns": ["id", "x", "y", "beams", "state"],
+            "note": "per scan (its stamp): the people in the laser's range and field of view "
+            "or whose legs its returns fell on, their centre in the laser frame, the returns on "
+            "their better-seen leg (0: hidden) and their state "
+            f"({STANDING} standing, {WALKING} walking, {SITTING} sitting)",
+            "scans": scanned,
+        },
         "localisation_errors": bursts,
         "camera_frames": frames,
     }

@@ -161,6 +161,53 @@ def laser_scan(
     return np.asarray(r, dtype=np.float32)
 
 
+def to_laser(pose: FloatArray, xy: FloatArray) -> FloatArray:
+    """(N, 2) world points in the laser frame of the base pose (x, y, yaw)."""
+    x, y, yaw = pose
+    c, s = math.cos(yaw), math.sin(yaw)
+    rel = xy - np.array([x + LASER_OFFSET[0] * c, y + LASER_OFFSET[0] * s])
+    return np.column_stack([c * rel[:, 0] + s * rel[:, 1], -s * rel[:, 0] + c * rel[:, 1]])
+
+
+def in_view(
+    pose: FloatArray, people_xy: FloatArray, state: npt.NDArray[np.int8]
+) -> npt.NDArray[np.bool_]:
+    """(P,) present people within the laser's range and field of view (seen or hidden)."""
+    local = to_laser(pose, np.nan_to_num(people_xy, nan=1e9))
+    dist = np.hypot(local[:, 0], local[:, 1])
+    bearing = np.abs(np.arctan2(local[:, 1], local[:, 0]))
+    return np.asarray((state != ABSENT) & (dist <= LASER_MAX) & (bearing <= LASER_FOV / 2))
+
+
+def beams_on_people(
+    pose: FloatArray,
+    ranges: FloatArray,
+    people_xy: FloatArray,
+    heading: FloatArray,
+    state: npt.NDArray[np.int8],
+    t_s: float,
+    leg_radius: float = LEG_RADIUS,
+    half_gap: float = 0.1,
+) -> npt.NDArray[np.int64]:
+    """(P,) how many returns of a scan from ``laser_scan`` fell on each person's better-seen
+    leg (within the leg radius + 3 cm of its centre): the truth of who the laser saw."""
+    n_people = len(people_xy)
+    centres = legs(people_xy, heading, state, t_s, half_gap)
+    ok = np.isfinite(centres).all(axis=1)
+    out = np.zeros(n_people, np.int64)
+    r = np.asarray(ranges, np.float64)
+    hit = np.isfinite(r)
+    if not ok.any() or not hit.any():
+        return out
+    ang = -LASER_FOV / 2 + np.arange(LASER_BEAMS) * (LASER_FOV / (LASER_BEAMS - 1))
+    pts = np.column_stack([r[hit] * np.cos(ang[hit]), r[hit] * np.sin(ang[hit])])
+    local = to_laser(pose, centres[ok])
+    d = np.hypot(*(pts[None, :, :] - local[:, None, :]).transpose(2, 0, 1))
+    on = (d <= leg_radius + 0.03).sum(axis=1)
+    np.maximum.at(out, np.flatnonzero(ok) % n_people, on)
+    return out
+
+
 def people_seen(
     office: Office,
     pose: FloatArray,

@@ -10,15 +10,20 @@ midpoint) and its unpaired legs, and
 2. assigns pairs to tracks optimally (``scipy.optimize.linear_sum_assignment``) on their
    distance, gated by the innovation (Mahalanobis distance² ≤ ``gate_chi2``) and by ``gate_m``;
    then the tracks left over take unpaired legs the same way (a person seen side-on, or with one
-   leg hidden behind the other, shows the laser one leg: it keeps the track, never starts one);
+   leg hidden behind the other, or with both legs in one segment, shows the laser one "leg");
 3. updates the matched tracks, and their confidence c ← 0.95 c + 0.05 d (d: the detection's
    leg probability, 0 when missed; leg_tracker's rule);
-4. starts a tentative track at every pair left over, unless the spot is *static clutter*: a
-   cell (``clutter_cell``) where segments that are not legs keep being seen (a decaying count
-   of them against the count of legs seen there) — a chair or table leg the classifier
-   sometimes takes for a leg. Seated people do not move, so motion is never required;
-5. confirms a track after ``confirm_hits`` hits with c ≥ CONFIRM_C, and drops a track not
-   seen for ``drop_s`` (a still one for ``drop_still_s``).
+4. starts a tentative track at every pair and every unpaired leg left over, unless the spot is
+   *static clutter*: a cell (``clutter_cell``) where segments that are not legs keep being seen
+   (a decaying count of them against the count of legs seen there) — a chair or table leg the
+   classifier sometimes takes for a leg;
+5. confirms a track after ``confirm_hits`` hits with c ≥ CONFIRM_C — and, for a track that never
+   took a pair, once it has moved LONE_MOVE_M from where it started (a lone leg that stays put
+   is far more often a chair's than a person's: on the real leg_tracker bags, confirming them
+   unmoved halves the precision). A track started from a pair needs no motion: seated people
+   do not move. A confirmed track is reported while it missed at most SHOW_MISSES scans in a
+   row, and kept (its id with it) until it is not seen for ``drop_s`` (a still one for
+   ``drop_still_s``).
 
 Ids are 1, 2, ... in order of creation; a confirmed track keeps its id until dropped.
 """
@@ -27,15 +32,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from harstream.errors import ParameterError, require_positive
-from harstream.geometry.placement import apply2
 from harstream.observation import FloatArray, IntArray
-from harstream.perception.legs import split_pairs
 from harstream.tracking.chain import assign
 
 NS = 1_000_000_000
@@ -47,6 +49,8 @@ GATE_M = 0.8  # and never farther than this
 ALPHA = 0.95  # confidence smoothing (leg_tracker)
 CONFIRM_HITS = 3
 CONFIRM_C = 0.1
+LONE_MOVE_M = 0.5  # a track only lone legs fed is confirmed once it moved this far
+SHOW_MISSES = 3  # a confirmed track is reported while it missed at most this many scans
 DROP_S = 1.0
 DROP_STILL_S = 4.0  # a person standing or sitting still may vanish behind someone for longer
 STILL_SPEED = 0.3  # m/s
@@ -89,6 +93,9 @@ class _Track:
     seen: int  # bag time of the last hit
     speed: float = 0.0  # m/s at the last hit
     confirmed: bool = False
+    paired: bool = True  # took a leg pair once (else it moved LONE_MOVE_M to be confirmed)
+    origin: tuple[float, float] = (0.0, 0.0)  # where it started
+    missed: int = 0  # scans in a row without a hit
 
 
 class PeopleTracker:
@@ -162,6 +169,8 @@ class PeopleTracker:
                 continue
             for i, j in self._assign(obs, free, noise):
                 t = free[j]
+                if noise == PAIR_NOISE:
+                    t.paired = True
                 _correct(t, obs[i], noise)
                 d[id(t)] = score[i]
                 out[i] = t
@@ -170,12 +179,16 @@ class PeopleTracker:
         hit = {id(t) for t in took_pair + took_leg if t is not None}
         for t in self.tracks:
             t.c = ALPHA * t.c + (1 - ALPHA) * d[id(t)]
+            t.missed += 1
             if id(t) in hit:
+                t.missed = 0
                 t.hits += 1
                 t.seen = t_ns
                 t.speed = math.hypot(t.x[2], t.x[3])
             if not t.confirmed and t.hits >= self.confirm_hits and t.c >= CONFIRM_C:
-                t.confirmed = True
+                ox, oy = t.origin
+                if t.paired or math.hypot(t.x[0] - ox, t.x[1] - oy) >= LONE_MOVE_M:
+                    t.confirmed = True
         pair_ids = np.array([t.id if t and t.confirmed else 0 for t in took_pair], np.int64)
         leg_ids = np.array([t.id if t and t.confirmed else 0 for t in took_leg], np.int64)
         new = [k for k, t in enumerate(took_pair) if t is None]
@@ -184,9 +197,15 @@ class PeopleTracker:
             on = self._clutter.at(ends, t_ns).tolist()
             new = [k for n, k in enumerate(new) if not (on[n] or on[n + len(new)])]
         for k in new:
-            self._start(t_ns, mid[k], mid_sc[k])
+            self._start(t_ns, mid[k], mid_sc[k], paired=True)
+        new = [k for k, t in enumerate(took_leg) if t is None]
+        if self.clutter and new:
+            on = self._clutter.at(np.array([lone_xy[k] for k in new]), t_ns).tolist()
+            new = [k for n, k in enumerate(new) if not on[n]]
+        for k in new:
+            self._start(t_ns, lone_xy[k], lone_sc[k], paired=False)
         self._drop(t_ns)
-        shown = [t for t in self.tracks if t.confirmed]
+        shown = [t for t in self.tracks if t.confirmed and t.missed <= SHOW_MISSES]
         return Tracked(
             pair_ids,
             leg_ids,
@@ -250,7 +269,7 @@ class PeopleTracker:
         rows, cols = assign(np.array(cost), _FAR)
         return list(zip(rows.tolist(), cols.tolist(), strict=True))
 
-    def _start(self, t_ns: int, xy: tuple[float, float], score: float) -> None:
+    def _start(self, t_ns: int, xy: tuple[float, float], score: float, paired: bool) -> None:
         p = [0.0] * 16
         p[0] = p[5] = PAIR_NOISE**2
         p[10] = p[15] = 1.0
@@ -262,7 +281,9 @@ class PeopleTracker:
                 (1 - ALPHA) * score,
                 1,
                 t_ns,
-                confirmed=self.confirm_hits <= 1,
+                confirmed=self.confirm_hits <= 1 and paired,
+                paired=paired,
+                origin=xy,
             )
         )
         self.next_id += 1
@@ -274,41 +295,6 @@ class PeopleTracker:
             for t in self.tracks
             if t_ns - t.seen <= (still_ns if t.confirmed and t.speed < STILL_SPEED else keep_ns)
         ]
-
-
-def track_scans(
-    tracker: PeopleTracker,
-    found: list[tuple[FloatArray, FloatArray, IntArray, FloatArray]],
-    t_ns: list[int],
-    placed: list[Any],
-    lone_legs: bool = False,
-) -> list[tuple[FloatArray, FloatArray, IntArray]]:
-    """Scans' legs (per scan: legs, scores, pairs and other segments in the laser's frame, as
-    :meth:`LaserPeople.legs` gives them) tracked in the world frame, each scan placed by its
-    transform (None: no TF). Per scan, in the laser's frame: the leg pairs and unpaired legs
-    that confirmed tracks took (someone seated side-on shows one leg), their scores and track
-    ids; with ``lone_legs`` every other unpaired leg too (track -1); without TF every pair
-    (track -1)."""
-    out: list[tuple[FloatArray, FloatArray, IntArray]] = []
-    for (legs, sc, pairs, others), stamp, tr in zip(found, t_ns, placed, strict=True):
-        mid, msc, lone = split_pairs(legs, sc, pairs)
-        if tr is None:
-            out.append((mid, msc, np.full(len(mid), -1, np.int64)))
-            continue
-        world = apply2(tr, legs) if len(legs) else legs
-        got = tracker.update(stamp, world, sc, pairs, apply2(tr, others) if len(others) else None)
-        take_p = got.pair_ids > 0
-        take_l = np.ones(len(got.leg_ids), bool) if lone_legs else got.leg_ids > 0
-        out.append(
-            (
-                np.concatenate([mid[take_p], legs[lone][take_l]]),
-                np.concatenate([msc[take_p], sc[lone][take_l]]),
-                np.concatenate(
-                    [got.pair_ids[take_p], np.where(got.leg_ids > 0, got.leg_ids, -1)[take_l]]
-                ),
-            )
-        )
-    return out
 
 
 def _correct(t: _Track, z: tuple[float, float], noise: float) -> None:

@@ -137,3 +137,25 @@ def test_truth_tracks_and_regions(bag):
     assert {r["kind"] for r in truth["regions"]} == {"har", "passing"}
     assert any(f["people"] for f in truth["camera_frames"])
     assert truth["camera_frames"][0]["t_ns"] >= truth["start_ns"]
+
+
+def test_laser_people_truth_lies_on_the_scans_returns(bag):
+    """Per scan, the people the truth says the laser saw have returns round their centre (in the
+    laser frame), and the hidden ones (no returns) are in range and field of view."""
+    truth = json.loads(bag.truth.read_text())["laser_people"]
+    with Recording([bag.path]) as rec:
+        scans = [convert.laser_scan(m.msg) for m in rec.messages({TOPICS["scan"]})]
+    assert [t for t, _ in truth["scans"]] == [s.t_ns for s in scans]
+    seen = hidden = 0
+    for (_, people), scan in zip(truth["scans"], scans, strict=True):
+        pts = scan.points[np.isfinite(scan.ranges)]
+        for _pid, x, y, beams, state in people:
+            assert state in (1, 2, 3) and beams >= 0
+            near = int((np.hypot(pts[:, 0] - x, pts[:, 1] - y) <= 0.45).sum())
+            if beams > 0:
+                seen += 1
+                assert near >= beams
+            else:
+                hidden += 1
+                assert math.hypot(x, y) <= 10.01 and abs(math.atan2(y, x)) <= math.radians(135.1)
+    assert seen > 500 and hidden > 50

@@ -8,7 +8,7 @@ import pytest
 
 from harstream.errors import ParameterError
 from harstream.perception.legs import pair_indices
-from harstream.tracking.people import PeopleTracker
+from harstream.tracking.people import SHOW_MISSES, PeopleTracker
 
 NS = 1_000_000_000
 DT = 100_000_000  # 10 Hz scans
@@ -43,30 +43,42 @@ def test_a_seated_person_stays_tracked_with_one_leg_or_none() -> None:
     rng = np.random.default_rng(3)
     tr = PeopleTracker()
     ids: set[int] = set()
-    tracked = 0
+    tracked = hidden_shown = 0
     for k in range(600):  # a minute
         phase = (k // 50) % 4
         legs = legs_of([(2.0, 1.0)]) + rng.normal(0, 0.02, (2, 2))
+        hidden = phase == 3 and k % 50 < 20
         if phase == 1:
             legs = legs[:1]  # seen side-on: one leg
-        elif phase == 3 and k % 50 < 20:
-            legs = legs[:0]  # hidden for 2 s
+        elif hidden:
+            legs = legs[:0]  # hidden for 2 s: kept, reported for SHOW_MISSES scans
         out = step(tr, k, legs)
-        if k >= 3:
+        if k >= 2 and not hidden:
             tracked += len(out.ids) == 1
-            ids.update(out.ids.tolist())
+        hidden_shown += hidden and len(out.ids) == 1
+        ids.update(out.ids.tolist())
     assert ids == {1}
-    assert tracked == 597
+    assert tracked == 600 - 2 - 3 * 20
+    assert hidden_shown == 3 * SHOW_MISSES
     assert len(out.xy) == 1 and np.hypot(*(out.xy[0] - (2.0, 1.0))) < 0.1
 
 
-def test_a_lone_leg_starts_no_track_and_confirmation_takes_hits() -> None:
+def test_a_lone_leg_is_confirmed_only_once_it_moves_and_confirmation_takes_hits() -> None:
     tr = PeopleTracker(confirm_hits=3)
-    for k in range(10):
+    for k in range(10):  # a chair's leg: one leg-like segment that stays put
         out = tr.update(k * DT, np.array([[1.0, 1.0]]), np.array([0.9]), np.zeros((0, 2)))
         assert len(out.ids) == 0 and out.leg_ids.tolist() == [0]
-    got = [len(step(tr, 10 + k, legs_of([(3.0, 0.0)])).ids) for k in range(4)]
-    assert got == [0, 0, 1, 1]
+    assert tr.n_tracks == 1  # tentative
+    walker = []  # someone whose legs the laser sees as one segment, walking at 1 m/s
+    for k in range(10, 20):
+        out = tr.update(k * DT, np.array([[-2.0 + 0.1 * (k - 10), 3.0]]), np.array([0.9]), [])
+        walker.append(len(out.ids))
+    # confirmed once its filtered position is 0.5 m from where it started (a scan after the
+    # raw one: the filter lags)
+    assert walker == [0] * 6 + [1] * 4
+    tr = PeopleTracker(confirm_hits=3)
+    got = [len(step(tr, k, legs_of([(3.0, 0.0)])).ids) for k in range(4)]
+    assert got == [0, 0, 1, 1]  # a pair: confirmed after three hits, without moving
 
 
 def test_static_clutter_starts_no_track() -> None:
