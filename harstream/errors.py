@@ -6,6 +6,9 @@ Third-party errors are wrapped at the stage boundary (``raise SourceError(...) f
 
 from __future__ import annotations
 
+from pathlib import Path
+from typing import Any
+
 
 class HarstreamError(Exception):
     """Base class of every error harstream raises on purpose."""
@@ -38,3 +41,16 @@ def require_positive(**values: float) -> None:
     for name, v in values.items():
         if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
             raise ParameterError(f"{name} must be a finite number > 0, got {v!r}")
+
+
+def read_json(path: str | Path, what: str) -> Any:
+    """A JSON file's document; a missing or unreadable file, or one that is not JSON, is a
+    SourceError naming ``what`` it should have been."""
+    import json
+
+    try:
+        return json.loads(Path(path).read_text())
+    except FileNotFoundError as err:
+        raise SourceError(f"{path}: no such file") from err
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
+        raise SourceError(f"{path}: not a {what} ({err})") from err

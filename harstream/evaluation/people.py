@@ -17,7 +17,6 @@ distance of the matches. Recall and precision are per scan, pooled over scans.
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Iterable
 from dataclasses import dataclass, field
@@ -27,7 +26,7 @@ from typing import Any
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 
-from harstream.errors import SourceError
+from harstream.errors import SourceError, read_json
 from harstream.observation import FloatArray, IntArray
 
 RADIUS = 0.5  # metres: a hypothesis this close to a person found them
@@ -215,12 +214,7 @@ def read_people_truth(path: Path) -> list[TruthScan]:
     """Truth scans from a simulator truth file (its ``laser_people``) or a file of this
     module's format: ``{"format": "harstream.people-truth/1", "scans": [[t_ns, [[id, x, y
     (, beams, state)], ...]], ...]}`` (beams default to visible, state to unknown)."""
-    try:
-        doc = json.loads(Path(path).read_text())
-    except FileNotFoundError as err:
-        raise SourceError(f"{path}: no such file") from err
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise SourceError(f"{path}: not a JSON truth file ({err})") from err
+    doc = read_json(path, "JSON truth file")
     if isinstance(doc, dict) and isinstance(doc.get("laser_people"), dict):
         doc = doc["laser_people"]
     elif not (isinstance(doc, dict) and doc.get("format") == FORMAT):

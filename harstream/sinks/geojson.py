@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from harstream.clustering.hars import Har
-from harstream.errors import SourceError
+from harstream.errors import SourceError, read_json
 from harstream.observation import FloatArray
 from harstream.sinks.files import write_atomic
 
@@ -87,12 +87,7 @@ def read_regions(
     ``label`` or ``id`` property, else its index. Features whose ``kind`` property is not in
     ``kinds`` (a feature without one counts as ``har``) are skipped: ``passing`` areas mark
     where people only walk through."""
-    try:
-        doc = json.loads(Path(path).read_text())
-    except FileNotFoundError as err:
-        raise SourceError(f"{path}: no such file") from err
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as err:
-        raise SourceError(f"{path}: not a GeoJSON file ({err})") from err
+    doc = read_json(path, "GeoJSON file")
     feats = doc.get("features") if isinstance(doc, dict) else None
     if doc.get("type") == "Feature" if isinstance(doc, dict) else False:
         feats = [doc]
