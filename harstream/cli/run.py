@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import argparse
-import json
+import contextlib
 import sys
 import time
 from pathlib import Path
@@ -22,7 +22,7 @@ from harstream.cli.common import (
 )
 from harstream.cli.regions import meta_of, presence_params
 from harstream.engine.config import DETECTORS, KEYS, RunConfig, build_config, read_toml
-from harstream.errors import ParameterError
+from harstream.errors import HarstreamError, ParameterError
 from harstream.presence.model import PresenceResult
 
 NS = 1_000_000_000
@@ -184,20 +184,32 @@ def run_to(
 ) -> tuple[Any, Any]:
     """Run the engine into a Rerun sink and write the other outputs (also on an early stop)."""
     from harstream.engine.stream import Engine
-    from harstream.sinks.files import write_atomic
+    from harstream.sinks.files import check_target, json_text, write_atomic
     from harstream.sinks.geojson import write_hars
     from harstream.sinks.table import write_positions
 
     stem = out["rrd"].stem
+    for path in out.values():  # refuse a directory or device as a target before any work
+        check_target(path)
     sink = sink_cls(out["rrd"], recording_id=f"harstream-{stem}")
     try:
         result = Engine(cfg, sink, progress).run(recordings)
-    finally:
-        sink.close()
+    except HarstreamError as err:  # the run so far stays readable, beside the earlier .rrd
+        _close_unfinished(sink)
+        raise type(err)(f"{err} (the run so far: {sink.partial})") from err
+    except BaseException:
+        _close_unfinished(sink)
+        raise
+    sink.close()  # Ctrl-C included: the engine stops, and what it had is the run's output
     write_hars(out["hars"], result.regions.hars, meta_of(result.regions))
     write_positions(out["positions"], result.regions)
-    write_atomic(out["summary"], json.dumps(summary_json(result, out), indent=1) + "\n")
+    write_atomic(out["summary"], json_text(summary_json(result, out)))
     return result, sink
+
+
+def _close_unfinished(sink: Any) -> None:
+    with contextlib.suppress(HarstreamError):  # the error being raised says more
+        sink.close(complete=False)
 
 
 def summary_json(result: Any, out: dict[str, Path]) -> dict[str, Any]:

@@ -47,12 +47,24 @@ class DbscanResult:
         return int(self.labels.max()) + 1 if len(self.labels) else 0
 
 
+MAX_EPS = 1000.0  # metres: beyond any building
+MAX_MIN_PTS = 1_000_000
+
+
 def check_params(eps: float, min_pts: int) -> tuple[float, int]:
     """Validated (eps, min_pts), or a ParameterError naming the bad one."""
     if not (isinstance(eps, int | float) and math.isfinite(eps) and eps > 0):
         raise ParameterError(f"eps must be a finite number > 0, got {eps!r}")
-    if isinstance(min_pts, bool) or not isinstance(min_pts, int | np.integer) or min_pts < 1:
-        raise ParameterError(f"min_pts must be an integer >= 1, got {min_pts!r}")
+    if not (isinstance(eps, int | float) and eps <= MAX_EPS):
+        raise ParameterError(f"eps must be at most {MAX_EPS:g} m, got {eps!r}")
+    if (
+        isinstance(min_pts, bool)
+        or not isinstance(min_pts, int | np.integer)
+        or not 1 <= min_pts <= MAX_MIN_PTS
+    ):
+        raise ParameterError(
+            f"min_pts must be an integer from 1 to {MAX_MIN_PTS:,}, got {min_pts!r}"
+        )
     return float(eps), int(min_pts)
 
 

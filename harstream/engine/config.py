@@ -23,6 +23,7 @@ METHODS = ("presence", "thesis")
 SOURCES = ("camera", "laser", "positions")
 DETECTORS = ("depth", "onnx", "hog")
 TOPIC_ROLES = ("camera", "depth", "camera_info", "scan", "positions", "map")
+MIN_RECLUSTER_S = 0.1  # a smaller step would re-cluster without end on a long recording
 
 
 @dataclass(frozen=True)
@@ -74,8 +75,10 @@ class RunConfig:
     def __post_init__(self) -> None:
         if self.method not in METHODS:
             raise ParameterError(f"method must be one of {', '.join(METHODS)}, got {self.method!r}")
-        if not (math.isfinite(self.recluster_every) and self.recluster_every > 0):
-            raise ParameterError(f"recluster_every must be > 0 s, got {self.recluster_every!r}")
+        if not (math.isfinite(self.recluster_every) and self.recluster_every >= MIN_RECLUSTER_S):
+            raise ParameterError(
+                f"recluster_every must be >= {MIN_RECLUSTER_S:g} s, got {self.recluster_every!r}"
+            )
         bad = set(self.sources) - set(SOURCES)
         if bad or not self.sources:
             raise ParameterError(
@@ -151,7 +154,54 @@ def read_toml(path: str | Path) -> dict[str, Any]:
         raise ParameterError(
             f"{p}: unknown key(s) {', '.join(sorted(unknown))} (known: {', '.join(KEYS)})"
         )
+    for key, value in flat.items():
+        want = _KIND.get(key)
+        if want is not None and not _is(value, want):
+            raise ParameterError(f"{p}: {key} must be {want}, got {value!r}")
     return flat
+
+
+def _kinds() -> dict[str, str]:
+    """TOML key -> what its value must be, from the parameter classes' annotations."""
+    out = {"no_map_limit": "true or false", "no_range_limit": "true or false", "map": "a path"}
+    out["topics"] = "a table of role = topic"
+    by_type = {
+        "float": "a number",
+        "float | None": "a number",
+        "int": "an integer",
+        "bool": "true or false",
+        "str": "a string",
+        "str | None": "a string",
+        "float | str": "a number or 'auto'",
+        "Path | None": "a path",
+        "tuple[str, ...]": "a list of strings or one comma-separated string",
+    }
+    names = {**{k: k for k in _REGION_KEYS}, **_PRESENCE_FIELD}
+    for cls in (RegionParams, PresenceParams, RunConfig):
+        ann = {f.name: str(f.type) for f in fields(cls)}
+        for key, name in names.items():
+            if name in ann and ann[name] in by_type and key not in out:
+                out[key] = by_type[ann[name]]
+        for key in _RUN_KEYS:
+            if cls is RunConfig and ann.get(key) in by_type:
+                out[key] = by_type[ann[key]]
+    return out
+
+
+def _is(value: Any, kind: str) -> bool:
+    number = isinstance(value, int | float) and not isinstance(value, bool)
+    return {
+        "a number": number,
+        "an integer": isinstance(value, int) and not isinstance(value, bool),
+        "true or false": isinstance(value, bool),
+        "a string": isinstance(value, str),
+        "a path": isinstance(value, str),
+        "a number or 'auto'": number or value == "auto",
+        "a list of strings or one comma-separated string": isinstance(value, str)
+        or (isinstance(value, list) and all(isinstance(x, str) for x in value)),
+        "a table of role = topic": isinstance(value, dict)
+        and all(isinstance(x, str) for x in value.values()),
+    }[kind]
 
 
 def build_config(values: dict[str, Any]) -> RunConfig:
@@ -185,3 +235,6 @@ def build_config(values: dict[str, Any]) -> RunConfig:
     except TypeError as err:
         raise ParameterError(f"bad configuration: {err}") from err
     return replace(cfg)
+
+
+_KIND = _kinds()

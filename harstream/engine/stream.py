@@ -48,6 +48,8 @@ NS = 1_000_000_000
 PAIR_NS = 60_000_000  # an RGB and a depth frame this close in stamp are one frame
 TICK_NS = 2 * NS  # process the queue at most this often (bag time): batches of scans
 ROBOT_NS = 200_000_000  # robot pose samples for the sink: 5 per second of bag time
+ROBOT_GAP_NS = 60 * 1_000_000_000  # more bag time than this between samples: start afresh
+MAX_IDLE_RECLUSTERS = 1000  # empty re-clusterings run in a row before a jump is skipped
 VIEW_NS = 200_000_000  # a laser's coverage is taken from one scan per 0.2 s of bag time
 
 
@@ -253,6 +255,9 @@ class Engine:
                         self._drain(next_cluster)
                         self._recluster(next_cluster)
                         next_cluster += every
+                        idle = (now - latency - next_cluster) // every
+                        if idle > MAX_IDLE_RECLUSTERS:  # a jump in bag time: no message in
+                            next_cluster += idle * every  # between, nothing to re-cluster
             except KeyboardInterrupt:
                 self.stats.interrupted = True
             # the last messages wait for no newer TF: the newest transforms serve for them
@@ -441,8 +446,8 @@ class Engine:
         """Robot poses from TF every ROBOT_NS of bag time up to ``until``, to the sink."""
         if self.sink is None or not self.tf.frames or self.place.base() is None:
             return
-        if self._next_robot is None:
-            self._next_robot = until
+        if self._next_robot is None or until - self._next_robot > ROBOT_GAP_NS:
+            self._next_robot = until  # a jump in bag time (a gap, or a stamp from 1970)
         times = np.arange(self._next_robot, until + 1, ROBOT_NS, dtype=np.int64)
         if len(times) == 0:
             return

@@ -1,19 +1,86 @@
-"""Writing an output file so that a reader never sees half of it."""
+"""Writing an output file so that a reader never sees half of it, and nothing but a regular
+file is ever replaced.
+
+Every output goes to a name beside its target (``NAME.tmp``, or ``NAME.partial`` for an ``.rrd``
+written during a run) and is renamed into place once complete: a run killed half-way leaves the
+earlier output of the same name byte for byte as it was. A target (or its temporary name) that
+exists and is not a regular file — a directory, a device such as ``/dev/full``, a FIFO — is
+refused with one line, never renamed over.
+"""
 
 from __future__ import annotations
 
+import json
+import math
+import os
+import stat
 from pathlib import Path
+from typing import Any
 
 from harstream.errors import SinkError
+
+
+def check_target(path: str | Path) -> None:
+    """Raise SinkError when ``path`` exists and is not a regular file (a symlink to one is
+    followed: it is what would be replaced)."""
+    p = Path(path)
+    try:
+        mode = os.stat(p).st_mode
+    except FileNotFoundError:
+        return
+    except OSError as err:
+        raise SinkError(f"cannot write {p}: {err.strerror or err}") from err
+    if not stat.S_ISREG(mode):
+        kind = "a directory" if stat.S_ISDIR(mode) else "not a regular file"
+        raise SinkError(f"cannot write {p}: it exists and is {kind}; choose another name")
+
+
+def side_name(path: str | Path, suffix: str) -> Path:
+    """The temporary name beside ``path`` (``NAME`` + ``suffix``), checked like the target."""
+    target = Path(path)
+    check_target(target)
+    tmp = target.with_name(target.name + suffix)
+    check_target(tmp)
+    return tmp
+
+
+def put_in_place(tmp: Path, target: Path) -> None:
+    """Rename a finished temporary file over its target."""
+    try:
+        check_target(target)
+        tmp.replace(target)
+    except OSError as err:
+        raise SinkError(f"cannot write {target}: {err.strerror or err}") from err
 
 
 def write_atomic(path: str | Path, text: str) -> None:
     """Write ``text`` to a temporary name beside ``path``, then rename it into place."""
     target = Path(path)
-    tmp = target.with_name(target.name + ".tmp")
+    tmp = side_name(target, ".tmp")
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
-        tmp.write_text(text)
-        tmp.replace(target)
+        with open(tmp, "w") as f:
+            f.write(text)
+            f.flush()
+            os.fsync(f.fileno())
     except OSError as err:
+        tmp.unlink(missing_ok=True)
         raise SinkError(f"cannot write {path}: {err.strerror or err}") from err
+    put_in_place(tmp, target)
+
+
+def json_text(doc: Any, indent: int | None = 1) -> str:
+    """Strict JSON (RFC 8259: no NaN or Infinity): non-finite numbers become null."""
+    return json.dumps(_finite(doc), indent=indent, allow_nan=False) + "\n"
+
+
+def _finite(v: Any) -> Any:
+    if isinstance(v, float):
+        return v if math.isfinite(v) else None
+    if isinstance(v, dict):
+        return {k: _finite(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_finite(x) for x in v]
+    if hasattr(v, "item") and getattr(v, "shape", None) == ():  # a numpy scalar
+        return _finite(v.item())
+    return v

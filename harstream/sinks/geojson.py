@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -12,7 +11,7 @@ import numpy as np
 from harstream.clustering.hars import Har
 from harstream.errors import SourceError, read_json
 from harstream.observation import FloatArray
-from harstream.sinks.files import write_atomic
+from harstream.sinks.files import json_text, write_atomic
 
 CRS_NOTE = "map-frame metres (REP-105 'map'), not WGS84 longitude/latitude"
 
@@ -56,7 +55,7 @@ def hars_to_geojson(hars: list[Har], meta: dict[str, Any] | None = None) -> dict
 
 def write_hars(path: str | Path, hars: list[Har], meta: dict[str, Any] | None = None) -> None:
     """Write HARs to a ``.geojson`` file (written to a temporary name, then renamed)."""
-    write_atomic(path, json.dumps(hars_to_geojson(hars, meta), indent=1) + "\n")
+    write_atomic(path, json_text(hars_to_geojson(hars, meta)))
 
 
 def regions_to_geojson(regions: list[tuple[str, str, FloatArray]]) -> dict[str, Any]:

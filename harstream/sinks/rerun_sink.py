@@ -23,6 +23,7 @@ from harstream.errors import SinkError
 from harstream.geometry.occupancy import OccupancyMap
 from harstream.observation import FloatArray, IntArray
 from harstream.sinks import entities as E
+from harstream.sinks.files import put_in_place, side_name
 
 BLOCK = 1000
 STATUS_COLORS = {
@@ -48,6 +49,7 @@ DECIDED = {
 }
 POSITION_PATHS = (*DECIDED.values(), E.POSITIONS_REJECTED)
 HAR_COLOR = (220, 40, 40)
+PARTIAL = ".partial"  # an .rrd being written: NAME.rrd.partial, renamed at the end
 SCAN_COLOR = (60, 120, 230)
 
 
@@ -203,8 +205,9 @@ class RerunSink:
         recording_id: str = "harstream",
     ) -> None:
         self.path = Path(path)
+        self.partial = side_name(self.path, PARTIAL)
         try:
-            self.rec = open_recording(self.path, recording_id, default_blueprint())
+            self.rec = open_recording(self.partial, recording_id, default_blueprint())
         except (OSError, RuntimeError, ValueError) as err:
             raise SinkError(f"cannot write {path}: {err}") from err
         self.counts: dict[str, int] = {}
@@ -337,21 +340,26 @@ class RerunSink:
         self.rec.log(E.METRIC_HARS, rr.Scalars(float(len(c.hars))))
         self._count("regions")
 
-    def close(self) -> None:
-        """Flush and close the file (it stays valid if the run stopped early)."""
+    def close(self, complete: bool = True) -> None:
+        """Flush and close the file, written as ``NAME.rrd.partial``; ``complete`` (a run that
+        ended, or was interrupted and wrote what it had) renames it to ``NAME.rrd``, else it
+        stays ``.partial`` beside the earlier ``NAME.rrd``, which is left as it was."""
         try:
             self.rec.flush()
             self.rec.disconnect()
         except (OSError, RuntimeError) as err:
             raise SinkError(f"cannot write {self.path}: {err}") from err
+        if complete:
+            put_in_place(self.partial, self.path)
 
 
 def write_regions_rrd(
     path: str | Path, result: RegionsResult, recording_id: str = "harstream"
 ) -> None:
     """The positions and final HARs of a regions run, as one ``.rrd`` file."""
+    partial = side_name(path, PARTIAL)
     try:
-        rec = open_recording(path, recording_id)
+        rec = open_recording(partial, recording_id)
         log_status_context(rec)
         codes = np.array([STATUS_CODE[s] for s in result.status.tolist()], np.int8)
         send_positions(rec, result.obs.t_ns, result.obs.xy, codes)
@@ -361,3 +369,4 @@ def write_regions_rrd(
         rec.disconnect()
     except (OSError, RuntimeError, ValueError) as err:
         raise SinkError(f"cannot write {path}: {err}") from err
+    put_in_place(partial, Path(path))

@@ -10,7 +10,7 @@ from harstream.engine.regions import RegionsResult
 from harstream.errors import SinkError
 from harstream.observation import IntArray
 from harstream.presence.model import PresenceResult
-from harstream.sinks.files import write_atomic
+from harstream.sinks.files import put_in_place, side_name, write_atomic
 
 POINTS_COLUMNS = ("t", "x", "y", "density", "kept", "cluster")
 PRESENCE_POINTS_COLUMNS = ("t", "x", "y", "track", "status", "rate", "cluster")
@@ -123,10 +123,11 @@ def _write_parquet(path: Path, result: RegionsResult | PresenceResult) -> None:
     columns["cluster"] = pa.array(result.cluster, pa.int64())
     columns["score"] = result.obs.score
     table = pa.table(columns)
-    tmp = path.with_name(path.name + ".tmp")
+    tmp = side_name(path, ".tmp")
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         pq.write_table(table, tmp)
-        tmp.replace(path)
     except OSError as err:
+        tmp.unlink(missing_ok=True)
         raise SinkError(f"cannot write {path}: {err.strerror or err}") from err
+    put_in_place(tmp, path)

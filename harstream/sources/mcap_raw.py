@@ -180,20 +180,29 @@ def read_summary(path: Path) -> tuple[dict[int, McapChannel], dict[int, int], in
     counts: dict[int, int] = {}
     start = end = 0
     p, found = 0, False
-    while p + 9 <= len(blob):
-        op, length = struct.unpack_from("<BQ", blob, p)
-        body = blob[p + 9 : p + 9 + length]
-        p += 9 + length
-        if op == OP_STATISTICS:
-            found = True
-            start, end = struct.unpack_from("<QQ", body, 26)
-            (n,) = struct.unpack_from("<I", body, 42)
-            for q in range(46, 46 + n, 10):
-                cid, count = struct.unpack_from("<HQ", body, q)
-                counts[cid] = count
-        else:
-            scan._record(op, body)
-    return (scan.channels, counts, start, end) if found else None
+    try:
+        while p + 9 <= len(blob):
+            op, length = struct.unpack_from("<BQ", blob, p)
+            body = blob[p + 9 : p + 9 + length]
+            p += 9 + length
+            if op == OP_STATISTICS:
+                found = True
+                start, end = struct.unpack_from("<QQ", body, 26)
+                (n,) = struct.unpack_from("<I", body, 42)
+                for q in range(46, 46 + min(n, len(body) - 46), 10):
+                    cid, count = struct.unpack_from("<HQ", body, q)
+                    counts[cid] = count
+            else:
+                scan._record(op, body)
+    except (struct.error, UnicodeDecodeError, ValueError):
+        return None  # a damaged summary: the caller reads the data section instead
+    if not found or set(counts) - set(scan.channels):
+        # statistics without the channels they count: a valid MCAP written without repeated
+        # channel records (the channels are in the data section only)
+        return None
+    if any(not ch.schema_name for ch in scan.channels.values()):
+        return None  # channels repeated but not their schemas: the data section has them
+    return scan.channels, counts, start, end
 
 
 def _string(buf: bytes, pos: int) -> tuple[str, int]:

@@ -193,14 +193,20 @@ class _ScanSource:
         scan: ros1.Ros1Scan | mcap_raw.McapScan = (
             ros1.Ros1Scan(self.path) if self.kind == "ros1" else mcap_raw.McapScan(self.path)
         )
+        unknown = 0
         for part in (scan.read_new, scan.finish):
             for cid, t, data in part():
                 ch = _channel_of(scan, cid)
+                if ch is None:  # a damaged id, or a message before its channel record
+                    unknown += 1
+                    continue
                 if ch.topic not in self.types:
                     self._channel(ch)
                 if topics is None or ch.topic in topics:
                     yield t, ch.topic, data
         self.lost = list(scan.lost)
+        if unknown:
+            self.lost.append(f"{unknown:,} messages of a channel the file never defined, skipped")
 
     def raw(self, topics: set[str]) -> Iterator[tuple[int, str, bytes]]:
         yield from self._scan(topics)
@@ -212,11 +218,14 @@ class _ScanSource:
         pass
 
 
-def _channel_of(scan: ros1.Ros1Scan | mcap_raw.McapScan, cid: int) -> mcap_raw.McapChannel:
-    """A scan's channel; a ROS1 connection reads as a ros1-encoded channel."""
+def _channel_of(scan: ros1.Ros1Scan | mcap_raw.McapScan, cid: int) -> mcap_raw.McapChannel | None:
+    """A scan's channel (None: an id it has no record of); a ROS1 connection reads as a
+    ros1-encoded channel."""
     if isinstance(scan, mcap_raw.McapScan):
-        return scan.channels[cid]
-    c = scan.connections[cid]
+        return scan.channels.get(cid)
+    c = scan.connections.get(cid)
+    if c is None:
+        return None
     return mcap_raw.McapChannel(cid, c.topic, "ros1", c.msgtype, "ros1msg", c.msgdef)
 
 
@@ -321,6 +330,12 @@ class Recording:
         self.paths = [Path(p) for p in paths]
         if not self.paths:
             raise SourceError("no recording given")
+        seen: dict[Path, Path] = {}
+        for p in self.paths:  # the same file twice would count every message twice
+            key = p.resolve()
+            if key in seen:
+                raise SourceError(f"{p}: given twice (as {seen[key]} too)")
+            seen[key] = p
         self._sources: list[_Source] = []
         self._warned: set[str] = set()
 
@@ -331,7 +346,30 @@ class Recording:
         except BaseException:
             self.close()
             raise
+        self._warn_overlaps()
         return self
+
+    def _warn_overlaps(self) -> None:
+        """One warning naming recordings whose time spans overlap (people seen in both would
+        count twice; two robots recorded at once are fine)."""
+        spans = sorted(
+            (s.start_ns, s.end_ns, p)
+            for s, p in zip(self._sources, self.paths, strict=True)
+            if s.topics
+        )
+        pairs = [
+            f"{a.name} and {b.name}"
+            for k, (_, end_a, a) in enumerate(spans)
+            for start_b, _, b in spans[k + 1 :]
+            if start_b < end_a
+        ]
+        if pairs:
+            import warnings
+
+            warnings.warn(
+                f"recordings overlap in time: {', '.join(pairs)} (a person both saw counts twice)",
+                stacklevel=3,
+            )
 
     def __exit__(
         self, et: type[BaseException] | None, e: BaseException | None, tb: TracebackType | None

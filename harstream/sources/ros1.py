@@ -40,6 +40,7 @@ class Ros1Scan:
     offset: int = len(MAGIC)
     lost: list[str] = field(default_factory=list)
     complete: bool = False
+    damaged: int = 0  # records with a header field missing or of the wrong size, skipped
 
     def read_new(self) -> Iterator[tuple[int, int, bytes]]:
         """(connection id, t_ns, raw message) of every complete chunk after ``offset``.
@@ -59,7 +60,7 @@ class Ros1Scan:
                     if rec is None:
                         break
                     header, data, end = rec
-                    op = header.get("op", b"\x00")[0]
+                    op = (header.get("op") or b"\x00")[0]
                     if op == OP_CONNECTION:
                         self._connection(header, data)
                     elif op == OP_CHUNK:
@@ -70,6 +71,12 @@ class Ros1Scan:
 
     def finish(self) -> Iterator[tuple[int, int, bytes]]:
         """After ``read_new``: recover the complete messages of a truncated last chunk."""
+        if self.damaged:
+            self.lost.append(
+                f"{self.damaged:,} damaged records (a header field missing or "
+                "of the wrong size), skipped"
+            )
+            self.damaged = 0
         try:
             with self.path.open("rb") as fh:
                 size = fh.seek(0, 2)
@@ -85,7 +92,7 @@ class Ros1Scan:
                 data = fh.read(data_len)
         except OSError as err:
             raise SourceError(f"{self.path}: cannot read ({err.strerror or err})") from err
-        op = header.get("op", b"\x00")[0]
+        op = (header.get("op") or b"\x00")[0]
         if op != OP_CHUNK:
             self.lost.append(f"a partial record at byte {self.offset} of {size}")
             return
@@ -99,20 +106,23 @@ class Ros1Scan:
         )
 
     def _connection(self, header: dict[str, bytes], data: bytes) -> None:
+        if len(header.get("conn", b"")) != 4:
+            self.damaged += 1
+            return
         conn = struct.unpack("<I", header["conn"])[0]
         fields = _fields(data)
         self.connections[conn] = Ros1Connection(
             conn,
-            header.get("topic", fields.get("topic", b"")).decode(),
-            fields.get("type", b"").decode(),
-            fields.get("message_definition", b"").decode("utf-8", "replace"),
-            fields.get("md5sum", b"").decode(),
+            _text(header.get("topic", fields.get("topic", b""))),
+            _text(fields.get("type", b"")),
+            _text(fields.get("message_definition", b"")),
+            _text(fields.get("md5sum", b"")),
         )
 
     def _chunk(
         self, header: dict[str, bytes], data: bytes, partial: bool = False
     ) -> Iterator[tuple[int, int, bytes]]:
-        compression = header.get("compression", b"none").decode()
+        compression = _text(header.get("compression", b"none"))
         try:
             if compression == "none":
                 raw = data
@@ -138,12 +148,20 @@ class Ros1Scan:
             if rec is None:
                 return
             h, d, pos = rec
-            op = h.get("op", b"\x00")[0]
+            op = (h.get("op") or b"\x00")[0]
             if op == OP_CONNECTION:
                 self._connection(h, d)
             elif op == OP_MSG:
+                if len(h.get("time", b"")) != 8 or len(h.get("conn", b"")) != 4:
+                    self.damaged += 1
+                    continue
                 sec, nsec = struct.unpack("<II", h["time"])
                 yield struct.unpack("<I", h["conn"])[0], sec * 1_000_000_000 + nsec, d
+
+
+def _text(raw: bytes) -> str:
+    """A header string; bytes that are not UTF-8 become U+FFFD (a damaged topic name)."""
+    return raw.decode("utf-8", "replace")
 
 
 def _fields(buf: bytes) -> dict[str, bytes]:

@@ -294,6 +294,45 @@ def test_bad_toml_key(tmp_path, capsys):
     assert "unknown key(s) sigmaa" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize(
+    ("toml", "needle"),
+    [
+        ("topics = 5\n", "topics must be a table of role = topic"),
+        ("sources = 5\n", "sources must be a list of strings"),
+        ("min_pts = 9223372036854775807\n", "min_pts must be an integer from 1 to 1,000,000"),
+        ("min_pts = 2.5\n", "min_pts must be an integer"),
+        ("recluster_every = 1e-9\n", "recluster_every must be >= 0.1 s"),
+        ("sigma = true\n", "sigma must be a number or 'auto'"),
+        ("eps = 1e300\nmethod = 'thesis'\n", "eps must be at most 1000 m"),
+        ('heatmap = "yes"\n', "heatmap must be true or false"),
+    ],
+)
+def test_bad_toml_values_are_one_line(tmp_path, capsys, toml, needle):
+    """Found by a hostile user: a TypeError, an 'array is too big', a run that never ends."""
+    path = office_bag.write(tmp_path / "office.bag", "bag", duration=5.0)
+    cfg = tmp_path / "run.toml"
+    cfg.write_text(toml)
+    code = main(
+        ["run", str(path), "--config", str(cfg), "--out", str(tmp_path / "x.rrd"), "--quiet"]
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert code != 0 and len(err) == 1 and needle in err[0], err
+
+
+def test_a_stamp_from_1970_does_not_blow_up_the_robot_path(tmp_path):
+    """Found by mutating bags: a TF stamped near 0 before 2023's messages made the robot-path
+    sampler allocate 132 GiB."""
+    from tests.sources import factory
+
+    def early(store):
+        return [("/tf", "tf2_msgs/msg/TFMessage", 1_000_000_000, factory.tf(store, 10**9, 0.0))]
+
+    bag = factory.write_ros1(tmp_path / "early.bag", extra=early)
+    code = main(["run", str(bag), "--out", str(tmp_path / "x.rrd"), "--quiet"])
+    assert code == 0
+    assert (tmp_path / "x.rrd").stat().st_size > 0
+
+
 def test_missing_recording(tmp_path, capsys):
     assert main(["run", str(tmp_path / "nope.bag")]) == 1
     assert "no such recording" in capsys.readouterr().err

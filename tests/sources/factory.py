@@ -97,8 +97,12 @@ def messages(store: Any) -> list[tuple[str, str, int, Any]]:
 
 
 def write_ros1(
-    path: Path, compression: str | None = None, chunk_threshold: int | None = None
+    path: Path,
+    compression: str | None = None,
+    chunk_threshold: int | None = None,
+    extra: Any = None,
 ) -> Path:
+    """The test messages as a ROS1 bag; ``extra(store)``: more (topic, type, t, message)."""
     from rosbags.rosbag1 import Writer
 
     store = base_store(True)
@@ -109,7 +113,8 @@ def write_ros1(
         w.chunk_threshold = chunk_threshold
     with w:
         conns: dict[str, Any] = {}
-        for topic, typ, t, msg in messages(store):
+        more = extra(store) if extra else []
+        for topic, typ, t, msg in sorted(messages(store) + more, key=lambda m: m[2]):
             if topic not in conns:
                 conns[topic] = w.add_connection(topic, typ, typestore=store)
             w.write(conns[topic], t, store.serialize_ros1(msg, typ))
@@ -130,8 +135,10 @@ def write_ros2(path: Path, storage: str = "sqlite3") -> Path:
     return path
 
 
-def write_mcap(path: Path, encoding: str = "ros1", chunked: bool = True) -> Path:
-    """A plain .mcap written with the mcap library: ros1 (ros1msg schemas) or cdr (ros2msg)."""
+def write_mcap(path: Path, encoding: str = "ros1", chunked: bool = True, **layout: Any) -> Path:
+    """A plain .mcap written with the mcap library: ros1 (ros1msg schemas) or cdr (ros2msg);
+    ``layout``: more of the Writer's options (``repeat_channels=False``, ``use_statistics``,
+    ``compression``, ...)."""
     from mcap.writer import CompressionType, Writer
 
     store = base_store(encoding == "ros1")
@@ -141,7 +148,10 @@ def write_mcap(path: Path, encoding: str = "ros1", chunked: bool = True) -> Path
             fh,
             chunk_size=4096 if chunked else 1 << 20,
             use_chunking=chunked,
-            compression=CompressionType.LZ4 if chunked else CompressionType.NONE,
+            **{
+                "compression": CompressionType.LZ4 if chunked else CompressionType.NONE,
+                **layout,
+            },
         )
         w.start(profile="ros1" if encoding == "ros1" else "ros2", library="tests")
         channels: dict[str, int] = {}

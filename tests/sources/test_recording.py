@@ -74,10 +74,28 @@ def test_topic_filter_decodes_only_what_is_asked(tmp_path):
 def test_several_files_are_merged_in_time_order(tmp_path):
     a = factory.write_ros1(tmp_path / "a.bag")
     b = factory.write_mcap(tmp_path / "b.mcap", "cdr")
-    rec, msgs = _read_all([a, b])
+    with pytest.warns(UserWarning, match=r"recordings overlap in time: a\.bag and b\.mcap"):
+        rec, msgs = _read_all([a, b])  # the same times: a warning names them
     assert {t.topic: t.count for t in rec.topics} == {k: 2 * v for k, v in COUNTS.items()}
     assert len(msgs) == 2 * TOTAL
     assert all(x.t_ns <= y.t_ns for x, y in itertools.pairwise(msgs))
+
+
+def test_the_same_file_twice_is_refused(tmp_path):
+    a = factory.write_ros1(tmp_path / "a.bag")
+    with pytest.raises(SourceError, match="given twice"):
+        Recording([a, tmp_path / "." / "a.bag"])
+
+
+def test_recordings_one_after_the_other_do_not_warn(tmp_path):
+    from harstream.sim.recording import simulate_recording
+
+    early = factory.write_ros1(tmp_path / "b.bag")  # 2023
+    late = simulate_recording(tmp_path / "a.bag", "bag", 3.0, seed=1, sensors=("laser",)).path
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        with Recording([late, early]) as rec:
+            assert len(rec.topics) > 3
 
 
 @pytest.mark.parametrize("compression", [None, "bz2", "lz4"])
@@ -96,6 +114,35 @@ def test_truncated_ros1_bag_recovers_complete_messages(tmp_path, compression):
     # what was recovered is exactly the beginning of the full bag
     _, every = _read_all([full])
     assert [(m.topic, m.t_ns) for m in msgs] == [(m.topic, m.t_ns) for m in every[: len(msgs)]]
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "lost"),
+    [
+        (b"time=", b"tame=", "damaged records"),  # message headers without their time
+        (b"topic=/scan", b"topic=/s\xffan", None),  # a topic name that is not UTF-8
+        (b"op=\x02", b"op=\xff", None),  # records of no known kind
+    ],
+)
+def test_damaged_record_headers_in_a_bag_read_record_by_record(tmp_path, old, new, lost):
+    """Found by mutating bags: KeyError 'time', UnicodeDecodeError; now skipped or kept, with
+    what was lost in one warning."""
+    full = factory.write_ros1(tmp_path / "full.bag", chunk_threshold=4096)
+    data = full.read_bytes()
+    assert old in data
+    cut = tmp_path / "cut.bag"
+    cut.write_bytes(data[: len(data) * 3 // 4].replace(old, new))  # truncated: our reader
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        rec, msgs = _read_all([cut])
+    assert rec.recovered
+    if lost:
+        assert any(lost in str(w.message) for w in caught)
+        assert len(msgs) == 0
+    else:
+        assert all(isinstance(m.t_ns, int) for m in msgs)
+    if old.startswith(b"topic"):
+        assert any("\ufffd" in t.topic for t in rec.topics)
 
 
 def test_unindexed_ros1_bag_is_read_whole(tmp_path):
@@ -268,3 +315,68 @@ def test_ros2_mcap_bag_cut_inside_its_only_chunk(tmp_path):
         rec, msgs = _read_all([bag])
     assert rec.recovered and 0.4 * TOTAL <= len(msgs) < TOTAL
     assert any("cut-off last chunk" in str(w.message) for w in caught)
+
+
+def _layouts() -> list[dict]:
+    from mcap.writer import CompressionType, IndexType
+
+    out = []
+    for chunked, rc, rs, stats, idx, offsets, comp in itertools.product(
+        [True, False],
+        [True, False],
+        [True, False],
+        [True, False],
+        [IndexType.ALL, IndexType.NONE],
+        [True, False],
+        [CompressionType.NONE, CompressionType.LZ4, CompressionType.ZSTD],
+    ):
+        if chunked or comp == CompressionType.NONE:
+            out.append(
+                {
+                    "chunked": chunked,
+                    "repeat_channels": rc,
+                    "repeat_schemas": rs,
+                    "use_statistics": stats,
+                    "index_types": idx,
+                    "use_summary_offsets": offsets,
+                    "compression": comp,
+                }
+            )
+    return out
+
+
+def test_every_mcap_writer_layout_gives_exact_counts_and_spans(tmp_path):
+    """Valid MCAP may repeat no channel or schema in its summary (statistics then count
+    channels defined only in the data section): every layout the mcap Writer makes reads the
+    same."""
+    bad = []
+    layouts = _layouts()
+    assert len(layouts) == 128
+    for k, layout in enumerate(layouts):
+        chunked = layout.pop("chunked")
+        f = factory.write_mcap(tmp_path / f"{k}.mcap", "cdr", chunked, **layout)
+        with Recording([f]) as rec:
+            counts = {t.topic: t.count for t in rec.topics}
+            n = len(list(rec.messages()))
+            span = (rec.start_ns, rec.end_ns)
+        if counts != COUNTS or n != TOTAL or span != (factory.T0, factory.T0 + 3_950_000_001):
+            bad.append((chunked, layout, counts, n, span))
+    assert not bad, bad
+
+
+def test_a_message_of_an_undefined_channel_is_skipped_and_reported(tmp_path):
+    """A damaged channel id (or a message before its channel record) is skipped and counted,
+    not a KeyError."""
+    from mcap.writer import Writer
+
+    g = tmp_path / "b.mcap"
+    with g.open("wb") as fh:
+        w = Writer(fh, use_chunking=False, use_statistics=False)
+        w.start(profile="ros2", library="tests")
+        w.add_message(99, log_time=factory.T0, data=b"\x00\x01", publish_time=factory.T0)
+        w.finish()
+    with (
+        pytest.warns(UserWarning, match="1 messages of a channel the file never defined"),
+        Recording([g]) as rec,
+    ):
+        assert list(rec.messages()) == []
