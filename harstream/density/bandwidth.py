@@ -23,6 +23,8 @@ from scipy.spatial import cKDTree
 from harstream.errors import ParameterError
 from harstream.observation import FloatArray
 
+MAX_EXTENT_M = 1e6  # positions spread wider than this are no building's (1,000 km)
+
 
 def pair_distance_histogram(
     xy: FloatArray, bins: int = 1024
@@ -89,7 +91,13 @@ def lscv_sigma(xy: FloatArray, *, bins: int = 1024, candidates: int = 400) -> fl
     pts = np.asarray(xy, dtype=np.float64)
     if len(pts) < 2:
         raise ParameterError("sigma=auto needs at least 2 positions")
-    extent = float((pts.max(axis=0) - pts.min(axis=0)).max())
+    with np.errstate(over="ignore", invalid="ignore"):
+        extent = float((pts.max(axis=0) - pts.min(axis=0)).max())
+    if not extent <= MAX_EXTENT_M:  # also NaN and inf (coordinates near 1e308)
+        raise ParameterError(
+            f"sigma=auto: the positions span {extent:.3g} m, more than {MAX_EXTENT_M:g} m "
+            "(a coordinate is corrupt); give sigma in metres"
+        )
     if extent <= 0:
         raise ParameterError("sigma=auto needs positions that are not all identical")
     sig = np.geomspace(extent / (bins - 1), extent / 2, candidates)

@@ -48,3 +48,11 @@ def test_lscv_warns_on_duplicates(rng):
 def test_lscv_refuses_degenerate_input(xy):
     with pytest.raises(ParameterError):
         lscv_sigma(xy)
+
+
+@pytest.mark.parametrize("far", [1e308, -1e308, 5e6])
+def test_lscv_refuses_a_corrupt_coordinate(rng, far):
+    """Found by a hostile user: a coordinate of 1e308 overflowed inside SciPy."""
+    xy = np.vstack([rng.normal(0, 1, (50, 2)), [[far, 0.0]]])
+    with pytest.raises(ParameterError, match="a coordinate is corrupt"):
+        lscv_sigma(xy)
