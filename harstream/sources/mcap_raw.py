@@ -42,6 +42,7 @@ class McapScan:
     offset: int = len(MAGIC)
     lost: list[str] = field(default_factory=list)
     ended: bool = False  # the data section's end (DataEnd or Footer) was reached
+    damaged: int = 0  # records too short for their fields, skipped
 
     def read_new(self) -> Iterator[tuple[int, int, bytes]]:
         """(channel id, log time ns, raw message) of every complete record after ``offset``;
@@ -63,7 +64,11 @@ class McapScan:
                     elif op in (OP_DATA_END, OP_FOOTER):
                         self.ended = True
                     else:
-                        item = self._record(op, body)
+                        try:
+                            item = self._record(op, body)
+                        except (struct.error, UnicodeDecodeError):
+                            self.damaged += 1
+                            continue
                         if item is not None:
                             yield item
         except OSError as err:
@@ -74,6 +79,11 @@ class McapScan:
     def finish(self) -> Iterator[tuple[int, int, bytes]]:
         """After ``read_new``, on a finished file: the complete messages of a cut-off last
         chunk, and a line in ``lost`` saying what a missing end cost."""
+        if self.damaged:
+            self.lost.append(
+                f"{self.damaged:,} damaged records (too short for their fields), skipped"
+            )
+            self.damaged = 0
         if self.ended:
             return
         try:
@@ -115,9 +125,13 @@ class McapScan:
         return None
 
     def _chunk(self, body: bytes, partial: bool = False) -> Iterator[tuple[int, int, bytes]]:
-        _, _, usize, _ = struct.unpack_from("<QQQI", body)
-        compression, pos = _string(body, 28)
-        (rlen,) = struct.unpack_from("<Q", body, pos)
+        try:
+            _, _, usize, _ = struct.unpack_from("<QQQI", body)
+            compression, pos = _string(body, 28)
+            (rlen,) = struct.unpack_from("<Q", body, pos)
+        except struct.error:
+            self.lost.append("a chunk whose header is damaged, skipped")
+            return
         data = body[pos + 8 : pos + 8 + rlen]
         try:
             if compression == "zstd":
@@ -148,8 +162,11 @@ class McapScan:
         while p + 9 <= len(data):
             op, length = struct.unpack_from("<BQ", data, p)
             if p + 9 + length > len(data):
-                break  # a cut-off chunk: the rest is lost
-            item = self._record(op, data[p + 9 : p + 9 + length])
+                break  # a cut-off chunk (or a record running past it): the rest is lost
+            try:
+                item = self._record(op, data[p + 9 : p + 9 + length])
+            except (struct.error, UnicodeDecodeError):
+                item, self.damaged = None, self.damaged + 1
             p += 9 + length
             if item is not None:
                 messages.append(item)

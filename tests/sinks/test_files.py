@@ -69,3 +69,20 @@ def test_json_is_strict():
         "c": 2.5,
         "d": [None],
     }
+
+
+@pytest.mark.parametrize("method", ["presence", "thesis"])
+def test_an_empty_position_file_gives_strict_geojson(tmp_path, method):
+    """Found by a hostile user: 0 rows wrote NaN into the GeoJSON (not JSON)."""
+    from harstream.cli import main
+
+    f = tmp_path / "empty.csv"
+    f.write_text("t,x,y\n")
+    out = tmp_path / "hars.geojson"
+    assert main(["regions", str(f), "--method", method, "--hars-out", str(out)]) == 0
+
+    def refuse(name: str) -> None:
+        raise AssertionError(f"{name} in strict JSON")
+
+    doc = json.loads(out.read_text(), parse_constant=refuse)
+    assert doc["features"] == []

@@ -380,3 +380,29 @@ def test_a_message_of_an_undefined_channel_is_skipped_and_reported(tmp_path):
         Recording([g]) as rec,
     ):
         assert list(rec.messages()) == []
+
+
+def test_damaged_records_in_an_mcap_chunk_are_skipped_and_counted(tmp_path):
+    """A record too short for its fields (a channel record of 3 bytes) used to end the file's
+    reading with a struct.error; the records round it are kept."""
+    import struct
+
+    from harstream.sources.mcap_raw import OP_CHANNEL, OP_MESSAGE
+
+    def record(op: int, body: bytes) -> bytes:
+        return struct.pack("<BQ", op, len(body)) + body
+
+    def message(t: int) -> bytes:
+        return record(OP_MESSAGE, struct.pack("<HIQQ", 1, 0, t, t) + b"payload")
+
+    records = message(5) + record(OP_CHANNEL, b"\x01\x00\x00") + message(7)
+    chunk = struct.pack("<QQQI", 5, 7, len(records), 0) + struct.pack("<I", 0)  # no compression
+    chunk += struct.pack("<Q", len(records)) + records
+    scan = McapScan(tmp_path / "x.mcap")
+    got = list(scan._chunk(chunk))
+    assert [(cid, t, raw) for cid, t, raw in got] == [(1, 5, b"payload"), (1, 7, b"payload")]
+    assert list(scan._chunk(chunk[:10])) == [] and "header is damaged" in scan.lost[-1]
+    (tmp_path / "x.mcap").write_bytes(b"")
+    assert scan.damaged == 1
+    list(scan.finish())
+    assert any("1 damaged records" in line for line in scan.lost)
