@@ -99,3 +99,12 @@ def test_dense_clusters_match_sklearn(rng):
 def test_real_trajectories_match_sklearn(name, eps, min_pts):
     obs, _ = read_positions(shared(f"positions/eth_ucy/{name}.txt"), "ethucy")
     _same_as_sklearn(obs.xy, eps, min_pts)
+
+
+def test_dense_cells_keep_eps_inclusive():
+    """A surviving mutant (``<= eps**2`` -> ``<`` on the dense-cell path: the tree check and its
+    exact fallback) gave 2 clusters here, where scikit-learn gives 1: two piles of 10 points
+    exactly Eps apart (10 x 10 pairs: not the small-cell path)."""
+    xy = np.vstack([np.zeros((10, 2)), np.tile([1.0, 0.0], (10, 1))])
+    _same_as_sklearn(xy, 1.0, 3)
+    assert dbscan(xy, 1.0, 3).n_clusters == 1

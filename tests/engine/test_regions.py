@@ -88,3 +88,17 @@ def test_empty_and_all_rejected():
 def test_bad_parameters(kwargs):
     with pytest.raises(ParameterError):
         RegionParams(**kwargs)
+
+
+def test_peak_quantile_takes_the_reference_peak_below_the_busiest_spot():
+    """A surviving mutant ignored peak_quantile: one very busy spot then suppresses the others."""
+    rng = np.random.default_rng(4)
+    busy = rng.normal([0.0, 0.0], 0.3, (2000, 2))
+    quiet = rng.normal([6.0, 0.0], 0.3, (150, 2))
+    xy = np.vstack([busy, quiet])
+    obs = Observations.create(np.arange(len(xy)) * 10**8, xy)
+    by_max = find_regions(obs, RegionParams(sigma=0.5, max_range=None))
+    by_q = find_regions(obs, RegionParams(sigma=0.5, max_range=None, peak_quantile=0.05))
+    near_quiet = [h for h in by_q.hars if abs(h.centroid[0] - 6.0) < 1.0]
+    assert len(near_quiet) == 1
+    assert not [h for h in by_max.hars if abs(h.centroid[0] - 6.0) < 1.0]
