@@ -10,15 +10,10 @@ so a cell stores M[k, l] = sum_points w exp(-|b|^2/2) b1^k/k! b2^l/l! for k, l <
 however many points fell into it. Insertion is O(p^2) per point, memory is O(cells), and two
 states merge by adding moments cell by cell.
 
-The density at x sums the cells within ``m`` cells of x's cell. Its error has a rigorous bound:
-
-* truncating the series at order p costs at most tau_p = max_a (a b*)^p/p! exp(-(a - b*)^2/2)
-  per point (b* = 1/sqrt(2), the half-diagonal; the bound holds for the square truncation too,
-  since |a1 b1| + |a2 b2| <= |a| |b|), summed over the weight of the cells used;
-* cells further than m cells away hold points at least m sigma away: at most exp(-m^2/2) each.
-
-``density`` picks ``m`` so that this bound is at most ``tol`` times the largest density it
-returns (default 1e-6) and returns the bound with the values.
+The density at x sums the cells within ``m`` cells of x's cell, with a rigorous error bound
+(:mod:`harstream.density.expansion`): ``density`` picks ``m`` and the series order so that the
+bound is at most ``tol`` times the largest density it returns (default 1e-6), and returns the
+bound with the values.
 
 Decay: with a half-life h (bag-time nanoseconds) a point inserted at t weighs 2^-((T - t)/h) at
 time T. Moments are stored relative to a reference time and rescaled now and then, so decay costs
@@ -28,7 +23,6 @@ added to the error bound).
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass
 from pathlib import Path
@@ -36,41 +30,14 @@ from pathlib import Path
 import numpy as np
 import numpy.typing as npt
 
+from harstream.density.expansion import Queries, cell_keys, gauss_powers, order_for, powers
 from harstream.density.state import decay_factor, load_state, save_state
 from harstream.errors import DensityError, ParameterError
 from harstream.observation import FloatArray, IntArray
 
-_HALF_DIAGONAL = math.sqrt(0.5)
-_KEY_OFFSET = 1 << 31
 _MAX_CELL = (1 << 31) - 1
 _RESCALE_AT = 64.0  # rescale stored moments once the decay factor reaches 2**64
 _FORMAT = "harstream.grid-density/1"
-
-
-@functools.cache
-def taylor_error(order: int, b: float = _HALF_DIAGONAL) -> float:
-    """Largest error one unit-weight point can add when the series stops at ``order``.
-
-    max over a >= 0 of (a b)^p / p! * exp(-(a - b)^2 / 2), with |b| <= ``b`` (cell units).
-    """
-    a = np.linspace(0.0, 40.0, 40001)
-    with np.errstate(divide="ignore"):
-        log_f = order * np.log(a * b) - math.lgamma(order + 1) - 0.5 * (a - b) ** 2
-    return float(np.exp(log_f.max()))
-
-
-def order_for(tol: float, neighbourhood_cells: int = 13 * 13) -> int:
-    """Smallest series order whose truncation error stays within ``tol`` times the peak.
-
-    A cell of side sigma holds points within 1.42 sigma of each other, so a cell of weight W
-    implies a density of at least (W - 1)/e: the weight of the cells used for one query is at most
-    ``neighbourhood_cells * (e * peak + 1)``.  We ask for tau_p below ``tol / (3 e cells)``.
-    """
-    target = tol / (3.0 * math.e * neighbourhood_cells)
-    for p in range(2, 40):
-        if taylor_error(p) <= target:
-            return p
-    raise ParameterError(f"tol={tol} is too small to reach with a series of order < 40")
 
 
 @dataclass(frozen=True)
@@ -195,7 +162,7 @@ class GridDensity:
         if np.abs(cell).max() > _MAX_CELL - 1:
             raise ParameterError("positions are too far from the origin for this sigma")
         cell = cell.astype(np.int64)
-        keys = _keys(cell)
+        keys = cell_keys(cell)
         uniq, first, inv = np.unique(keys, return_index=True, return_inverse=True)
         rows = self._rows_for(uniq, cell[first])
         self._accumulate(rows, inv, scaled - (cell + 0.5), w)
@@ -250,9 +217,9 @@ class GridDensity:
             seg = inv[sel]
             starts = np.flatnonzero(np.r_[True, seg[1:] != seg[:-1]])
             ends = np.r_[starts[1:], len(seg)]
-            p1 = _powers(b[sel, 0], p)
+            p1 = powers(b[sel, 0], p)
             p1 *= (np.exp(-0.5 * (b[sel] ** 2).sum(axis=1)) * w[sel])[:, None] * self._inv_fact
-            p2 = _powers(b[sel, 1], p)
+            p2 = powers(b[sel, 1], p)
             p2 *= self._inv_fact
             big = (ends - starts) >= 64
             for a, e in zip(starts[big].tolist(), ends[big].tolist(), strict=True):
@@ -292,7 +259,7 @@ class GridDensity:
         self._cells = self._cells[keep].copy()
         self._weight = self._weight[keep].copy()
         self._size = len(keep)
-        self._index = dict(zip(_keys(self._cells).tolist(), range(self._size), strict=True))
+        self._index = dict(zip(cell_keys(self._cells).tolist(), range(self._size), strict=True))
 
     # ------------------------------------------------------------------ query
     def density(
@@ -324,7 +291,7 @@ class GridDensity:
             raise ParameterError("query positions must be finite")
         factor = self._now_factor(at_ns)
         selfw = self._self_weight(n, t_ns, at_ns) if exclude_self else np.zeros(n)
-        q = _Queries(pts, self)
+        q = Queries(pts, self)
 
         def run(
             index: npt.NDArray[np.int64] | slice, m: int, p: int
@@ -360,7 +327,7 @@ class GridDensity:
 
     def _table(self) -> tuple[IntArray, IntArray]:
         """Stored cell keys sorted, and the row of each."""
-        stored = _keys(self._cells[: self._size])
+        stored = cell_keys(self._cells[: self._size])
         by_key = np.argsort(stored)
         return stored[by_key], by_key
 
@@ -412,8 +379,8 @@ class GridDensity:
                 q0, q1 = int(cstart[c]), int(cend[c_last])
                 for a0 in range(q0, q1, batch):  # one huge cell is cut into slices
                     qi = order[a0 : min(a0 + batch, q1)]
-                    w1 = _gauss_powers(u[qi, 0, None] - offs, p).reshape(len(qi), dp)
-                    w2 = _gauss_powers(u[qi, 1, None] - offs, p).reshape(len(qi), dp)
+                    w1 = gauss_powers(u[qi, 0, None] - offs, p).reshape(len(qi), dp)
+                    w2 = gauss_powers(u[qi, 1, None] - offs, p).reshape(len(qi), dp)
                     for t in range(c, c_last + 1):
                         a = max(int(cstart[t]), a0) - a0
                         b = min(int(cend[t]), a0 + len(qi)) - a0
@@ -445,7 +412,7 @@ class GridDensity:
         d = len(offs)
         ni = np.broadcast_to(tcells[:, 0, None, None] + offs[None, :, None], (len(tcells), d, d))
         nj = np.broadcast_to(tcells[:, 1, None, None] + offs[None, None, :], (len(tcells), d, d))
-        keys = _keys(np.stack([ni, nj], axis=-1)).reshape(len(tcells), d * d)
+        keys = cell_keys(np.stack([ni, nj], axis=-1)).reshape(len(tcells), d * d)
         sorted_keys, by_key = table
         pos = np.minimum(np.searchsorted(sorted_keys, keys), len(sorted_keys) - 1)
         return np.where(sorted_keys[pos] == keys, by_key[pos], self._size)
@@ -522,63 +489,10 @@ class GridDensity:
             raise DensityError(f"{path}: inconsistent density state arrays")
         out._cells, out._moments, out._weight = cells.astype(np.int64), moments, weight
         out._size = len(cells)
-        out._index = dict(zip(_keys(out._cells).tolist(), range(out._size), strict=True))
+        out._index = dict(zip(cell_keys(out._cells).tolist(), range(out._size), strict=True))
         out.count = int(meta["count"])
         out._t_ref, out._t_last, out._dropped = meta["t_ref"], meta["t_last"], meta["dropped"]
         return out
-
-
-class _Queries:
-    """The target cells of a set of queries, and the error bound for a radius and order.
-
-    For a query in target cell t, with W_m the weight within m cells of t, the error is at most
-    W_m tau_p (series) + (W_{m+1} - W_m) exp(-m^2/2) + (W - W_{m+1}) exp(-(m+1)^2/2) (cells
-    beyond m hold points at least m sigma away, beyond m+1 at least (m+1) sigma).
-    """
-
-    def __init__(self, pts: FloatArray, grid: GridDensity) -> None:
-        cell = np.floor(pts / grid.sigma).astype(np.int64)
-        _, first, self.target = np.unique(_keys(cell), return_index=True, return_inverse=True)
-        self.cells = cell[first]
-        self.grid = grid
-        self.table = grid._table()
-        self.total = float(grid._weight[: grid._size].sum()) + grid._dropped
-        self._near: dict[int, FloatArray] = {}
-
-    def near(self, m: int) -> FloatArray:
-        if m not in self._near:
-            self._near[m] = self.grid._near_weight(self.cells, m, self.table)
-        return self._near[m]
-
-    def bound(self, m: int, p: int) -> FloatArray:
-        """(T,) error bound per target cell, stored units."""
-        w_m, w_m1 = self.near(m), self.near(m + 1)
-        return (
-            w_m * taylor_error(p)
-            + (w_m1 - w_m) * math.exp(-0.5 * m * m)
-            + (self.total - w_m1) * math.exp(-0.5 * (m + 1) ** 2)
-        )
-
-    def radius_and_order(self, budget: float) -> tuple[int, int]:
-        """Smallest radius, then order, whose bound stays within ``budget`` (stored units)."""
-        full = self.grid.order
-        if budget <= 0:
-            return 6, full
-        for m in range(3, 12):
-            if float(self.bound(m, full).max()) <= budget:
-                break
-        for p in range(2, full + 1):
-            if float(self.bound(m, p).max()) <= budget:
-                return m, p
-        return m, full
-
-    def heaviest(self, k: int) -> npt.NDArray[np.int64]:
-        """Indices of up to k queries in the heaviest target cells."""
-        sorted_keys, by_key = self.table
-        keys = _keys(self.cells)
-        pos = np.minimum(np.searchsorted(sorted_keys, keys), len(sorted_keys) - 1)
-        w = np.where(sorted_keys[pos] == keys, self.grid._weight[by_key[pos]], 0.0)[self.target]
-        return np.asarray(np.argsort(-w, kind="stable")[:k], dtype=np.int64)
 
 
 def merge(a: GridDensity, b: GridDensity) -> GridDensity:
@@ -590,7 +504,7 @@ def merge(a: GridDensity, b: GridDensity) -> GridDensity:
         ref = max(out._t_ref, other._t_ref)
         out._rebase(ref)
         other._rebase(ref)
-    rows = out._rows_for(_keys(other._cells[: other._size]), other._cells[: other._size])
+    rows = out._rows_for(cell_keys(other._cells[: other._size]), other._cells[: other._size])
     out._moments[rows] += other._moments[: other._size]
     out._weight[rows] += other._weight[: other._size]
     out._dropped += other._dropped
@@ -598,26 +512,3 @@ def merge(a: GridDensity, b: GridDensity) -> GridDensity:
     lasts = [t for t in (a._t_last, b._t_last) if t is not None]
     out._t_last = max(lasts) if lasts else None
     return out
-
-
-def _powers(a: FloatArray, p: int) -> FloatArray:
-    """(N, p) contiguous array of a^k for k < p."""
-    out = np.empty((len(a), p))
-    out[:, 0] = 1.0
-    out[:, 1:] = a[:, None]
-    return np.cumprod(out, axis=1, out=out)
-
-
-def _gauss_powers(a: FloatArray, p: int) -> FloatArray:
-    """(..., p) array of exp(-a^2/2) * a^k for k < p (products, not pow: much faster)."""
-    out = np.empty((p, *a.shape))  # contiguous per power, transposed once at the end
-    out[0] = np.exp(-0.5 * a * a)
-    for k in range(1, p):
-        np.multiply(out[k - 1], a, out=out[k])
-    return np.moveaxis(out, 0, -1)
-
-
-def _keys(cell: IntArray) -> IntArray:
-    """Hash (..., 2) int64 cell indices to one int64 key each."""
-    c = np.asarray(cell, dtype=np.int64)
-    return ((c[..., 0] + _KEY_OFFSET) << 32) | (c[..., 1] + _KEY_OFFSET)

@@ -34,6 +34,7 @@ from harstream.geometry.placement import Placement, apply2
 from harstream.geometry.raster import Heatmap
 from harstream.geometry.tf import TfBuffer, frame
 from harstream.observation import FloatArray, IntArray, Observations
+from harstream.perception.given import place_given
 from harstream.perception.people import CameraPeople, LaserPeople, jpeg
 from harstream.preprocess.reject import preprocess
 from harstream.presence.coverage import View, camera_view, scan_view
@@ -503,90 +504,27 @@ class Engine:
         if len(boxes) == 0:
             return
         n = len(boxes)
+        xy, no_depth, no_tf = self._camera.place(boxes, depth, info, tr, self.place.warn_once)
         reason = np.full(n, -1, np.int8)
-        xy = np.full((n, 2), np.nan)
-        if depth is None:
-            self.place.warn_once(
-                "no-depth-topic", "no depth image: camera detections get no position"
-            )
-            reason[:] = STATUS_CODE["no_depth"]
-        else:
-            if depth.shape != (info.height, info.width) and info.height and info.width:
-                self.place.warn_once(
-                    "depth-size",
-                    f"depth is {depth.shape[1]}x{depth.shape[0]} but CameraInfo says "
-                    f"{info.width}x{info.height}: boxes may not land on the right depth",
-                )
-            pts, ok = self._camera.points(boxes, depth, info.K)
-            reason[~ok] = STATUS_CODE["no_depth"]
-            if tr is None:
-                reason[ok] = STATUS_CODE["no_tf"]
-            elif ok.any():
-                xy[ok] = tr.apply(pts[ok])[:, :2]
+        reason[no_depth] = STATUS_CODE["no_depth"]
+        reason[no_tf] = STATUS_CODE["no_tf"]
         self._add(
             "camera", np.full(n, stamp, np.int64), xy, boxes[:, 4], reason, np.full(n, period)
         )
 
     def _on_given(self, batch: list[_Pending]) -> None:
-        """people_msgs/PositionMeasurementArray or PoseArray messages, in whatever frame they
-        come (an unset stamp takes the bag time; an empty frame id is the world frame). For the
-        presence method, each message also saw what the map lets the robot see round it."""
-        ts, xys, scores, reasons, secs = [], [], [], [], []
-        views: list[tuple[int, float, int, int]] = []  # stamp, seconds, rows of its detections
-        rows = 0
-        for p in batch:
-            topic = p.topic
-            given = convert.given_positions(p.msg)
-            if given is None:
-                self.place.warn_once(f"type-{topic}", f"{topic}: not a positions message; skipped")
-                continue
-            t, fr, xyz, score = given
-            if t == 0:
-                self.place.warn_once(
-                    f"stamp-{topic}", f"{topic}: header stamps are 0; bag time used"
-                )
-                t = p.t_bag
-            period = self._period("positions:" + topic, t)
-            views.append((t, period, rows, rows + len(xyz)))
-            if len(xyz) == 0:
-                continue
-            if not fr:
-                fr = self.place.world("map")
-                self.place.warn_once(f"frame-{topic}", f"{topic}: no frame id; taken to be {fr}")
-            tr = self.place.transform(fr, t)
-            reason = np.full(len(xyz), -1, np.int8)
-            if tr is None:
-                xy = np.full((len(xyz), 2), np.nan)
-                reason[:] = STATUS_CODE["no_tf"]
-            else:
-                xy = tr.apply(xyz)[:, :2]
-            ts.append(np.full(len(xyz), t, np.int64))
-            xys.append(xy)
-            scores.append(score)
-            reasons.append(reason)
-            secs.append(np.full(len(xyz), period))
-            rows += len(xyz)
+        """Positions already in the recording; for the presence method, each message also saw
+        what the map lets the robot see round it."""
+        g = place_given(batch, self.place, self._period)
+        poses = self.place.poses(g.stamps)  # the robot at every message, once
         valid = np.zeros(0, bool)
-        stamps = np.array([v[0] for v in views], np.int64)
-        poses = self.place.poses(stamps)  # the robot at every message, once
-        if ts:
-            all_xy = np.concatenate(xys)
-            t_all = np.concatenate(ts)
-            robot = poses[np.repeat(np.arange(len(views)), [b - a for _, _, a, b in views]), :2]
-            valid = self._add(
-                "positions",
-                t_all,
-                all_xy,
-                np.concatenate(scores),
-                np.concatenate(reasons),
-                np.concatenate(secs),
-                robot,
-            )
-        if isinstance(self.model, PresenceModel) and views:
-            seen = [all_xy[a:b][valid[a:b]] if b > a else np.zeros((0, 2)) for _, _, a, b in views]
-            self.model.observe_discs(
-                poses, np.array([v[1] for v in views]), stamps, self.occupancy, seen
-            )
+        if len(g.t_ns):
+            reason = np.where(g.no_tf, STATUS_CODE["no_tf"], -1).astype(np.int8)
+            robot = poses[np.repeat(np.arange(len(g.spans)), [b - a for a, b in g.spans]), :2]
+            valid = self._add("positions", g.t_ns, g.xy, g.score, reason, g.seconds, robot)
+        if isinstance(self.model, PresenceModel) and g.spans:
+            seen = [g.xy[a:b][valid[a:b]] if b > a else np.zeros((0, 2)) for a, b in g.spans]
+            self.model.observe_discs(poses, g.periods, g.stamps, self.occupancy, seen)
 
     # -- regions ---------------------------------------------------------------------------------
 

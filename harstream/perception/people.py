@@ -7,6 +7,7 @@ the optical-frame points of those boxes. Neither knows about TF, the map or the 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -14,6 +15,7 @@ import numpy as np
 import numpy.typing as npt
 
 from harstream.errors import ParameterError
+from harstream.geometry.tf import Transform
 from harstream.observation import FloatArray
 from harstream.perception.leg_model import THRESHOLD
 from harstream.sources import convert
@@ -133,6 +135,36 @@ class CameraPeople:
         from harstream.perception.depth import box_positions
 
         return box_positions(boxes, depth, K, vertical=BOX_ANCHOR)
+
+    def place(
+        self,
+        boxes: FloatArray,
+        depth: npt.NDArray[np.float32] | None,
+        info: convert.Intrinsics,
+        tr: Transform | None,
+        warn: Callable[[str, str], None],
+    ) -> tuple[FloatArray, npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
+        """Map-frame positions (N, 2) of the boxes (NaN where none), and which had no depth and
+        which no TF; ``warn(key, text)`` says once what is wrong with the camera's data."""
+        n = len(boxes)
+        xy = np.full((n, 2), np.nan)
+        no_depth, no_tf = np.zeros(n, bool), np.zeros(n, bool)
+        if depth is None:
+            warn("no-depth-topic", "no depth image: camera detections get no position")
+            return xy, ~no_depth, no_tf
+        if depth.shape != (info.height, info.width) and info.height and info.width:
+            warn(
+                "depth-size",
+                f"depth is {depth.shape[1]}x{depth.shape[0]} but CameraInfo says "
+                f"{info.width}x{info.height}: boxes may not land on the right depth",
+            )
+        pts, ok = self.points(boxes, depth, info.K)
+        no_depth = ~ok
+        if tr is None:
+            return xy, no_depth, ok
+        if ok.any():
+            xy[ok] = tr.apply(pts[ok])[:, :2]
+        return xy, no_depth, no_tf
 
 
 def jpeg(msg: Any) -> bytes:

@@ -10,7 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from harstream.density.exact import exact_density
-from harstream.density.grid import GridDensity, merge, taylor_error
+from harstream.density.expansion import taylor_error
+from harstream.density.grid import GridDensity, merge
 from harstream.errors import DensityError, ParameterError
 from harstream.sources.positions import read_positions
 from tests.conftest import office_like, shared
