@@ -14,6 +14,7 @@ The engine routes; the algorithms live in their stages.
 from __future__ import annotations
 
 import time
+import warnings
 from collections import deque
 from collections.abc import Callable, Iterable
 from dataclasses import dataclass, field
@@ -176,6 +177,7 @@ class Engine:
         self._last_recluster_t = 0
         self._last_recluster_n = 0
         self.topics: dict[str, list[str]] = {}
+        self._unusable: dict[str, tuple[int, str]] = {}  # topic: (images skipped, first reason)
 
     # -- setup ---------------------------------------------------------------------------
 
@@ -264,6 +266,10 @@ class Engine:
             # the last messages wait for no newer TF: the newest transforms serve for them
             self.tf.tolerance_ns = max(self.tf.tolerance_ns, latency)
             self._drain(None)
+            for topic, (n, first) in self._unusable.items():
+                warnings.warn(
+                    f"{topic}: {n:,} message(s) unusable and skipped ({first})", stacklevel=2
+                )
             end_t = max(now, start)
             self._recluster(end_t, final=True)
             self.stats.leg_model = self._laser.name
@@ -308,10 +314,14 @@ class Engine:
         depth_first = self._camera is not None and self._camera.detector == "depth"
         primary = "depth" if depth_first else "camera"
         for p in batch:
-            if p.role == "camera":
-                self._on_rgb(p.msg)
-            if p.role == primary:
-                self._on_frame(p.msg, p.role)
+            try:
+                if p.role == "camera":
+                    self._on_rgb(p.msg)
+                if p.role == primary:
+                    self._on_frame(p.msg, p.role)
+            except SourceError as err:  # one damaged image does not end a long run
+                n, first = self._unusable.get(p.topic, (0, str(err)))
+                self._unusable[p.topic] = (n + 1, first)
         given = [p for p in batch if p.role == "positions"]
         if given:
             self._on_given(given)

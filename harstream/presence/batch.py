@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 
+from harstream.errors import SourceError
 from harstream.geometry.occupancy import OccupancyMap
 from harstream.observation import IntArray, Observations
 from harstream.preprocess.reject import KEPT, preprocess
@@ -23,6 +24,7 @@ from harstream.presence.params import MAX_PERIOD_S, PresenceParams
 
 NS = 1_000_000_000
 MARGIN = 1.0  # metres a fixed observer sees beyond the data's extent
+MAX_FIXED_AREA_M2 = 1e6  # a fixed camera sees a square, a hall, a forum: not a square kilometre
 
 
 def find_presence(
@@ -48,11 +50,9 @@ def find_presence(
     if robot_known.any():
         _robot_views(model, obs, order, stamps, first, gaps, valid, robot_known, occupancy)
     elif valid.any():
-        xy = obs.xy[valid]
+        lo, hi = _fixed_view(obs.xy[valid])
         span = (int(obs.t_ns.max()) - int(obs.t_ns.min())) / NS + float(np.median(gaps))
-        model.observe_everything(
-            xy.min(axis=0) - MARGIN, xy.max(axis=0) + MARGIN, span, int(obs.t_ns.max())
-        )
+        model.observe_everything(lo, hi, span, int(obs.t_ns.max()))
     rows = order[valid[order]]
     for source in np.unique(obs.source[rows]).tolist():
         mine = rows[obs.source[rows] == source]
@@ -67,6 +67,20 @@ def find_presence(
     result = model.result(obs, status, tracks)
     result.seconds = {"presence": time.perf_counter() - clock}
     return result
+
+
+def _fixed_view(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The box a fixed observer sees: the positions' extent and a margin, refused (one line)
+    when it is wider than any camera's view, as one corrupt coordinate makes it."""
+    lo, hi = xy.min(axis=0) - MARGIN, xy.max(axis=0) + MARGIN
+    w, h = (hi - lo).tolist()
+    if not w * h <= MAX_FIXED_AREA_M2:  # also inf and NaN
+        raise SourceError(
+            f"positions without a robot span {w:.3g} m x {h:.3g} m, more than "
+            f"{MAX_FIXED_AREA_M2 / 1e6:g} km² one fixed observer can see: is a coordinate "
+            "corrupt? (give robot_x,robot_y columns for a moving observer)"
+        )
+    return lo, hi
 
 
 def _robot_views(

@@ -18,6 +18,7 @@ from harstream.errors import SourceError
 MAGIC = b"\x89MCAP0\r\n"
 OP_HEADER, OP_FOOTER, OP_SCHEMA, OP_CHANNEL, OP_MESSAGE, OP_CHUNK = 1, 2, 3, 4, 5, 6
 OP_STATISTICS, OP_DATA_END = 11, 15
+MAX_NS = (1 << 63) - 1  # int64 nanoseconds: a later log time (uint64 in MCAP) is no clock's
 
 
 @dataclass(frozen=True)
@@ -43,6 +44,7 @@ class McapScan:
     lost: list[str] = field(default_factory=list)
     ended: bool = False  # the data section's end (DataEnd or Footer) was reached
     damaged: int = 0  # records too short for their fields, skipped
+    absurd: int = 0  # messages whose log time int64 nanoseconds cannot hold, skipped
 
     def read_new(self) -> Iterator[tuple[int, int, bytes]]:
         """(channel id, log time ns, raw message) of every complete record after ``offset``;
@@ -84,6 +86,9 @@ class McapScan:
                 f"{self.damaged:,} damaged records (too short for their fields), skipped"
             )
             self.damaged = 0
+        if self.absurd:
+            self.lost.append(f"{self.absurd:,} messages with an absurd log time (after 2262)")
+            self.absurd = 0
         if self.ended:
             return
         try:
@@ -121,6 +126,9 @@ class McapScan:
             self.channels[cid] = McapChannel(cid, topic, enc, name, senc, text)
         elif op == OP_MESSAGE:
             cid, _, log_time, _ = struct.unpack_from("<HIQQ", body)
+            if log_time > MAX_NS:
+                self.absurd += 1
+                return None
             return cid, log_time, body[22:]
         return None
 
@@ -219,6 +227,8 @@ def read_summary(path: Path) -> tuple[dict[int, McapChannel], dict[int, int], in
         return None
     if any(not ch.schema_name for ch in scan.channels.values()):
         return None  # channels repeated but not their schemas: the data section has them
+    if not start <= end <= MAX_NS:
+        return None  # a damaged time span: the data section's own times are read instead
     return scan.channels, counts, start, end
 
 

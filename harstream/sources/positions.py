@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import io
 import re
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -20,6 +21,7 @@ FORMATS = ("csv", "ethucy", "edinburgh")
 ETHUCY_FPS = 25.0  # frame numbers count at 25 fps; annotated every 10th frame = 2.5 fps
 EDINBURGH_FPS = 9.0  # "~9 fps (frame index = time)"
 EDINBURGH_M_PER_PX = 0.0247
+MAX_T_S = 9.2e9  # int64 nanoseconds end in 2262: a later (or negative) time is no clock's
 _TRACK = re.compile(rb"\[(-?\d+(?:\.\d+)?) (-?\d+(?:\.\d+)?) (\d+)\]")
 
 
@@ -63,15 +65,17 @@ def read_csv(path: str | Path) -> tuple[Observations, IntArray]:
     ``source``, ``id`` or ``track`` (track id).
     """
     text = _read(path).decode("utf-8", "replace")
-    reader = csv.reader(io.StringIO(text))
+    reader = csv.reader(io.StringIO(text, newline=""))  # \r, \n and \r\n all end a row
     try:
         header = [h.strip().lower() for h in next(reader)]
+        missing = [c for c in ("t", "x", "y") if c not in header]
+        if missing:
+            raise SourceError(f"{path}: CSV header lacks column(s) {', '.join(missing)}")
+        rows = [r for r in reader if r and any(c.strip() for c in r)]
     except StopIteration as err:
         raise SourceError(f"{path}: empty file") from err
-    missing = [c for c in ("t", "x", "y") if c not in header]
-    if missing:
-        raise SourceError(f"{path}: CSV header lacks column(s) {', '.join(missing)}")
-    rows = [r for r in reader if r and any(c.strip() for c in r)]
+    except csv.Error as err:
+        raise SourceError(f"{path}:{reader.line_num}: not CSV ({err})") from err
     col = {name: i for i, name in enumerate(header)}
 
     def numeric(name: str) -> np.ndarray:
@@ -83,9 +87,9 @@ def read_csv(path: str | Path) -> tuple[Observations, IntArray]:
             raise SourceError(f"{path}:{line}: column {name!r} is not a number") from err
 
     t = numeric("t")
-    if not np.isfinite(t).all():
-        line = int(np.flatnonzero(~np.isfinite(t))[0]) + 2
-        raise SourceError(f"{path}:{line}: missing or non-finite time t")
+    if np.isnan(t).any():  # (an infinite time is absurd: skipped with the others)
+        line = int(np.flatnonzero(np.isnan(t))[0]) + 2
+        raise SourceError(f"{path}:{line}: missing time t")
     xy = np.column_stack([numeric("x"), numeric("y")])
     robot = (
         np.column_stack([numeric("robot_x"), numeric("robot_y")])
@@ -95,9 +99,16 @@ def read_csv(path: str | Path) -> tuple[Observations, IntArray]:
     score = numeric("score") if "score" in col else None
     source = np.array([r[col["source"]] for r in rows]) if "source" in col else "positions"
     track_col = "id" if "id" in col else "track" if "track" in col else None
-    track = numeric(track_col).astype(np.int64) if track_col else np.full(len(rows), -1, np.int64)
-    obs = Observations.create(seconds_to_ns(t), xy, source, robot, score)
-    return obs, track
+    track = _ids(numeric(track_col)) if track_col else np.full(len(rows), -1, np.int64)
+    keep = _sane_times(path, t)
+    obs = Observations.create(
+        seconds_to_ns(t[keep]),
+        xy[keep],
+        source if isinstance(source, str) else source[keep],
+        None if robot is None else robot[keep],
+        None if score is None else score[keep],
+    )
+    return obs, track[keep]
 
 
 def read_ethucy(path: str | Path) -> tuple[Observations, IntArray]:
@@ -108,8 +119,9 @@ def read_ethucy(path: str | Path) -> tuple[Observations, IntArray]:
         raise SourceError(f"{path}: not ETH/UCY 'frame id x y' text ({err})") from err
     if data.shape[1] != 4:
         raise SourceError(f"{path}: ETH/UCY rows need 4 columns, found {data.shape[1]}")
+    data = data[_sane_times(path, data[:, 0] / ETHUCY_FPS)]
     t_ns = np.round(data[:, 0] * (1e9 / ETHUCY_FPS)).astype(np.int64)
-    return Observations.create(t_ns, data[:, 2:4]), data[:, 1].astype(np.int64)
+    return Observations.create(t_ns, data[:, 2:4]), _ids(data[:, 1])
 
 
 def read_edinburgh(path: str | Path) -> tuple[Observations, IntArray]:
@@ -125,12 +137,35 @@ def read_edinburgh(path: str | Path) -> tuple[Observations, IntArray]:
         if found:
             parts.append(np.array(found, dtype=np.float64))
             tid = line.split(b"=", 1)[0].strip()[7:]
-            tracks.append(np.full(len(found), int(tid) if tid.isdigit() else -1, np.int64))
+            tid_ok = tid.isdigit() and len(tid) < 19
+            tracks.append(np.full(len(found), int(tid) if tid_ok else -1, np.int64))
     if not parts:
         raise SourceError(f"{path}: no TRACK.R lines with [x y frame] points")
-    data = np.concatenate(parts)
+    data, track = np.concatenate(parts), np.concatenate(tracks)
+    keep = _sane_times(path, data[:, 2] / EDINBURGH_FPS)
+    data, track = data[keep], track[keep]
     t_ns = np.round(data[:, 2] * (1e9 / EDINBURGH_FPS)).astype(np.int64)
-    return Observations.create(t_ns, data[:, :2] * EDINBURGH_M_PER_PX), np.concatenate(tracks)
+    return Observations.create(t_ns, data[:, :2] * EDINBURGH_M_PER_PX), track
+
+
+def _sane_times(path: str | Path, t_s: np.ndarray) -> np.ndarray:
+    """Rows whose time (seconds) is one a clock can give: 0 <= t < MAX_T_S. The others are
+    skipped, with one warning that counts them."""
+    keep = np.asarray((t_s >= 0) & (t_s < MAX_T_S))
+    if not keep.all():
+        bad = np.flatnonzero(~keep)
+        warnings.warn(
+            f"{path}: {len(bad)} row(s) with a negative or absurd time skipped "
+            f"(the first is row {int(bad[0]) + 1}: t = {float(t_s[bad[0]]):.6g} s)",
+            stacklevel=3,
+        )
+    return keep
+
+
+def _ids(values: np.ndarray) -> IntArray:
+    """Track ids as int64; a value that is no integer in int64's range is no id (-1)."""
+    ok = np.isfinite(values) & (np.abs(values) < 2.0**62) & (values == np.round(values))
+    return np.where(ok, values, -1.0).astype(np.int64)
 
 
 def seconds_to_ns(t: np.ndarray) -> IntArray:

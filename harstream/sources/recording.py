@@ -13,6 +13,7 @@ import contextlib
 import functools
 import heapq
 import warnings
+from collections import Counter
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
@@ -137,14 +138,48 @@ class _RosbagsSource:
         self.start_ns, self.end_ns = _exact_span(path, reader, is_ros1)
 
     def raw(self, topics: set[str]) -> Iterator[tuple[int, str, bytes]]:
+        """(t, topic, raw) in time order. Messages with a time int64 ns cannot hold (or
+        before 1970) are skipped and counted. A chunk that fails to decompress or parse
+        mid-read does not end it: the rest of the file is read record by record (damaged
+        chunks skipped), from the time reached on."""
         conns = [c for t in topics for c in self.conns.get(t, [])]
         if not conns:
             return
+        last, at_last, absurd = -1, Counter[str](), 0
         try:
             for c, t, data in self.reader.messages(connections=conns):
+                if not 0 <= t <= mcap_raw.MAX_NS:
+                    absurd += 1
+                    continue
+                if t != last:
+                    last, at_last = t, Counter()
+                at_last[c.topic] += 1
                 yield t, c.topic, data
         except Exception as err:
-            raise SourceError(f"{self.path}: {err}") from err
+            rescue = self._rescue()
+            if rescue is None:
+                raise SourceError(f"{self.path}: {err}") from err
+            self.lost.append(
+                f"a damaged chunk or index ({str(err)[:120]}); read on record by record from "
+                f"{last / 1e9:.3f} s"
+            )
+            for t, topic, data in rescue.raw(topics):
+                if t < last or (t == last and at_last[topic] > 0):
+                    at_last[topic] -= t == last
+                    continue
+                yield t, topic, data
+            self.lost.extend(rescue.lost)
+        if absurd:
+            self.lost.append(f"{absurd:,} messages with a time before 1970 or after 2262, skipped")
+
+    def _rescue(self) -> _ScanSource | None:
+        """The file read record by record: a ROS1 bag, or a ROS2 bag's only MCAP file."""
+        if self.is_ros1:
+            return _ScanSource(self.path, "ros1")
+        mcaps = sorted(self.path.glob("*.mcap")) if self.path.is_dir() else []
+        if self.path.suffix == ".mcap" and self.path.is_file():
+            mcaps = [self.path]
+        return _ScanSource(mcaps[0], "mcap") if len(mcaps) == 1 else None
 
     def decoder(self, topic: str) -> Callable[[bytes], Any]:
         return _bind(self.dec.store, self.types[topic], self.is_ros1)
@@ -259,7 +294,7 @@ def _exact_span(path: Path, reader: Any, is_ros1: bool) -> tuple[int, int]:
 
             with sqlite3.connect(f"file:{f}?mode=ro", uri=True) as db:
                 lo, hi = db.execute(
-                    "select min(timestamp), max(timestamp) from messages"
+                    "select min(timestamp), max(timestamp) from messages where timestamp >= 0"
                 ).fetchone()
             if lo is not None:
                 spans.append((int(lo), int(hi)))
@@ -268,8 +303,9 @@ def _exact_span(path: Path, reader: Any, is_ros1: bool) -> tuple[int, int]:
             if summary is not None and summary[1]:
                 spans.append((summary[2], summary[3]))
     if not spans:
-        return int(reader.start_time), int(reader.end_time)
-    return min(a for a, _ in spans), max(b for _, b in spans)
+        spans.append((int(reader.start_time), int(reader.end_time)))
+    lo, hi = min(a for a, _ in spans), max(b for _, b in spans)
+    return (lo, hi) if 0 <= lo <= hi <= mcap_raw.MAX_NS else (0, 0)
 
 
 def _kind(path: Path) -> str:

@@ -72,7 +72,7 @@ def test_real_files_are_detected_and_read():
         ("hello world\n", "auto", "cannot tell the format"),
         ("t,x\n1,2\n", "csv", "lacks column"),
         ("t,x,y\n1,2,abc\n", "csv", "column 'y' is not a number"),
-        ("t,x,y\n,2,3\n", "csv", "non-finite time"),
+        ("t,x,y\n,2,3\n", "csv", "missing time"),
         ("1 2 3\n", "ethucy", "4 columns"),
         ("a b c d\n", "ethucy", "not ETH/UCY"),
         ("nothing here\n", "edinburgh", "no TRACK.R"),
