@@ -154,11 +154,17 @@ def read_toml(path: str | Path) -> dict[str, Any]:
         raise ParameterError(
             f"{p}: unknown key(s) {', '.join(sorted(unknown))} (known: {', '.join(KEYS)})"
         )
-    for key, value in flat.items():
+    check_kinds(flat, f"{p}: ")
+    return flat
+
+
+def check_kinds(values: dict[str, Any], where: str = "") -> None:
+    """Each value of the kind its parameter takes (from the parameter classes' annotations);
+    the bounds are the parameter classes' own checks. Flags and TOML both come through here."""
+    for key, value in values.items():
         want = _KIND.get(key)
         if want is not None and not _is(value, want):
-            raise ParameterError(f"{p}: {key} must be {want}, got {value!r}")
-    return flat
+            raise ParameterError(f"{where}{key} must be {want}, got {value!r}")
 
 
 def _kinds() -> dict[str, str]:
@@ -205,8 +211,10 @@ def _is(value: Any, kind: str) -> bool:
 
 
 def build_config(values: dict[str, Any]) -> RunConfig:
-    """A RunConfig from option values (the keys of KEYS; missing ones take the defaults)."""
-    v = dict(values)
+    """A RunConfig from option values (the keys of KEYS; missing ones, and None, take the
+    defaults). Kinds are checked here, bounds by the parameter classes."""
+    v = {k: x for k, x in values.items() if x is not None}
+    check_kinds(v)
     region_kw: dict[str, Any] = {k: v.pop(k) for k in _REGION_KEYS if k in v}
     presence_kw: dict[str, Any] = {_PRESENCE_FIELD[k]: v.pop(k) for k in _PRESENCE_KEYS if k in v}
     if v.pop("no_range_limit", False):
