@@ -184,7 +184,7 @@ def run_to(
 ) -> tuple[Any, Any]:
     """Run the engine into a Rerun sink and write the other outputs (also on an early stop)."""
     from harstream.engine.stream import Engine
-    from harstream.sinks.files import check_target, json_text, write_atomic
+    from harstream.sinks.files import check_target, json_text, put_in_place, together, write_atomic
     from harstream.sinks.geojson import write_hars
     from harstream.sinks.table import write_positions
 
@@ -200,10 +200,17 @@ def run_to(
     except BaseException:
         _close_unfinished(sink)
         raise
-    sink.close()  # Ctrl-C included: the engine stops, and what it had is the run's output
-    write_hars(out["hars"], result.regions.hars, meta_of(result.regions))
-    write_positions(out["positions"], result.regions)
-    write_atomic(out["summary"], json_text(summary_json(result, out)))
+    # Ctrl-C included: the engine stops, and what it had is the run's output. Nothing is
+    # renamed into place until every output is written (a full disk changes none of them).
+    try:
+        with together():
+            sink.close(complete=False)
+            put_in_place(sink.partial, out["rrd"], keep=True)
+            write_hars(out["hars"], result.regions.hars, meta_of(result.regions))
+            write_positions(out["positions"], result.regions)
+            write_atomic(out["summary"], json_text(summary_json(result, out)))
+    except HarstreamError as err:
+        raise type(err)(f"{err}; no output was replaced (the run so far: {sink.partial})") from err
     return result, sink
 
 

@@ -6,6 +6,9 @@ written during a run) and is renamed into place once complete: a run killed half
 earlier output of the same name byte for byte as it was. A target (or its temporary name) that
 exists and is not a regular file — a directory, a device such as ``/dev/full``, a FIFO — is
 refused with one line, never renamed over.
+
+Within ``together()``, outputs are renamed into place only once every one of them is written:
+a write that fails (a full disk) leaves the whole earlier set as it was.
 """
 
 from __future__ import annotations
@@ -14,6 +17,8 @@ import json
 import math
 import os
 import stat
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -44,8 +49,35 @@ def side_name(path: str | Path, suffix: str) -> Path:
     return tmp
 
 
-def put_in_place(tmp: Path, target: Path) -> None:
-    """Rename a finished temporary file over its target."""
+_staged: list[list[tuple[Path, Path, bool]]] = []  # (tmp, target, keep if not committed)
+
+
+@contextmanager
+def together() -> Iterator[None]:
+    """Outputs finished inside the block are renamed into place together at its end; when
+    the block raises, none is, and their temporary files are removed (but those added with
+    ``keep``, such as the ``.rrd.partial`` of the run so far)."""
+    moves: list[tuple[Path, Path, bool]] = []
+    _staged.append(moves)
+    try:
+        yield
+    except BaseException:
+        for tmp, _, keep in moves:
+            if not keep:
+                tmp.unlink(missing_ok=True)
+        raise
+    finally:
+        _staged.remove(moves)
+    for tmp, target, _ in moves:
+        put_in_place(tmp, target, now=True)
+
+
+def put_in_place(tmp: Path, target: Path, keep: bool = False, now: bool = False) -> None:
+    """Rename a finished temporary file over its target (inside ``together()``: at its end;
+    ``keep``: the temporary file stays if the block fails)."""
+    if _staged and not now:
+        _staged[-1].append((tmp, target, keep))
+        return
     try:
         check_target(target)
         tmp.replace(target)
@@ -65,8 +97,19 @@ def write_atomic(path: str | Path, text: str) -> None:
             os.fsync(f.fileno())
     except OSError as err:
         tmp.unlink(missing_ok=True)
-        raise SinkError(f"cannot write {path}: {err.strerror or err}") from err
+        raise SinkError(f"cannot write {path}: {err.strerror or err}{free_space(tmp)}") from err
     put_in_place(tmp, target)
+
+
+def free_space(path: str | Path) -> str:
+    """' (the disk is full)' or ' (N MB free on its disk)': what a failed write should say."""
+    import shutil
+
+    try:
+        free = shutil.disk_usage(Path(path).parent).free
+    except OSError:
+        return ""
+    return " (the disk is full)" if free < 1 << 20 else f" ({free / 1e6:,.0f} MB free on its disk)"
 
 
 def json_text(doc: Any, indent: int | None = 1) -> str:

@@ -23,7 +23,7 @@ from harstream.errors import SinkError
 from harstream.geometry.occupancy import OccupancyMap
 from harstream.observation import FloatArray, IntArray
 from harstream.sinks import entities as E
-from harstream.sinks.files import put_in_place, side_name
+from harstream.sinks.files import free_space, put_in_place, side_name
 
 BLOCK = 1000
 STATUS_COLORS = {
@@ -348,7 +348,9 @@ class RerunSink:
             self.rec.flush()
             self.rec.disconnect()
         except (OSError, RuntimeError) as err:
-            raise SinkError(f"cannot write {self.path}: {err}") from err
+            raise SinkError(
+                f"cannot write {self.partial}: {err}{free_space(self.partial)}"
+            ) from err
         if complete:
             put_in_place(self.partial, self.path)
 

@@ -81,3 +81,77 @@ def test_a_target_that_is_not_a_regular_file_is_refused_before_any_work(bag, tmp
     assert proc.returncode == 1
     assert proc.stderr.count("\n") == 1 and "not a regular file" in proc.stderr
     assert not (tmp_path / "run.rrd").exists() and not (tmp_path / "run.rrd.partial").exists()
+
+
+@pytest.fixture(scope="module")
+def short_bag(tmp_path_factory):
+    out = tmp_path_factory.mktemp("disk") / "short.bag"
+    return simulate_recording(out, "bag", 120.0, seed=2, sensors=("laser", "people")).path
+
+
+@pytest.fixture
+def small_disk(tmp_path):
+    """A 16 MB tmpfs to fill (mounting one needs root; skipped without it)."""
+    mnt = tmp_path / "disk"
+    mnt.mkdir()
+    r = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=16m", "tmpfs", str(mnt)],
+        capture_output=True,
+        text=True,
+    )
+    if r.returncode:
+        pytest.skip(f"cannot mount a tmpfs to fill: {r.stderr.strip() or 'not root'}")
+    yield mnt
+    subprocess.run(["umount", "-l", str(mnt)], check=False)
+
+
+def _outputs(folder) -> dict[str, bytes]:
+    return {name: (folder / name).read_bytes() for name in OUTPUTS}
+
+
+def _fill(disk, leave: int) -> None:
+    """Fill ``disk`` so that ``leave`` bytes stay free."""
+    import shutil
+
+    with (disk / "filler").open("wb") as f:
+        f.write(bytes(max(shutil.disk_usage(disk).free - leave, 0)))
+
+
+@pytest.mark.parametrize("fails", ["rrd", "positions"])
+def test_a_full_disk_replaces_no_output(short_bag, small_disk, fails):
+    """The disk fills while the .rrd is written, or after it while the positions table is:
+    exit 1, one line saying the disk is full, and every earlier output byte-identical."""
+    first = subprocess.run(_cmd(short_bag, small_disk / "run.rrd"), capture_output=True, text=True)
+    assert first.returncode == 0, first.stderr
+    before = _outputs(small_disk)
+    rrd, table = len(before["run.rrd"]), len(before["run.positions.csv"])
+    _fill(small_disk, rrd // 2 if fails == "rrd" else rrd + table // 2 + 64_000)
+    again = subprocess.run(_cmd(short_bag, small_disk / "run.rrd"), capture_output=True, text=True)
+    assert again.returncode == 1
+    error = [line for line in again.stderr.splitlines() if line.startswith("harstream run:")]
+    target = "run.rrd.partial" if fails == "rrd" else "run.positions.csv"
+    assert len(error) == 1 and f"error: cannot write {small_disk / target}" in error[0], error
+    assert "(the disk is full); no output was replaced" in error[0]
+    assert "Traceback" not in again.stderr
+    assert _outputs(small_disk) == before
+    left = sorted(p.name for p in small_disk.iterdir())
+    assert left == sorted([*OUTPUTS, "filler", "run.rrd.partial"])  # no .tmp left behind
+
+
+def test_a_file_size_limit_is_an_error_not_a_short_rrd(short_bag, tmp_path):
+    """Where no disk can be filled: a write refused by RLIMIT_FSIZE is the same error."""
+    import resource
+
+    first = subprocess.run(_cmd(short_bag, tmp_path / "run.rrd"), capture_output=True, text=True)
+    assert first.returncode == 0, first.stderr
+    before = _outputs(tmp_path)
+
+    def limit() -> None:
+        signal.signal(signal.SIGXFSZ, signal.SIG_IGN)
+        resource.setrlimit(resource.RLIMIT_FSIZE, (300_000, 300_000))
+
+    again = subprocess.run(
+        _cmd(short_bag, tmp_path / "run.rrd"), capture_output=True, text=True, preexec_fn=limit
+    )
+    assert again.returncode == 1 and "no output was replaced" in again.stderr
+    assert _outputs(tmp_path) == before
