@@ -26,6 +26,10 @@ FUZZ_ARGS ?= --cases 500
 fuzz: $(STAMP)
 	$(BIN)/python -m tests.fuzz $(FUZZ_ARGS)
 
+# run every README example and rewrite its block with what it prints now (make test checks them)
+readme: $(STAMP)
+	$(BIN)/python -m tests.readme_check --write
+
 lint: $(STAMP)
 	$(BIN)/ruff check harstream tests benchmarks
 	$(BIN)/ruff format --check harstream tests benchmarks
