@@ -4,7 +4,7 @@ VENV := .venv
 BIN := $(VENV)/bin
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench lint fuzz mutation readme clean
+.PHONY: demo test bench lint fuzz mutation mutation-report readme clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -25,6 +25,17 @@ bench: $(STAMP)
 FUZZ_ARGS ?= --cases 500
 fuzz: $(STAMP)
 	$(BIN)/python -m tests.fuzz $(FUZZ_ARGS)
+
+# mutmut over clustering/, density/, preprocess/, presence/, perception/legs.py (hours on 2 cores;
+# MUTANTS="harstream.clustering.*" for one package), then the score and the unexplained survivors
+MUTANTS ?=
+mutation: $(STAMP)
+	$(BIN)/python -m pip install --quiet 'mutmut>=3.3,<4'
+	$(BIN)/mutmut run --max-children 2 $(MUTANTS)
+	$(BIN)/python -m tests.mutation_report
+
+mutation-report: $(STAMP)
+	$(BIN)/python -m tests.mutation_report
 
 # run every README example and rewrite its block with what it prints now (make test checks them)
 readme: $(STAMP)
