@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 from typing import Any
 
@@ -13,6 +12,7 @@ import numpy.typing as npt
 from harstream.cli.common import fraction
 from harstream.errors import ParameterError, SourceError
 from harstream.perception.image import LAYOUTS
+from harstream.sinks.files import json_text
 
 
 def register(sub: Any) -> None:
@@ -97,7 +97,7 @@ def run(args: argparse.Namespace) -> int:
             }
         )
     if args.json:
-        print(json.dumps(out, indent=1))
+        print(json_text(out), end="")
     else:
         for item in out:
             print(f"{item['image']}: {len(item['boxes'])} people")

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 import math
 from pathlib import Path
 from typing import Any
@@ -12,6 +11,7 @@ from harstream.cli.common import count, fraction, positive
 from harstream.errors import ParameterError
 from harstream.evaluation.people import MIN_BEAMS, RADIUS, STATES, MotScore
 from harstream.perception.leg_model import THRESHOLD
+from harstream.sinks.files import json_text
 
 
 def register(sub: Any) -> None:
@@ -71,7 +71,7 @@ def run(args: argparse.Namespace) -> int:
             f"{len(scans):,} scans"
         )
     if args.json:
-        print(json.dumps(score.as_dict(), allow_nan=False))
+        print(json_text(score.as_dict(), indent=None), end="")
         return 0
     for line in report(score, args.radius, args.min_beams):
         print(line)

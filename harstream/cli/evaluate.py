@@ -12,7 +12,6 @@ Two forms:
 from __future__ import annotations
 
 import argparse
-import json
 import math
 import sys
 from pathlib import Path
@@ -31,6 +30,7 @@ from harstream.evaluation.metrics import (
 )
 from harstream.evaluation.places import score_places
 from harstream.presence.model import PresenceResult
+from harstream.sinks.files import json_text
 from harstream.sinks.geojson import read_regions
 
 DEFAULT_THETAS = "0.1,0.2,0.3,0.4,0.5"
@@ -101,7 +101,7 @@ def run(args: argparse.Namespace) -> int:
         tables.update(evaluate(result, truth, read_regions(args.regions), thetas))
     else:
         tables["clustering"] = _presence_clustering(result, read_regions(args.regions))
-    print(json.dumps(tables, indent=1) if args.json else format_tables(tables))
+    print(json_text(tables) if args.json else format_tables(tables) + "\n", end="")
     return 0
 
 
@@ -142,7 +142,7 @@ def run_worlds(args: argparse.Namespace) -> int:
             {"seed": r.seed, "source": r.source, "method": r.method, **r.score.as_dict()}
             for r in runs
         ]
-        print(json.dumps({"summary": rows, "runs": detail}, indent=1))
+        print(json_text({"summary": rows, "runs": detail}), end="")
         return 0
     last = args.seed + args.worlds - 1
     print(

@@ -3,13 +3,13 @@
 from __future__ import annotations
 
 import argparse
-import json
 import warnings
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from harstream.sinks.files import json_text
 from harstream.sinks.table import ns_to_seconds_text
 from harstream.sources.recording import Recording
 
@@ -49,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the subcommand."""
     doc = describe(args.recordings)
     if args.json:
-        print(json.dumps(doc, indent=1))
+        print(json_text(doc), end="")
         return 0
     start, end = ns_to_seconds_text(np.array([doc["start_ns"], doc["end_ns"]], dtype=np.int64))
     span = (doc["end_ns"] - doc["start_ns"]) / 1e9

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import json
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -15,6 +14,7 @@ from harstream.errors import ParameterError
 from harstream.evaluation.people import RADIUS
 from harstream.perception.leg_model import THRESHOLD
 from harstream.perception.legs import DEFAULT_FEATURES, FEATURE_SETS
+from harstream.sinks.files import json_text
 
 
 def register(sub: Any) -> None:
@@ -310,7 +310,7 @@ def run_legs(args: argparse.Namespace) -> int:
         scans = [convert.laser_scan(m.msg) for m in rec.messages(set(topics))]
     out = people_per_scan(scans, clf.scores, args.threshold, args.lone_legs)
     if args.json:
-        print(json.dumps(out))
+        print(json_text(out, indent=None), end="")
     else:
         n_legs = sum(len(o["legs"]) for o in out)
         n_people = sum(len(o["people"]) for o in out)

@@ -82,10 +82,10 @@ def run(args: argparse.Namespace) -> int:
 
 def write_positions(out: Path, duration: float, seed: int) -> int:
     """Simulated positions (true people and false detections) and the marked regions."""
-    import json
 
     from harstream.errors import SinkError
     from harstream.sim.positions import simulate_positions
+    from harstream.sinks.files import json_text
     from harstream.sinks.geojson import regions_to_geojson
     from harstream.sinks.table import ns_to_seconds_text
 
@@ -104,7 +104,7 @@ def write_positions(out: Path, duration: float, seed: int) -> int:
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
         out.write_text("\n".join(rows) + "\n")
-        regions.write_text(json.dumps(regions_to_geojson(sim.regions), indent=1) + "\n")
+        regions.write_text(json_text(regions_to_geojson(sim.regions)))
     except OSError as err:
         raise SinkError(f"cannot write {out}: {err.strerror or err}") from err
     print(f"wrote {out} ({len(sim.obs):,} positions, {duration:g} s simulated) and {regions}")

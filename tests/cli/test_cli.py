@@ -111,21 +111,37 @@ def test_regions_presence_finds_the_seats_not_the_walkers(tmp_path, seated):
     assert {r["cluster"] for r in walkers} == {"-1"}
 
 
-def test_regions_on_real_edinburgh_day():
+def test_regions_on_real_edinburgh_day(tmp_path):
+    """Algorithm 1 and 2 on a real day of the Edinburgh forum (111,230 positions): one row per
+    input position in input order, densities that match the formula at sampled rows, kept
+    exactly where the density exceeds theta x peak, and clusters that are the HARs."""
+    from harstream.sources.positions import read_positions
+
+    day = shared("positions/edinburgh_forum/tracks.01Jul.txt")
+    points, hars = tmp_path / "points.csv", tmp_path / "hars.geojson"
     proc = _run(
-        "regions",
-        str(shared("positions/edinburgh_forum/tracks.01Jul.txt")),
-        "--sigma",
-        "0.5",
-        "--theta",
-        "0.4",
-        "--eps",
-        "1.4",
-        "--min-pts",
-        "3",
-    )
+        "regions", str(day), "--method", "thesis", "--sigma", "0.5", "--theta", "0.4",
+        "--eps", "1.4", "--min-pts", "3", "--points-out", str(points), "--hars-out", str(hars),
+    )  # fmt: skip
     assert proc.returncode == 0, proc.stderr
-    assert "111,230" in proc.stdout
+    assert "positions    111,230   rejected: none" in proc.stdout
+    obs, _ = read_positions(day)
+    table = np.genfromtxt(points, delimiter=",", names=True)
+    assert len(table) == len(obs) == 111_230
+    assert np.allclose(table["t"], obs.t_ns / 1e9, atol=1e-9)
+    assert np.allclose(np.column_stack([table["x"], table["y"]]), obs.xy, atol=1e-9)
+    dens, kept, cluster = table["density"], table["kept"] == 1, table["cluster"].astype(int)
+    for i in np.random.default_rng(0).choice(len(obs), 40, replace=False):  # the formula
+        d2 = ((obs.xy - obs.xy[i]) ** 2).sum(axis=1)
+        assert dens[i] == pytest.approx(np.exp(-d2 / (2 * 0.5**2)).sum() - 1.0, abs=1e-5)
+    peak = dens.max()
+    assert np.array_equal(kept, dens > 0.4 * peak)
+    assert np.all(kept[cluster >= 0])  # only kept positions are clustered
+    doc = json.loads(hars.read_text())
+    sizes = {f["properties"]["id"]: f["properties"]["n_positions"] for f in doc["features"]}
+    _, counts = np.unique(cluster[cluster >= 0], return_counts=True)
+    assert sorted(counts.tolist()) == sorted(sizes.values()) and len(sizes) >= 1
+    assert sum(sizes.values()) <= kept.sum()
 
 
 def _eval(positions: Path, *extra: str) -> subprocess.CompletedProcess[str]:
@@ -149,13 +165,38 @@ def test_eval_prints_both_tables(positions):
     proc = _eval(positions)
     assert proc.returncode == 0, proc.stderr
     assert "Table 6.3" in proc.stdout and "Table 6.4" in proc.stdout
-    assert len([ln for ln in proc.stdout.splitlines() if ln.startswith(" 0.")]) == 5
+    rows = [ln.split() for ln in proc.stdout.splitlines() if ln.startswith(" 0.")]
+    assert [r[0] for r in rows] == ["0.10", "0.20", "0.30", "0.40", "0.50"]
+    for r in rows:  # theta TP FP TN FN recall fall-out precision, of 350 people and 50 not
+        tp, fp, tn, fn = map(int, r[1:5])
+        assert tp + fn == 350 and fp + tn == 50
+        assert r[5] == f"{100 * tp / 350:.1f}%" and r[6] == f"{100 * fp / 50:.1f}%"
+    assert [int(r[1]) for r in rows] == sorted((int(r[1]) for r in rows), reverse=True)
+    assert "Marked places (thesis): 2 of 2 have a HAR (missed: none)" in proc.stdout
+
+
+def _strict_json(text: str):
+    def refuse(name: str):
+        raise ValueError(f"{name} is not JSON")
+
+    return json.loads(text, parse_constant=refuse)
 
 
 def test_eval_json(positions):
+    """The fixture: 350 people (200 at desk a, 150 at desk b) and 50 false detections."""
     proc = _eval(positions, "--json", "--thetas", "0.2,0.4")
-    doc = json.loads(proc.stdout)
+    doc = _strict_json(proc.stdout)  # strict JSON: an undefined fall-out is null, not NaN
     assert [r["theta"] for r in doc["filter"]] == [0.2, 0.4]
+    for r in doc["filter"]:
+        assert r["tp"] + r["fn"] == 350 and r["fp"] + r["tn"] == 50
+        assert r["recall"] == pytest.approx(r["tp"] / 350)
+        assert r["precision"] == pytest.approx(r["tp"] / (r["tp"] + r["fp"]))
+        assert r["fallout"] == pytest.approx(r["fp"] / 50)
+    low, high = doc["filter"]
+    assert low["tp"] >= high["tp"] and low["fp"] >= high["fp"]  # a higher theta keeps less
+    assert high["recall"] > 0.9 and high["precision"] > 0.99
+    assert doc["places"]["must"] == doc["places"]["found"] == 2 and doc["places"]["missed"] == []
+    assert doc["clustering"]["fallout"] is None  # no negatives among the kept
     c = doc["clustering"]
     at_04 = doc["filter"][1]  # the run's theta is 0.4: the clustering table covers its kept set
     assert c["tp"] + c["fp"] + c["tn"] + c["fn"] == at_04["tp"] + at_04["fp"]
@@ -240,3 +281,13 @@ def test_demo_writes_everything(tmp_path):
         assert rrd["rows"]["/" + entity] > 0, entity
     assert rrd["strips"] and len(rrd["strips"][-1][1]) > 0
     assert "rerun " in proc.stdout and "HARs in the corridor: none" in proc.stdout
+    # the README's table: rooms A, B, D and the kitchen are visited in 5 minutes, room C not
+    places = dict(
+        line.rsplit(None, 1)
+        for line in proc.stdout.splitlines()
+        if line.startswith(("desk ", "kitchen"))
+    )
+    found = {name.strip() for name, har in places.items() if har != "-"}
+    assert found == {"desk A1", "desk A2", "desk B1", "desk B2", "desk D1", "kitchen"}, places
+    assert {name.strip() for name, har in places.items() if har == "-"} == {"desk C1", "desk C2"}
+    assert "6 of 8 marked places have a HAR" in proc.stdout

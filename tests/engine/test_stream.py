@@ -165,7 +165,7 @@ def test_independent_office_recording_finds_the_desks_not_the_corridor(tmp_path,
     hars = json.loads(out["summary"].read_text())["hars"]
     centroids = np.array([h["centroid"] for h in hars])
     near_desk = [np.hypot(*(centroids - d).T).min() < 0.3 for d in office_bag.DESKS]
-    assert sum(near_desk) >= (4 if method == "presence" else 3)
+    assert sum(near_desk) == 4 and len(hars) == 4  # README: all four desks, either method
     assert not contains(office_bag.CORRIDOR, centroids).any()
     rrd = read_rrd(out["rrd"])
     assert rrd["static"]["/" + E.MAP] == 1
@@ -185,7 +185,9 @@ def test_independent_raw_laser_recording(tmp_path, capsys):
     summary = json.loads(out["summary"].read_text())
     assert summary["leg_model"] == "real+sim" and summary["by_source"]["laser"] > 200
     centroids = np.array([h["centroid"] for h in summary["hars"]])
-    assert sum(np.hypot(*(centroids - d).T).min() < 0.3 for d in office_bag.DESKS) >= 3
+    # README: three desks (the fourth is seen only through a doorway), nothing else
+    near = [np.hypot(*(centroids - d).T).min() < 0.3 for d in office_bag.DESKS]
+    assert sum(near) == 3 and len(centroids) == 3
     assert not contains(office_bag.CORRIDOR, centroids).any()
     rrd = read_rrd(out["rrd"])
     assert rrd["rows"]["/" + E.SCAN] > 0 and rrd["static"]["/" + E.MAP] == 1
