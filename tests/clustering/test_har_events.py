@@ -172,7 +172,7 @@ def test_knee_eps_refuses_a_flat_curve():
     lattice = np.column_stack([np.arange(10.0), np.zeros(10)])
     ends = k_distances(lattice, 2)
     assert ends[0] == ends[-1] == 1.0
-    with pytest.raises(ParameterError, match="same k-distance"):
+    with pytest.raises(ParameterError, match=r"^eps=auto: every point has the same k-distance; gi"):
         knee_eps(lattice, 2)
 
 
@@ -185,6 +185,9 @@ def test_knee_eps_on_a_gentle_bend_is_its_middle():
     eps = knee_eps(line, 2)
     assert eps == _kneedle(d)
     assert eps == 400.0  # the 20th gap, 20²: half-way along, as for y = x² on [0, 1]
+    offset = np.column_stack([np.concatenate([[0.0], np.cumsum(400 + gaps)]), np.zeros(41)])
+    d = k_distances(offset, 2)  # the same bend lifted: d[0] is no longer ~0
+    assert d[0] == 401 and knee_eps(offset, 2) == _kneedle(d)
     d3 = k_distances(line, 3)  # second neighbours: the curve's first two values differ
     assert d3[0] < d3[1] < d3[-2] < d3[-1]
     assert knee_eps(line, 3) == _kneedle(d3)

@@ -33,3 +33,12 @@ def test_filter_is_strict_and_relative_to_peak():
 def test_filter_rejects_bad_theta(theta):
     with pytest.raises(ParameterError, match="theta"):
         density_filter(np.ones(3), theta)
+
+
+def test_filter_takes_theta_at_both_ends_and_keeps_its_dtype():
+    d = np.array([0.0, 1.0, 10.0])
+    assert density_filter(d, 0.0).tolist() == [False, True, True]  # theta 0: density > 0
+    assert density_filter(d, 1.0).tolist() == [False, False, False]  # nothing above the peak
+    assert density_filter(d, 1).tolist() == [False, False, False]  # an int is a number too
+    assert density_filter(np.array([]), 0.4).dtype == np.bool_
+    assert density_filter([1, 4, 10], 0.4).tolist() == [False, False, True]  # ints as floats
