@@ -186,14 +186,20 @@ class DwellClassifier:
         """(b - a,) speeds (m/s) of detections a..b-1; inf where unknowable."""
         if b <= a:
             return np.zeros(0)
-        ts = (t - t[0]) / NS
+        # Windows in integer nanoseconds and sums from the first detection a window reaches,
+        # in seconds from detection a: the same speeds whatever came before (so forgetting
+        # settled detections changes nothing) and no precision lost far into a long track.
         half = self.window_s / 2
-        lo = np.searchsorted(ts, ts[a:b] - half, "left")
-        hi = np.searchsorted(ts, ts[a:b] + half, "right")
+        half_ns = round(half * NS)
+        lo = np.searchsorted(t, t[a:b] - half_ns, "left")
+        hi = np.searchsorted(t, t[a:b] + half_ns, "right")
+        base = int(lo.min())
+        lo, hi = lo - base, hi - base
+        ts, p = (t[base:] - t[a]) / NS, xy[base:]
         c = np.concatenate([[0.0], np.cumsum(ts)])
-        cx = np.concatenate([[[0.0, 0.0]], np.cumsum(xy, axis=0)])
+        cx = np.concatenate([[[0.0, 0.0]], np.cumsum(p, axis=0)])
         ctt = np.concatenate([[0.0], np.cumsum(ts * ts)])
-        ctx = np.concatenate([[[0.0, 0.0]], np.cumsum(ts[:, None] * xy, axis=0)])
+        ctx = np.concatenate([[[0.0, 0.0]], np.cumsum(ts[:, None] * p, axis=0)])
         n = (hi - lo).astype(np.float64)
         st, stt = c[hi] - c[lo], ctt[hi] - ctt[lo]
         sx, stx = cx[hi] - cx[lo], ctx[hi] - ctx[lo]
@@ -204,9 +210,9 @@ class DwellClassifier:
             slope = (n[:, None] * stx - st[:, None] * sx) / denom[:, None]
         speed = np.where(good, np.hypot(slope[:, 0], slope[:, 1]), np.nan)
         for k in np.flatnonzero(~good):  # a sparse stretch: the nearest detections in time
-            i = a + int(k)
-            near = np.argsort(np.abs(ts - ts[i]), kind="stable")[:_KEEP]
-            tt, pp = ts[near], xy[near]
+            i = a + int(k)  # (in integer ns: a tie takes the earlier detection, exactly)
+            near = np.argsort(np.abs(t - t[i]), kind="stable")[:_KEEP]
+            tt, pp = (t[near] - t[i]) / NS, xy[near]
             if np.ptp(tt) <= 0:
                 speed[k] = np.inf
                 continue
