@@ -99,3 +99,55 @@ def test_a_quiet_place_beside_a_busy_one_keeps_its_own_outline():
     sizes = sorted(len(r) for r in regs)
     assert sizes[1] / sizes[0] < 1.3
     assert not set(regs[0].tolist()) & set(regs[1].tolist())
+
+
+def _field(cells: list[tuple[int, int]], rates: list[float]):
+    from harstream.presence.regions import Field
+
+    n = len(cells)
+    r = np.asarray(rates, np.float64)
+    return Field(0.2, np.asarray(cells, np.int64), np.ones(n), r, r, r)
+
+
+def test_the_watershed_floods_from_each_peak_highest_rate_first():
+    """Two peaks on a ridge of cells: each cell goes to the peak whose flood reaches it first,
+    highest rate first, through the 8-neighbourhood (diagonals too); place 0 is a place."""
+    from harstream.presence.regions import _watershed
+
+    # a row 0..6 with peaks at 1 and 5; cell 3 is reached from peak 5's side first (rate 4
+    # beside it, against 2 on peak 1's side), and cell (7, 1) only diagonally
+    cells = [(0, 0), (1, 0), (2, 0), (3, 0), (4, 0), (5, 0), (6, 0), (7, 1)]
+    rates = [1.0, 9.0, 2.0, 3.0, 4.0, 8.0, 5.0, 0.5]
+    f = _field(cells, rates)
+    comp = np.arange(len(cells))
+    seed = np.isin(comp, [1, 5])
+    owner = _watershed(f, comp, seed, np.array([0, 1]))
+    assert owner.tolist() == [0, 0, 0, 1, 1, 1, 1, 1]
+    # cell 2 is reached by both floods before it is taken (both push it at its own rate): it
+    # goes to the lower place number, here peak 5's
+    assert _watershed(f, comp, seed, np.array([1, 0])).tolist() == [1, 1, 0, 0, 0, 0, 0, 0]
+    # a cell no flood reaches stays -1 (-1 is "nobody", whatever the place numbers)
+    g = _field([*cells, (20, 20)], [*rates, 7.0])
+    assert _watershed(g, np.arange(9), np.isin(np.arange(9), [1, 5]), np.array([0, 1]))[-1] == -1
+
+
+def test_the_watershed_reaches_neighbours_in_every_direction():
+    """A line of five cells in four orientations: the peak at the far end (place 0) must push
+    cell 3 too, so that the tie there goes to it — whichever way the line runs."""
+    from harstream.presence.regions import _watershed
+
+    rates = [9.0, 6.0, 3.0, 1.0, 8.0]
+    for cells in (
+        [(0, 0), (0, 1), (0, 2), (0, 3), (0, 4)],
+        [(0, 4), (0, 3), (0, 2), (0, 1), (0, 0)],
+        [(0, 0), (1, 0), (2, 0), (3, 0), (4, 0)],
+        [(4, 0), (3, 0), (2, 0), (1, 0), (0, 0)],
+        [(0, 0), (1, 1), (2, 2), (3, 3), (4, 4)],
+        [(4, 4), (3, 3), (2, 2), (1, 1), (0, 0)],
+        [(0, 4), (1, 3), (2, 2), (3, 1), (4, 0)],
+        [(4, 0), (3, 1), (2, 2), (1, 3), (0, 4)],
+    ):
+        owner = _watershed(
+            _field(cells, rates), np.arange(5), np.isin(np.arange(5), [0, 4]), np.array([1, 0])
+        )
+        assert owner.tolist() == [1, 1, 1, 0, 0], cells
