@@ -88,3 +88,32 @@ def test_camera_columns_see_the_depth_at_their_own_height():
     d = column_depths(depth, cy=119.5, view_range=5.0)
     assert d[:160].tolist() == [2.0] * 160 and d[160:].tolist() == [5.0] * 160
     assert column_depths(np.zeros((240, 320), np.float32), 119.5, 5.0).max() == 0.0
+
+
+def test_beam_reach_fan_and_column_depths_exactly():
+    from harstream.presence.coverage import beam_reach, column_depths, fan
+
+    reach = beam_reach([1, 7, float("nan"), 2], np.array([False, False, False, True]), 5.0)
+    assert reach.tolist() == [1.0, 5.0, 0.0, 5.0] and reach.dtype == np.float64  # ints in
+    far = np.array([[1.0, 0.0], [0.0, 1.0]])
+    assert fan(np.array([0.5, 0.5]), far).tolist() == [[0.5, 0.5], [1.0, 0.0], [0.0, 1.0]]
+    assert fan(np.array([0.5, 0.5]), far, full_circle=True).tolist() == far.tolist()
+    assert fan(np.array([0, 0]), np.array([[1, 0]])).dtype == np.float64
+    # a 20-row image, principal point at row 10: the band is rows 8..12 (0.1 x 20 = 2 rows)
+    depth = np.zeros((20, 4), np.float32)
+    depth[7, 0] = 9.0  # outside the band
+    depth[8, 0] = 3.0
+    depth[12, 1] = 4.0
+    depth[13, 1] = 9.0  # outside
+    depth[10, 2] = np.inf  # invalid, like NaN and 0
+    depth[9, 3] = 7.0  # beyond the view range: cut
+    depth[0, 3] = 0.5  # half a metre is a depth too
+    got = column_depths(depth, 10.0, 6.0)
+    assert got.tolist() == [3.0, 4.0, 0.0, 6.0] and got.dtype == np.float64
+    assert column_depths(depth, 10.0, 6.0, band=0.2)[:2].tolist() == [6.0, 6.0]  # rows 6..14
+    assert column_depths(depth, 0.4, 6.0).tolist() == [0.0, 0.0, 0.0, 0.5]  # rows 0..2
+    assert column_depths(depth, 30.0, 6.0).tolist() == [0.0, 0.0, 0.0, 0.0]  # no row at all
+    wide = np.zeros((10, 30))
+    wide[4, 29] = 2.0
+    assert column_depths(wide, 4.0, 6.0).shape == (30,)
+    assert column_depths(wide, 40.0, 6.0).shape == (30,)
