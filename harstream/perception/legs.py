@@ -356,10 +356,10 @@ def pair_indices(legs: FloatArray, max_gap: float = 0.5) -> IntArray:
         near = math.hypot(*(legs[0] - legs[1]).tolist()) <= max_gap
         return np.array([[0, 1]] if near else [], np.int64).reshape(-1, 2)
     d = np.hypot(*(legs[:, None, :] - legs[None, :, :]).transpose(2, 0, 1))
-    d[np.arange(n), np.arange(n)] = np.inf
+    d[np.tril_indices(n)] = np.inf  # each pair once (i < j); ties: the lower indices first
     used = np.zeros(n, dtype=bool)
     out: list[tuple[int, int]] = []
-    for flat in np.argsort(d, axis=None).tolist():
+    for flat in np.argsort(d, axis=None, kind="stable").tolist():
         i, j = divmod(flat, n)
         if d[i, j] > max_gap:
             break

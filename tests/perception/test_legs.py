@@ -227,3 +227,39 @@ def test_auto_picks_the_real_model_on_real_scans_and_the_other_on_simulated_ones
         for k in range(0, len(sim_scans), 20):  # in batches, as the engine does
             auto.scores(segment(sim_scans[k : k + 20], max_width=MAX_LEG_WIDTH).features)
     assert auto.chosen == "real+sim"
+
+
+def test_legs_pair_nearest_first_each_once_within_the_gap():
+    """pair_indices / split_legs / pair_legs exactly (mutation survivors of legs.py)."""
+    from harstream.perception.legs import pair_indices, pair_legs, split_legs
+
+    empty = pair_indices(np.zeros((1, 2)))
+    assert empty.shape == (0, 2) and empty.dtype == np.int64
+    two = np.array([[0.0, 0.0], [0.5, 0.0]])
+    assert pair_indices(two).tolist() == [[0, 1]]  # exactly the gap: paired
+    assert pair_indices(np.array([[0.0, 0.0], [0.6, 0.0]])).tolist() == []  # default gap 0.5
+    assert pair_indices(np.array([[0.0, 0.0], [0.8, 0.0]]), 1.0).tolist() == [[0, 1]]
+    three = np.array([[5.0, 5.0], [0.0, 0.0], [0.5, 0.0]])  # exactly the gap, with a third
+    assert pair_indices(three).tolist() == [[1, 2]]
+    far = pair_indices(np.array([[0.0, 0.0], [3.0, 0.0], [6.0, 0.0]]))
+    assert far.shape == (0, 2) and far.dtype == np.int64
+    row = np.array([[0.0, 0.0], [0.3, 0.0], [0.6, 0.0]])  # (0, 1) and (1, 2) tie: leg 1 once
+    assert pair_indices(row).tolist() == [[0, 1]]
+    huddle = np.array([[0.0, 0.0], [0.1, 0.0], [0.0, 0.1]])  # all within the gap: one lone leg
+    assert pair_indices(huddle).tolist() == [[0, 1]]
+    chain = np.array([[0.0, 0.0], [0.1, 0.0], [0.3, 0.0], [0.6, 0.0]])  # skip (1, 2), take (2, 3)
+    assert pair_indices(chain).tolist() == [[0, 1], [2, 3]]
+    scores = np.array([0.9, 0.7, 0.5, 0.3])
+    mid, sc, lone, lone_sc = split_legs(chain, scores)
+    assert mid.tolist() == [[0.05, 0.0], [pytest.approx(0.45), 0.0]]
+    assert sc.tolist() == [pytest.approx(0.8), pytest.approx(0.4)]
+    assert lone.shape == (0, 2) and lone_sc.shape == (0,)
+    mid, sc, lone, lone_sc = split_legs(np.array([[0.0, 0.0], [3.0, 0.0]]), scores[:2])
+    assert mid.shape == (0, 2) and sc.shape == (0,) and lone.tolist() == [[0.0, 0.0], [3.0, 0.0]]
+    wide = np.array([[0.0, 0.0], [0.8, 0.0]])
+    assert pair_legs(wide, scores[:2])[0].shape == (0, 2)
+    assert pair_legs(wide, scores[:2], max_gap=1.0)[0].tolist() == [[0.4, 0.0]]
+    assert split_legs(wide, scores[:2], max_gap=1.0)[0].tolist() == [[0.4, 0.0]]
+    people, sc = pair_legs(np.vstack([chain[:2], [[4.0, 4.0]]]), scores[:3], lone=True)
+    assert people.tolist() == [[0.05, 0.0], [4.0, 4.0]]
+    assert sc.tolist() == [pytest.approx(0.8), 0.5]
