@@ -194,6 +194,7 @@ def main() -> int:
     p = argparse.ArgumentParser(prog="python -m tests.readme_check", description=__doc__)
     p.add_argument("--write", action="store_true", help="rewrite the README's blocks")
     p.add_argument("--fast", action="store_true", help="skip the blocks that take minutes")
+    p.add_argument("--only", metavar="TEXT", help="the blocks whose first command contains TEXT")
     a = p.parse_args()
     text = README.read_text()
     lines = text.split("\n")
@@ -205,7 +206,8 @@ def main() -> int:
     failed = 0
     for b in reversed(found):  # from the end, so that rewriting keeps the earlier indices
         recipe = RECIPES[b.key]
-        if (a.fast and recipe.slow) or (recipe.shared and not SHARED.exists()):
+        wanted = a.only is None or a.only in b.key
+        if not wanted or (a.fast and recipe.slow) or (recipe.shared and not SHARED.exists()):
             print(f"skipped  {b.key}")
             continue
         with tempfile.TemporaryDirectory(prefix="harstream-readme-") as tmp:

@@ -74,3 +74,40 @@ def test_field_of_view_is_learnt_from_where_people_were_seen():
     grid = model.coverage.grid
     ahead, behind = grid.values_at(grid.cell_of(np.array([[3.0, 0.0], [-3.0, 0.0]])))
     assert ahead == pytest.approx(40.0) and behind == 0.0
+
+
+def test_sigma_auto_thins_one_position_per_track_per_tau_and_floors_lscv():
+    """_thin and _resolve_sigma exactly (mutation survivors of presence/model.py)."""
+    from harstream.density.bandwidth import lscv_sigma
+    from harstream.presence.model import MIN_AUTO_SIGMA, PresenceModel
+    from harstream.presence.params import NOISE, PresenceParams
+
+    params = PresenceParams(sigma="auto", cell=0.05)
+    tau = int(params.tau_s * 1e9)
+    m = PresenceModel(params)
+    m._thin(
+        np.array([1, 1, 1, 2, 1]),
+        np.array([0, tau - 1, tau, 0, 2 * tau]),
+        np.array([[0.0, 0.0], [1.0, 1.0], [2.0, 2.0], [3.0, 3.0], [4.0, 4.0]]),
+    )
+    assert m._thin_xy == [(0.0, 0.0), (2.0, 2.0), (3.0, 3.0), (4.0, 4.0)]
+    rng = np.random.default_rng(4)
+    pts = rng.normal(0, 0.6, (MIN_AUTO_SIGMA, 2))
+    for sources, floor in (({"camera"}, NOISE["camera"]), ({"sonar"}, 0.1), (set(), 0.05)):
+        m = PresenceModel(params)
+        m.sources = set(sources)
+        m._thin_xy = [tuple(p) for p in pts[:-1].tolist()]
+        assert m._resolve_sigma(final=False) == floor and math.isnan(m.sigma)  # not yet: 29
+        m._thin_xy.append(tuple(pts[-1].tolist()))
+        got = m._resolve_sigma(final=False)  # 30 thinned positions: chosen now, once
+        assert got == m.sigma == max(floor, lscv_sigma(pts)) and m._thin_xy == []
+        assert m._resolve_sigma(final=True) == got
+    for few in ([(1.0, 2.0)], [(1.0, 2.0)] * 5, []):  # one, identical or none at the end
+        m = PresenceModel(params)
+        m.sources = {"camera"}
+        m._thin_xy = list(few)
+        assert m._resolve_sigma(final=True) == NOISE["camera"]
+    line = [(0.0, float(y)) for y in rng.normal(0, 1.0, 40)]  # spread along y alone
+    m = PresenceModel(params)
+    m._thin_xy = list(line)
+    assert m._resolve_sigma(final=True) == max(0.05, lscv_sigma(np.array(line)))
