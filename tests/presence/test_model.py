@@ -111,3 +111,56 @@ def test_sigma_auto_thins_one_position_per_track_per_tau_and_floors_lscv():
     m = PresenceModel(params)
     m._thin_xy = list(line)
     assert m._resolve_sigma(final=True) == max(0.05, lscv_sigma(np.array(line)))
+
+
+def _observed(model, xy) -> np.ndarray:
+    grid = model.coverage.grid
+    return grid.values_at(grid.cell_of(np.atleast_2d(np.asarray(xy, np.float64))))
+
+
+def test_given_positions_observe_a_disc_each_message_counted_once():
+    """observe_discs: every message's seconds land on the robot's own cell, whether messages
+    share a view (within half a second, at one place, seeing nobody) or not; nothing beyond
+    the view range; a zero-second or unplaced message adds nothing."""
+    from harstream.presence.model import PresenceModel
+    from harstream.presence.params import PresenceParams
+
+    m = PresenceModel(PresenceParams())
+    reach = m.params.reach
+    n = 12
+    t = 10**9 + np.arange(n, dtype=np.int64) * 300_000_000  # 0.3 s apart: windows of 0.5 s
+    poses = np.tile([[4.0, 5.0, np.nan]], (n, 1))
+    secs = np.full(n, 0.25)
+    secs[3] = 0.0
+    seen = [np.zeros((0, 2))] * n
+    seen[8] = np.array([[6.5, 5.0]])  # one message saw someone
+    m.observe_discs(poses, secs, t, None, seen)
+    assert _observed(m, [4.0, 5.0])[0] == pytest.approx(secs.sum())
+    assert _observed(m, [4.0 + reach - 0.3, 5.0])[0] == pytest.approx(secs.sum())
+    assert _observed(m, [4.0 + reach + 1.5, 5.0])[0] == 0.0
+    assert _observed(m, [4.0, 5.0 - reach - 1.5])[0] == 0.0
+    u = PresenceModel(PresenceParams())
+    u.observe_discs(np.array([[np.nan, np.nan, 0.0]]), np.array([2.0]), t[:1], None, seen[:1])
+    assert u.coverage.grid.total() == 0.0
+
+
+def test_the_learnt_field_of_view_turns_with_the_robot():
+    """Detections always straight ahead of a robot that turns: once MIN_SEEN are counted, its
+    later discs cover what is ahead of it and not what is behind."""
+    from harstream.presence.fov import MIN_SEEN
+    from harstream.presence.model import PresenceModel
+    from harstream.presence.params import PresenceParams
+
+    m = PresenceModel(PresenceParams())
+    n = MIN_SEEN
+    yaw = np.linspace(0, 6 * np.pi, n)
+    xy = np.column_stack([10.0 + np.cos(yaw), -3.0 + np.sin(yaw)])  # 1 m ahead, as it turns
+    poses = np.column_stack([np.full(n, 10.0), np.full(n, -3.0), yaw])
+    t = 10**9 + np.arange(n, dtype=np.int64) * 10**9
+    m.observe_discs(poses, np.zeros(n), t, None, [p[None, :] for p in xy])
+    assert m._sectors is not None and m._sectors.sum() <= 4 and m._sectors[0]
+    north = np.array([[20.0, 30.0, np.pi / 2]])  # facing north, 2 s later
+    m.observe_discs(north, np.array([5.0]), np.array([t[-1] + 2 * 10**9]), None, [np.zeros((0, 2))])
+    assert _observed(m, [20.0, 32.0])[0] == pytest.approx(5.0)  # ahead
+    assert _observed(m, [20.0, 28.0])[0] == 0.0  # behind
+    assert _observed(m, [22.0, 30.0])[0] == 0.0  # beside
