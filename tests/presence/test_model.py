@@ -164,3 +164,32 @@ def test_the_learnt_field_of_view_turns_with_the_robot():
     assert _observed(m, [20.0, 32.0])[0] == pytest.approx(5.0)  # ahead
     assert _observed(m, [20.0, 28.0])[0] == 0.0  # behind
     assert _observed(m, [22.0, 30.0])[0] == 0.0  # beside
+
+
+def test_detections_get_track_ids_chained_or_given():
+    """detect: positions with a track id of their own (>= 0, 0 included) keep it, per source;
+    the others are chained; internal ids count from 1 in order of first appearance."""
+    from harstream.presence.model import PresenceModel
+    from harstream.presence.params import PresenceParams
+
+    m = PresenceModel(PresenceParams())
+    t = np.array([1, 1, 2, 2, 3], np.int64) * 10**9
+    xy = np.array([[0.0, 0.0], [5.0, 5.0], [0.05, 0.0], [5.0, 5.05], [0.1, 0.0]])
+    known = np.array([-1, 0, -1, 0, 7])
+    m.detect("positions", np.arange(5), t, xy, np.full(5, 0.5), known)
+    ids = sorted(m._ids.items(), key=lambda kv: kv[1])
+    assert [(name[:2], v) for name, v in ids] == [
+        (("positions", "chained"), 1),
+        (("positions", "given"), 2),
+        (("positions", "given"), 3),
+    ]
+    assert (ids[1][0][2], ids[2][0][2]) == (0, 7)  # the file's own ids, 0 included
+    held = {tid: rec.key for tid, rec in m.motion._tracks.items()}
+    assert held == {1: [0, 2], 2: [1, 3], 3: [4]}
+    assert m._n_valid == 5 and m.sources == {"positions"}
+    m.detect("camera", np.arange(5, 7), t[:2] + 5 * 10**9, xy[:2], np.full(2, 0.5))
+    assert m._n_valid == 7 and m.sources == {"positions", "camera"}
+    assert sorted(m._ids.values()) == [1, 2, 3, 4, 5]  # two new chains of the camera
+    assert {w for s, w, _ in m._ids if s == "camera"} == {"chained"}
+    m.detect("camera", np.zeros(0, np.int64), t[:0], xy[:0], np.zeros(0))
+    assert m._n_valid == 7
