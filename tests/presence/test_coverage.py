@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 
 from harstream.geometry.occupancy import OccupancyMap
 from harstream.presence.coverage import (
@@ -117,3 +118,86 @@ def test_beam_reach_fan_and_column_depths_exactly():
     wide[4, 29] = 2.0
     assert column_depths(wide, 4.0, 6.0).shape == (30,)
     assert column_depths(wide, 40.0, 6.0).shape == (30,)
+
+
+def test_footprints_discs_and_sectors_exactly():
+    """footprints, disc_reach and sector_polygon vertex by vertex (mutation survivors)."""
+    from harstream.geometry.occupancy import OccupancyMap
+    from harstream.presence.coverage import (
+        _DIRECTIONS,
+        DISC_RAYS,
+        FOOTPRINT,
+        disc_reach,
+        footprints,
+        sector_polygon,
+    )
+
+    (sq,) = footprints([[1, 2]])  # ints in: float squares out
+    f = FOOTPRINT
+    assert sq.tolist() == [[1 - f, 2 - f], [1 + f, 2 - f], [1 + f, 2 + f], [1 - f, 2 + f]]
+    assert sq.dtype == np.float64 and len(footprints(np.zeros((3, 2)))) == 3
+    # a wall (value 65 = the threshold: occupied) 2 m east of the centre, at 0.1 m cells
+    data = np.zeros((100, 100), np.int8)
+    data[:, 70] = 65
+    grid = OccupancyMap(data, 0.1)
+    reach = disc_reach(np.array([5.0, 5.0]), 4.0, grid)
+    assert reach[0] == pytest.approx(2.0)  # ray 0 (east) stops at the wall's first sample
+    assert reach[DISC_RAYS // 2] == pytest.approx(4.0)  # west: the whole view range
+    assert reach[DISC_RAYS // 4] == pytest.approx(4.0)  # north
+    assert reach.max() == pytest.approx(4.0)  # the last sample is the view range itself
+    data[:, 70] = 64  # below the threshold: free
+    assert disc_reach(np.array([5.0, 5.0]), 4.0, OccupancyMap(data, 0.1))[0] == pytest.approx(4.0)
+    assert (disc_reach(np.array([5.0, 5.0]), 3.05, None) == 3.05).all()
+    # the rays 10..19 and 170..179 + 0..4 in view: two runs, each opened by the centre
+    rays = np.zeros(DISC_RAYS, bool)
+    rays[10:20] = True
+    rays[170:] = True
+    rays[:5] = True
+    centre = np.array([1.0, 2.0])
+    ones = np.ones(DISC_RAYS)
+    poly = sector_polygon(centre, ones, rays)
+    far = centre + _DIRECTIONS
+    want = [centre, *far[10:20], centre, *far[170:], *far[:5]]
+    assert np.allclose(poly, want)
+    assert np.allclose(sector_polygon(centre, ones, np.ones(DISC_RAYS, bool)), far)
+    single = np.zeros(DISC_RAYS, bool)
+    single[90] = True
+    assert np.allclose(
+        sector_polygon(centre, 2 * ones, single), [centre, centre + 2 * _DIRECTIONS[90]]
+    )
+
+
+def test_coverage_fills_the_cells_whose_centres_a_view_covers():
+    """Coverage.add against point-in-polygon on the cell centres: a rectangle's cells, a union
+    counted once, views far apart drawn one by one, zero seconds adding nothing, the time."""
+    from harstream.presence.coverage import Coverage
+    from harstream.presence.tiles import TileGrid
+
+    cov = Coverage(TileGrid(0.2))
+    box = np.array([[1.05, 1.05], [1.95, 1.05], [1.95, 1.55], [1.05, 1.55]])  # centres 1.1..1.9
+    overlap = box + np.array([0.4, 0.0])
+    far = box + np.array([40.0, 40.0])
+    cov.add([[box, overlap], far, box], np.array([2.0, 3.0, 0.0]), np.array([5, 9, 7]))
+    g = cov.grid
+    ij = np.array([(i, j) for i in range(0, 15) for j in range(0, 12)])
+    got = g.values_at(ij).reshape(15, 12)
+    centres = (ij + 0.5) * 0.2
+
+    def inside(poly, p):
+        (x0, y0), (x1, y1) = poly.min(axis=0), poly.max(axis=0)
+        return (x0 < p[:, 0]) & (p[:, 0] < x1) & (y0 < p[:, 1]) & (p[:, 1] < y1)
+
+    want = 2.0 * (inside(box, centres) | inside(overlap, centres))
+    assert got.ravel().tolist() == want.tolist()
+    assert g.values_at(g.cell_of(far.mean(axis=0, keepdims=True))).tolist() == [3.0]
+    assert g.total() == pytest.approx(want.sum() + 3.0 * 15)  # the far box: 5 x 3 cells
+    assert g.t_last_ns == 9
+    d1 = cov.disc(np.array([3.01, 3.02]), 1.0, None)
+    d2 = cov.disc(
+        np.array([3.19, 3.18]), 1.0, None
+    )  # the same cell: the same disc, from its centre
+    assert np.allclose(d1, d2) and np.allclose(d1.mean(axis=0), [3.1, 3.1], atol=1e-9)
+    half = np.zeros(180, bool)
+    half[:90] = True
+    d3 = cov.disc(np.array([3.01, 3.02]), 1.0, None, half)
+    assert len(d3) == 91 and np.allclose(d3[0], [3.1, 3.1])
