@@ -193,3 +193,44 @@ def test_detections_get_track_ids_chained_or_given():
     assert {w for s, w, _ in m._ids if s == "camera"} == {"chained"}
     m.detect("camera", np.zeros(0, np.int64), t[:0], xy[:0], np.zeros(0))
     assert m._n_valid == 7
+
+
+def test_find_presence_over_a_file_counts_every_second_once():
+    """find_presence by hand: each position stands for the time to the next stamp (at most
+    MAX_PERIOD_S; the last, the median), a fixed observer sees its box for the whole span plus
+    one period; input order is kept; the range limit and the map apply; given ids are used."""
+    from harstream.geometry.occupancy import OccupancyMap
+    from harstream.observation import Observations
+    from harstream.presence.batch import _fixed_view, find_presence
+    from harstream.presence.params import MAX_PERIOD_S, PresenceParams
+
+    rng = np.random.default_rng(0)
+    n = 60
+    t = 10**9 + np.arange(n, dtype=np.int64) * 10**9
+    t[30:] += 40 * 10**9  # a 41 s gap after the 30th: capped
+    xy = np.array([2.0, 2.0]) + rng.normal(0, 0.02, (n, 2))
+    order = rng.permutation(n)  # the file is not in time order
+    obs = Observations.create(t[order], xy[order])
+    p = PresenceParams()
+    r = find_presence(obs, p, track=np.full(n, 3))
+    periods = np.r_[np.ones(29), min(41.0, MAX_PERIOD_S), np.ones(29), 1.0]
+    assert r.totals["dwell_person_s"] == pytest.approx(periods.sum())
+    assert r.totals["transit_person_s"] == 0.0 and (r.status == "dwell").all()
+    assert r.observer == "fixed" and len(r.hars) == 1 and set(r.track.tolist()) == {1}
+    lo, hi = _fixed_view(xy)
+    cells = np.prod(np.floor(hi / p.cell) - np.floor(lo / p.cell) + 1)
+    span = (t[-1] - t[0]) / 1e9 + 1.0  # the span and one median period
+    assert r.totals["observed_m2_s"] == pytest.approx(cells * p.cell**2 * span)
+    assert r.obs.t_ns.tolist() == t[order].tolist()  # rows in input order
+    # a robot 6 m away (beyond the 5 m range) for the first ten rows, in a map's wall for two
+    robot = np.tile([2.0, 2.0], (n, 1))
+    robot[:10] = [8.0, 2.0]
+    grid = np.zeros((50, 50), np.int8)
+    grid[20, 20] = 100  # the cell at (2.0..2.1, 2.0..2.1)
+    moved = xy.copy()
+    moved[40:42] = [2.05, 2.05]
+    obs2 = Observations.create(t, moved, robot_xy=robot)
+    r2 = find_presence(obs2, p, OccupancyMap(grid, 0.1), track=np.full(n, 3))
+    assert r2.status[:10].tolist() == ["out_of_range"] * 10
+    assert r2.status[40:42].tolist() == ["occupied"] * 2
+    assert r2.observer == "sensors"
