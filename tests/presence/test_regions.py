@@ -151,3 +151,55 @@ def test_the_watershed_reaches_neighbours_in_every_direction():
             _field(cells, rates), np.arange(5), np.isin(np.arange(5), [0, 4]), np.array([1, 0])
         )
         assert owner.tolist() == [1, 1, 1, 0, 0], cells
+
+
+def test_the_rate_field_is_the_dense_smoothing_across_tiles():
+    """smooth() against a dense reference (one array, no tiles): observed = smoothed coverage
+    over smoothed support, dwell = smoothed dwell x the kernel's lattice sum, the cells with
+    support >= MIN_SUPPORT; the data crosses a tile boundary (cells 25..44, tiles of 32)."""
+    import math
+
+    from scipy.ndimage import gaussian_filter
+
+    from harstream.presence.regions import MIN_SUPPORT, smooth
+    from harstream.presence.tiles import TileGrid
+
+    c, sigma = 0.2, 0.5
+    cov, dwell = TileGrid(c), TileGrid(c)
+    cov.add_raster(25, 3, np.full((20, 10), 10.0))
+    cov.add_raster(30, 20, np.full((3, 3), 4.0))  # a second patch, separate
+    dwell.add_points(np.array([[6.3, 1.0], [6.5, 1.1], [8.7, 2.5]]), np.array([3.0, 4.0, 1.0]))
+    f = smooth(cov, dwell, sigma, tau_s=10.0, credible=0.95)
+    s = sigma / c
+    i0, j0, w, h = -20, -20, 100, 70
+    dc, dd = cov.window(i0, j0, w, h), dwell.window(i0, j0, w, h)
+    k_cov = gaussian_filter(dc, s, mode="constant", truncate=3.0)
+    k_seen = gaussian_filter((dc > 0).astype(float), s, mode="constant", truncate=3.0)
+    k_dw = gaussian_filter(dd, s, mode="constant", truncate=3.0) * 2 * math.pi * s * s
+    ok = k_seen >= MIN_SUPPORT
+    want = {(int(a) + i0, int(b) + j0) for a, b in zip(*np.nonzero(ok), strict=True)}
+    assert {tuple(x) for x in f.ij.tolist()} == want
+    a, b = f.ij[:, 0] - i0, f.ij[:, 1] - j0
+    assert np.allclose(f.observed, k_cov[a, b] / k_seen[a, b], rtol=1e-9)
+    assert np.allclose(f.dwell, np.maximum(k_dw[a, b], 0), rtol=1e-9, atol=1e-12)
+    assert np.allclose(f.rate, f.dwell / f.observed)
+    assert np.allclose(f.centres(), (f.ij + 0.5) * c) and np.allclose(
+        f.centres(np.array([0])), (f.ij[:1] + 0.5) * c
+    )
+
+
+def test_regions_come_in_order_of_their_first_cell_and_keep_their_outline():
+    from harstream.presence.regions import Field, regions
+
+    # two separate places on a row, listed east first; the outline keeps rate >= 0.5 x peak
+    ij = np.array([(10, 0), (11, 0), (12, 0), (13, 0), (0, 0), (1, 0), (2, 0)])
+    rate = np.array([0.5, 1.0, 0.5, 0.49, 0.4, 0.8, 0.4])
+    f = Field(0.2, ij, np.full(7, 60.0), rate, rate, rate)
+    got = regions(f, rate_min=0.2, min_observed_s=10.0, outline=0.5)
+    assert [f.ij[idx].tolist() for idx in got] == [
+        [[0, 0], [1, 0], [2, 0]],
+        [[10, 0], [11, 0], [12, 0]],
+    ]
+    one = Field(0.2, ij[:3], np.full(3, 60.0), rate[:3], rate[:3], rate[:3])
+    (only,) = regions(one, rate_min=0.2, min_observed_s=10.0, outline=0.5)
+    assert only.tolist() == [0, 1, 2]  # a single place: the whole component is its own
