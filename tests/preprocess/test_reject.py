@@ -45,3 +45,16 @@ def test_limits_can_be_switched_off():
 def test_bad_range(bad):
     with pytest.raises(ParameterError, match="max_range"):
         preprocess(Observations.empty(), max_range=bad)
+
+
+def test_the_range_and_the_occupied_threshold_are_inclusive_limits():
+    """Exactly max_range from the robot is kept (farther is out of range); a cell exactly at
+    the map's occupied threshold is occupied, one below is free."""
+    data = np.zeros((10, 10), dtype=np.int8)
+    data[1, 1], data[1, 3] = 65, 64
+    grid = OccupancyMap(data, resolution=1.0)
+    xy = np.array([[5.0, 8.0], [5.0, 8.0001], [1.5, 1.5], [3.5, 1.5]])
+    robot = np.array([[5.0, 3.0], [5.0, 3.0], [1.5, 2.5], [3.5, 2.5]])
+    obs = Observations.create(np.arange(4), xy, robot_xy=robot)
+    status = preprocess(obs, max_range=5.0, occupancy=grid)
+    assert status.tolist() == ["kept", "out_of_range", "occupied", "kept"]

@@ -122,3 +122,13 @@ def test_forgetting_settled_detections_changes_no_label_and_bounds_memory():
         assert trimmed == reference, seed
         assert 0 < sum(trimmed.values()) < len(trimmed)  # both kinds occur
         assert held < 200 < held_all, (seed, held, held_all)  # what a track keeps is bounded
+
+
+def test_nothing_settled_is_empty_arrays_of_the_right_kinds():
+    from harstream.presence.dwell import Settled
+
+    e = DwellClassifier().settle(None)
+    for s in (e, Settled.empty()):
+        assert len(s.key) == len(s.track) == len(s.t_ns) == len(s.seconds) == 0
+        assert s.key.dtype == s.track.dtype == s.t_ns.dtype == np.int64
+        assert s.xy.shape == (0, 2) and s.dwell.dtype == np.bool_
