@@ -263,3 +263,12 @@ def test_legs_pair_nearest_first_each_once_within_the_gap():
     people, sc = pair_legs(np.vstack([chain[:2], [[4.0, 4.0]]]), scores[:3], lone=True)
     assert people.tolist() == [[0.05, 0.0], [4.0, 4.0]]
     assert sc.tolist() == [pytest.approx(0.8), 0.5]
+
+
+def test_legs_tied_in_distance_pair_in_index_order():
+    """Eight legs a quarter metre apart (exact ties): nearest first, ties by index, gives four
+    pairs; a sort that is not stable paired (0, 1), (3, 4), (5, 6) and left two alone."""
+    from harstream.perception.legs import pair_indices
+
+    line = np.column_stack([np.arange(8) * 0.25, np.zeros(8)])
+    assert pair_indices(line).tolist() == [[0, 1], [2, 3], [4, 5], [6, 7]]
