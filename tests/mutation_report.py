@@ -19,28 +19,53 @@ _STABLE_INSIDE_LABEL = (
     "argsort kind: the sort only groups equal labels; each group's hull, count, times and "
     "label do not depend on the order inside it"
 )
-_COUNTS_AS_FLOAT = "a float64 matrix of counts below 2^53 compares and sorts as the int64 one"
 _UPPER_STABLE = "numpy takes the sort kind case-insensitively: 'STABLE' is 'stable'"
-_FLOAT_INPUT = "the positions are float64 already and cKDTree converts anything else to it"
-_RESHAPE = "reshape takes any negative size as 'the rest': -2 is -1"
-_D1 = (
-    "d[0] == d[1] at the ends of the closest pair (always at min_pts 2); elsewhere the scale "
-    "changes by (d1 - d0) / (dn - d0), which moves no knee on any curve tried"
-)
-_FLAT_D1 = "sorted: d[-1] <= d[1] with d[1] <= d[-1] means d[1] == d[-1]; then d[0] == d[1] too"
+_INT_INPUT = "without the float64 cast, int input compares and wraps the same way"
+_NO_PICKLE = "np.load's allow_pickle is False by default (and None is falsy)"
+_NEGATIVE = "reshape takes any negative size as 'the rest': -2 is -1"
+_SHAPE_KEPT = "reshape(None) keeps the (P, 2) shape: indexing with it marks the same legs"
+_BOOL_NONE = "None assigned into a bool array is False"
+_FLOAT_FLAGS = "float 0/1 flags test and set like bools"
+_INT_FILL = "np.full / np.zeros of an int fill without a dtype: the same values, compared alike"
+_ARC = "an arc of 34 or more sectors plus one each side covers all 36 sectors either way"
+_BEST = "any arc replaces the initial best; a tie at 36 sectors is the whole disc either way"
+_FALSY = "endpoint=None is falsy: the same rays"
+_SKIPPED = "a cell pushed while owned is popped and skipped: the same flood"
+_SAME_ROWS = "rebuilding the index from unchanged rows gives the same index"
+_SPARE_ROWS = "the copy holds the spare (empty) rows too; they are never read before reuse"
+_STRICT = "the zipped sequences always have the same length"
 
 EQUIVALENT: dict[str, str] = {
     "harstream.clustering.hars.x_build_hars__mutmut_9": _STABLE_INSIDE_LABEL,
     "harstream.clustering.hars.x_build_hars__mutmut_11": _STABLE_INSIDE_LABEL,
     "harstream.clustering.hars.x_build_hars__mutmut_13": _STABLE_INSIDE_LABEL,
-    "harstream.clustering.hars.xǁHarTrackerǁupdate__mutmut_12": _COUNTS_AS_FLOAT,
-    "harstream.clustering.hars.xǁHarTrackerǁupdate__mutmut_14": _COUNTS_AS_FLOAT,
-    "harstream.clustering.hars.xǁHarTrackerǁupdate__mutmut_39": _UPPER_STABLE,
-    "harstream.clustering.eps.x_k_distances__mutmut_3": _FLOAT_INPUT,
-    "harstream.clustering.eps.x_k_distances__mutmut_5": _FLOAT_INPUT,
-    "harstream.clustering.eps.x_k_distances__mutmut_23": _RESHAPE,
-    "harstream.clustering.eps.x_knee_eps__mutmut_9": _FLAT_D1,
-    "harstream.clustering.eps.x_knee_eps__mutmut_26": _D1,
+    "harstream.density.filter.x_density_filter__mutmut_5": _INT_INPUT,
+    "harstream.density.filter.x_density_filter__mutmut_7": _INT_INPUT,
+    "harstream.density.state.x_load_state__mutmut_2": _NO_PICKLE,
+    "harstream.density.state.x_load_state__mutmut_4": _NO_PICKLE,
+    "harstream.density.grid.xǁGridDensityǁ_keep_rows__mutmut_9": _STRICT,
+    "harstream.density.grid.xǁGridDensityǁ_keep_rows__mutmut_12": _STRICT,
+    "harstream.presence.fov.xǁFieldOfViewǁadd__mutmut_3": _INT_INPUT,
+    "harstream.presence.fov.xǁFieldOfViewǁadd__mutmut_5": _INT_INPUT,
+    "harstream.presence.fov.xǁFieldOfViewǁsectors__mutmut_6": _BEST,
+    "harstream.presence.fov.xǁFieldOfViewǁsectors__mutmut_28": _ARC,
+    "harstream.presence.fov.xǁFieldOfViewǁsectors__mutmut_30": _ARC,
+    "harstream.presence.fov.x_rays_in_view__mutmut_6": _FALSY,
+    "harstream.perception.legs.x_split_legs__mutmut_18": _NEGATIVE,
+    "harstream.perception.legs.x_split_pairs__mutmut_6": _BOOL_NONE,
+    "harstream.perception.legs.x_split_pairs__mutmut_7": _SHAPE_KEPT,
+    "harstream.perception.legs.x_split_pairs__mutmut_9": _NEGATIVE,
+    "harstream.perception.legs.x_pair_indices__mutmut_25": _FLOAT_FLAGS,
+    "harstream.perception.legs.x_pair_indices__mutmut_27": _FLOAT_FLAGS,
+    "harstream.perception.legs.x_pair_indices__mutmut_35": _UPPER_STABLE,
+    "harstream.presence.regions.x__watershed__mutmut_9": _INT_FILL,
+    "harstream.presence.regions.x__watershed__mutmut_12": _INT_FILL,
+    "harstream.presence.regions.x__watershed__mutmut_35": _SKIPPED,
+    "harstream.presence.regions.x__watershed__mutmut_36": _SKIPPED,
+    "harstream.presence.regions.x_regions__mutmut_9": _INT_FILL,
+    "harstream.presence.regions.x_regions__mutmut_11": _INT_FILL,
+    "harstream.presence.tiles.xǁTileGridǁ_rebase__mutmut_13": _SAME_ROWS,
+    "harstream.presence.tiles.xǁTileGridǁcopy__mutmut_10": _SPARE_ROWS,
 }
 
 KILLED = {"killed", "timeout", "segfault", "caught by type check"}
