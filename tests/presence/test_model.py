@@ -234,3 +234,43 @@ def test_find_presence_over_a_file_counts_every_second_once():
     assert r2.status[:10].tolist() == ["out_of_range"] * 10
     assert r2.status[40:42].tolist() == ["occupied"] * 2
     assert r2.observer == "sensors"
+
+
+def test_online_updates_report_what_was_settled_and_found():
+    """PresenceModel.update, field by field (mutation survivors): a person sitting at a desk
+    for 4 minutes and a walker, a fixed observer; an update part-way settles only what is
+    known, the final one everything; rows, statuses, tracks, counts, the HAR and its event,
+    the heatmaps, and the dwell / transit person-seconds."""
+    from harstream.presence.model import DWELL, TRANSIT, PresenceModel
+    from harstream.presence.params import PresenceParams
+
+    rng = np.random.default_rng(2)
+    m = PresenceModel(PresenceParams(), heatmap=True)
+    n = 240
+    t = 10**9 + np.arange(n, dtype=np.int64) * 10**9
+    desk = np.array([3.0, 3.0]) + rng.normal(0, 0.03, (n, 2))
+    walk = np.column_stack([np.linspace(0.0, 8.0, 9), np.full(9, 6.0)])  # 1 m/s along y = 6
+    m.observe_everything(np.array([-1.0, -1.0]), np.array([10.0, 8.0]), 250.0, int(t[-1]))
+    m.detect("positions", np.arange(n), t, desk, np.ones(n), np.full(n, 5))
+    m.detect("positions", np.arange(n, n + 9), t[:9], walk, np.ones(9), np.full(9, 6))
+    mid = m.update(int(t[119]))
+    assert mid.t_ns == t[119] and mid.n_valid == n + 9
+    assert 0 < len(mid.rows) < n + 9 and set(mid.rows.tolist()) <= set(range(n + 9))
+    assert mid.n_used == int((mid.status == DWELL).sum())
+    assert set(mid.heatmaps) >= {"coverage", "rate"} and mid.track is not None
+    end = m.update(int(t[-1]), final=True)
+    rows = np.r_[mid.rows, end.rows]
+    assert sorted(rows.tolist()) == list(range(n + 9))  # every row settled exactly once
+    status = dict(zip(rows.tolist(), np.r_[mid.status, end.status].tolist(), strict=True))
+    assert {status[k] for k in range(n)} == {DWELL}
+    assert {status[k] for k in range(n, n + 9)} == {TRANSIT}
+    tracks = dict(zip(rows.tolist(), np.r_[mid.track, end.track].tolist(), strict=True))
+    desk_ids, walk_ids = {tracks[k] for k in range(n)}, {tracks[k] for k in range(n, n + 9)}
+    assert len(desk_ids) == len(walk_ids) == 1 and desk_ids != walk_ids
+    assert end.n_used == n and end.n_valid == n + 9
+    assert len(end.hars) == 1 and np.hypot(*(end.hars[0].centroid - [3.0, 3.0])) < 0.3
+    appeared = [e for e in [*mid.events, *end.events] if e.kind == "appeared"]
+    assert len(appeared) == 1 and appeared[0].har_id == end.hars[0].id
+    assert appeared[0].t_ns in (t[119], t[-1])
+    assert m.totals()["dwell_person_s"] == pytest.approx(n)
+    assert m.totals()["transit_person_s"] == pytest.approx(9)
