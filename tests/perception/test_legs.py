@@ -272,3 +272,52 @@ def test_legs_tied_in_distance_pair_in_index_order():
 
     line = np.column_stack([np.arange(8) * 0.25, np.zeros(8)])
     assert pair_indices(line).tolist() == [[0, 1], [2, 3], [4, 5], [6, 7]]
+
+
+def _cluttered_scans(seed: int, n_scans: int = 5, beams: int = 720):
+    """Scans of a round room with leg-sized blobs and invalid beams (NaN), one layout: all
+    the way round, so that one scan's last point is next to the following scan's first."""
+    from harstream.sources.convert import Scan
+
+    rng = np.random.default_rng(seed)
+    angles = np.linspace(-np.pi, np.pi, beams, endpoint=False)
+    out = []
+    for k in range(n_scans):
+        r = np.full(beams, 6.0) + 0.02 * rng.standard_normal(beams)
+        for c in rng.integers(10, beams - 10, 6):  # blobs in front of the wall
+            r[c - 3 : c + 3] = rng.uniform(1.0, 4.0) + 0.01 * rng.standard_normal(6)
+        r[rng.random(beams) < 0.05] = np.nan
+        r[[0, -1]] = 6.0  # the ends valid: the seam between two scans is 5 cm wide
+        out.append(Scan(k, "laser", angles, r))
+    return out
+
+
+def test_a_batch_of_scans_segments_as_the_scans_one_by_one():
+    """segment() over a batch (the fast path: one beam layout) equals each scan on its own
+    (and _points_of equals the per-scan points), segment ids following the scans."""
+    from harstream.perception.legs import _points_of, segment
+    from harstream.sources.convert import Scan
+
+    scans = _cluttered_scans(0)
+    pts, sid, rng = _points_of(scans)
+    for k, s in enumerate(scans):
+        ok = np.isfinite(s.ranges)
+        assert np.array_equal(pts[sid == k], s.points[ok]) and np.array_equal(
+            rng[sid == k], s.ranges[ok]
+        )
+    mixed = [*scans[:2], Scan(9, "laser", scans[0].angles[:300], scans[0].ranges[:300])]
+    pm, sm, _ = _points_of(mixed)  # another layout: the per-scan path
+    assert np.array_equal(pm[sm == 2], mixed[2].points[np.isfinite(mixed[2].ranges)])
+    assert sm.dtype == np.int64 and sorted(set(sm.tolist())) == [0, 1, 2]
+    for kw in ({}, {"max_width": 0.6}):
+        batch = segment(scans, **kw)
+        alone = [segment([s], **kw) for s in scans]
+        assert batch.scan.tolist() == [k for k, a in enumerate(alone) for _ in a.scan]
+        assert np.array_equal(batch.n_points, np.concatenate([a.n_points for a in alone]))
+        assert np.allclose(batch.centre, np.concatenate([a.centre for a in alone]))
+        assert np.allclose(
+            batch.features, np.concatenate([a.features for a in alone]), equal_nan=True
+        )
+        assert len(batch.scan) > 10
+    empty = segment([])
+    assert empty.features.shape[0] == 0 and empty.scan.dtype == np.int64
