@@ -321,3 +321,31 @@ def test_a_batch_of_scans_segments_as_the_scans_one_by_one():
         assert len(batch.scan) > 10
     empty = segment([])
     assert empty.features.shape[0] == 0 and empty.scan.dtype == np.int64
+
+
+def test_the_circle_fit_recovers_circles_per_segment():
+    """_kasa: two arcs of known circles in one batch (off-centre, so every term counts), a
+    gently curved segment, and no points at all."""
+    from harstream.perception.legs import _kasa
+
+    arcs = []
+    for (cx, cy, r), (a0, a1) in (
+        ((0.3, -0.2, 0.06), (0.2, 2.5)),
+        ((-1.0, 0.5, 0.12), (-1.0, 1.8)),
+    ):
+        a = np.linspace(a0, a1, 9)
+        arcs.append(np.column_stack([cx + r * np.cos(a), cy + r * np.sin(a)]))
+    a = np.linspace(-0.05, 0.05, 5)
+    line = np.column_stack([4.0 * np.sin(a), 4.0 - 4.0 * np.cos(a)])  # an arc of radius 4 m
+    d = np.vstack([*arcs, line])
+    seg = np.repeat([0, 1, 2], [9, 9, 5])
+    offsets = np.array([0, 9, 18])
+    radius, centre = _kasa(d, seg, offsets, np.array([9.0, 9.0, 5.0]))
+    assert radius[:2] == pytest.approx([0.06, 0.12], abs=1e-9)
+    assert centre[:2].tolist() == [
+        pytest.approx([0.3, -0.2], abs=1e-9),
+        pytest.approx([-1.0, 0.5], abs=1e-9),
+    ]
+    assert radius[2] == pytest.approx(4.0, rel=1e-6)
+    r0, c0 = _kasa(np.zeros((0, 2)), np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0))
+    assert r0.shape == (0,) and c0.shape == (0, 2)
