@@ -142,7 +142,8 @@ def _shell(command: str, cwd: Path) -> str:
 
 def _progress(line: str) -> bool:
     """Progress lines on stderr (the README leaves them out)."""
-    return "\r" in line or bool(re.match(r"harstream (run|demo|eval): .*\d+ ?%", line))
+    progress = r"harstream (run|demo|eval): .*(\d+ ?%|\d+/\d+ worlds)"
+    return "\r" in line or bool(re.match(progress, line))
 
 
 def run_block(block: Block, scratch: Path) -> list[str]:
