@@ -31,6 +31,7 @@ fuzz: $(STAMP)
 MUTANTS ?=
 mutation: $(STAMP)
 	$(BIN)/python -m pip install --quiet 'mutmut>=3.3,<4'
+	rm -f mutants/mutmut-stats.json  # map the tests afresh: new tests are run against old mutants
 	$(BIN)/mutmut run --max-children 2 $(MUTANTS)
 	$(BIN)/python -m tests.mutation_report
 
