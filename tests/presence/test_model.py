@@ -274,3 +274,39 @@ def test_online_updates_report_what_was_settled_and_found():
     assert appeared[0].t_ns in (t[119], t[-1])
     assert m.totals()["dwell_person_s"] == pytest.approx(n)
     assert m.totals()["transit_person_s"] == pytest.approx(9)
+
+
+def test_views_are_shared_only_by_messages_that_saw_nobody_at_one_place_and_heading():
+    """Messages at one cell that saw nobody share a view; one that saw someone keeps its own
+    (the footprint where it saw them counts even beyond the view range); with a learnt field
+    of view, another heading is another view."""
+    from harstream.presence.fov import MIN_SEEN
+    from harstream.presence.model import PresenceModel
+    from harstream.presence.params import PresenceParams
+
+    m = PresenceModel(PresenceParams())
+    far_person = np.array([[4.0 + 9.0, 5.0]])  # 9 m east: only its footprint is observed
+    poses = np.array([[4.0, 5.0, np.nan], [4.0, 5.0, np.nan], [4.0, 5.0, np.nan]])
+    t = np.array([1, 3, 5], np.int64) * 10**9  # separate windows
+    m.observe_discs(
+        poses, np.array([1.0, 2.0, 4.0]), t, None, [np.zeros((0, 2)), far_person, np.zeros((0, 2))]
+    )
+    assert _observed(m, [4.0, 5.0])[0] == pytest.approx(7.0)
+    assert _observed(m, far_person[0])[0] == pytest.approx(2.0)
+    # a learnt field of view straight ahead; then one cell, two headings, nobody seen
+    h = PresenceModel(PresenceParams())
+    n = MIN_SEEN
+    yaw = np.linspace(0, 4 * np.pi, n)
+    ahead = np.column_stack([10.0 + np.cos(yaw), 10.0 + np.sin(yaw)])
+    h.observe_discs(
+        np.column_stack([np.full(n, 10.0), np.full(n, 10.0), yaw]),
+        np.zeros(n),
+        10**9 + np.arange(n) * 10**9,
+        None,
+        [p[None, :] for p in ahead],
+    )
+    t2 = np.array([500, 502], np.int64) * 10**9
+    turn = np.array([[30.0, 30.0, 0.0], [30.0, 30.0, np.pi]])  # east, then west
+    h.observe_discs(turn, np.array([3.0, 5.0]), t2, None, [np.zeros((0, 2))] * 2)
+    assert _observed(h, [32.0, 30.0])[0] == pytest.approx(3.0)  # east: the first only
+    assert _observed(h, [28.0, 30.0])[0] == pytest.approx(5.0)  # west: the second only
