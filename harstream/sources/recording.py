@@ -9,22 +9,17 @@ recover every complete message and say what was lost. Decoding is rosbags' every
 
 from __future__ import annotations
 
-import contextlib
-import functools
 import heapq
 import warnings
-from collections import Counter
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
 from pathlib import Path
 from types import TracebackType
-from typing import Any, NamedTuple, Protocol
-
-from rosbags.typesys import get_types_from_idl
+from typing import Any, NamedTuple
 
 from harstream.errors import SourceError
-from harstream.sources import mcap_raw, ros1
-from harstream.sources.types import base_store, knows, normalise_type, register_definition
+from harstream.sources.backends import ScanSource, Source, open_source
+from harstream.sources.types import knows, normalise_type
 
 ROLES = (
     "camera",
@@ -85,274 +80,12 @@ class Message(NamedTuple):
     msg: Any
 
 
-class _Source(Protocol):
-    path: Path
-    topics: dict[str, tuple[str, int]]
-    start_ns: int
-    end_ns: int
-    lost: list[str]
-
-    def raw(self, topics: set[str]) -> Iterator[tuple[int, str, bytes]]: ...
-
-    def decoder(self, topic: str) -> Callable[[bytes], Any]: ...
-
-    def close(self) -> None: ...
-
-
-class _Decoder:
-    """A typestore over the recording's own definitions, and which topics it can decode."""
-
-    def __init__(self, ros1_data: bool) -> None:
-        self.store = base_store(ros1_data)
-
-    def add(self, msgtype: str, text: str, encoding: str = "msg") -> None:
-        if not text.strip():
-            return
-        if encoding.endswith("idl"):
-            with contextlib.suppress(Exception):
-                self.store.register(get_types_from_idl(text))
-        else:
-            register_definition(self.store, msgtype, text)
-
-
-class _RosbagsSource:
-    """An indexed ROS1 bag, a ROS2 bag directory or a .db3 file, read with rosbags."""
-
-    def __init__(self, path: Path, reader: Any, is_ros1: bool) -> None:
-        self.path, self.reader, self.is_ros1 = path, reader, is_ros1
-        self.lost: list[str] = []
-        self.dec = _Decoder(is_ros1)
-        self.topics: dict[str, tuple[str, int]] = {}
-        self.types: dict[str, str] = {}
-        self.conns: dict[str, list[Any]] = {}
-        for c in reader.connections:
-            msgtype = normalise_type(c.msgtype)
-            fmt = getattr(getattr(c.msgdef, "format", None), "name", "")
-            self.dec.add(
-                msgtype, getattr(c.msgdef, "data", "") or "", "idl" if fmt == "IDL" else "msg"
-            )
-            old = self.topics.get(c.topic, (msgtype, 0))
-            self.topics[c.topic] = (msgtype, old[1] + int(c.msgcount))
-            self.types[c.topic] = msgtype
-            self.conns.setdefault(c.topic, []).append(c)
-        self.start_ns, self.end_ns = _exact_span(path, reader, is_ros1)
-
-    def raw(self, topics: set[str]) -> Iterator[tuple[int, str, bytes]]:
-        """(t, topic, raw) in time order. Messages with a time int64 ns cannot hold (or
-        before 1970) are skipped and counted. A chunk that fails to decompress or parse
-        mid-read does not end it: the rest of the file is read record by record (damaged
-        chunks skipped), from the time reached on."""
-        conns = [c for t in topics for c in self.conns.get(t, [])]
-        if not conns:
-            return
-        last, at_last, absurd = -1, Counter[str](), 0
-        try:
-            for c, t, data in self.reader.messages(connections=conns):
-                if not 0 <= t <= mcap_raw.MAX_NS:
-                    absurd += 1
-                    continue
-                if t != last:
-                    last, at_last = t, Counter()
-                at_last[c.topic] += 1
-                yield t, c.topic, data
-        except Exception as err:
-            rescue = self._rescue()
-            if rescue is None:
-                raise SourceError(f"{self.path}: {err}") from err
-            self.lost.append(
-                f"a damaged chunk or index ({str(err)[:120]}); read on record by record from "
-                f"{last / 1e9:.3f} s"
-            )
-            for t, topic, data in rescue.raw(topics):
-                if t < last or (t == last and at_last[topic] > 0):
-                    at_last[topic] -= t == last
-                    continue
-                yield t, topic, data
-            self.lost.extend(rescue.lost)
-        if absurd:
-            self.lost.append(f"{absurd:,} messages with a time before 1970 or after 2262, skipped")
-
-    def _rescue(self) -> _ScanSource | None:
-        """The file read record by record: a ROS1 bag, or a ROS2 bag's only MCAP file."""
-        if self.is_ros1:
-            return _ScanSource(self.path, "ros1")
-        mcaps = sorted(self.path.glob("*.mcap")) if self.path.is_dir() else []
-        if self.path.suffix == ".mcap" and self.path.is_file():
-            mcaps = [self.path]
-        return _ScanSource(mcaps[0], "mcap") if len(mcaps) == 1 else None
-
-    def decoder(self, topic: str) -> Callable[[bytes], Any]:
-        return _bind(self.dec.store, self.types[topic], self.is_ros1)
-
-    def close(self) -> None:
-        self.reader.close()
-
-
-class _ScanSource:
-    """An unindexed/truncated ROS1 bag or a plain MCAP file, read record by record."""
-
-    def __init__(self, path: Path, kind: str) -> None:
-        self.path, self.kind = path, kind
-        self.lost: list[str] = []
-        self.encodings: dict[str, str] = {}
-        self.types: dict[str, str] = {}
-        self.dec = _Decoder(kind == "ros1")
-        self.topics: dict[str, tuple[str, int]] = {}
-        summary = mcap_raw.read_summary(path) if kind == "mcap" else None
-        if summary is not None:
-            channels, counts, self.start_ns, self.end_ns = summary
-            for cid, ch in channels.items():
-                self._channel(ch)
-                msgtype, n = self.topics.get(ch.topic, (self.types[ch.topic], 0))
-                self.topics[ch.topic] = (msgtype, n + counts.get(cid, 0))
-            return
-        counts_by_topic: dict[str, int] = {}
-        times: list[int] = []
-        for t_ns, topic, _ in self._scan(None):
-            counts_by_topic[topic] = counts_by_topic.get(topic, 0) + 1
-            times.append(t_ns)
-        for topic, msgtype in self.types.items():
-            self.topics[topic] = (msgtype, counts_by_topic.get(topic, 0))
-        self.start_ns, self.end_ns = (min(times), max(times)) if times else (0, 0)
-
-    def _channel(self, ch: mcap_raw.McapChannel) -> None:
-        if not self.types:  # the first channel decides between the ROS1 and ROS2 base store
-            self.dec = _Decoder(ch.message_encoding == "ros1")
-        msgtype = normalise_type(ch.schema_name)
-        self.types[ch.topic] = msgtype
-        self.encodings[ch.topic] = ch.message_encoding
-        self.dec.add(msgtype, ch.schema, ch.schema_encoding)
-
-    def _scan(self, topics: set[str] | None) -> Iterator[tuple[int, str, bytes]]:
-        """(t, topic, raw) of every complete message, registering topics as they appear."""
-        scan: ros1.Ros1Scan | mcap_raw.McapScan = (
-            ros1.Ros1Scan(self.path) if self.kind == "ros1" else mcap_raw.McapScan(self.path)
-        )
-        unknown = 0
-        for part in (scan.read_new, scan.finish):
-            for cid, t, data in part():
-                ch = _channel_of(scan, cid)
-                if ch is None:  # a damaged id, or a message before its channel record
-                    unknown += 1
-                    continue
-                if ch.topic not in self.types:
-                    self._channel(ch)
-                if topics is None or ch.topic in topics:
-                    yield t, ch.topic, data
-        self.lost = list(scan.lost)
-        if unknown:
-            self.lost.append(f"{unknown:,} messages of a channel the file never defined, skipped")
-
-    def raw(self, topics: set[str]) -> Iterator[tuple[int, str, bytes]]:
-        yield from self._scan(topics)
-
-    def decoder(self, topic: str) -> Callable[[bytes], Any]:
-        return _bind(self.dec.store, self.types[topic], self.encodings.get(topic) == "ros1")
-
-    def close(self) -> None:
-        pass
-
-
-def _channel_of(scan: ros1.Ros1Scan | mcap_raw.McapScan, cid: int) -> mcap_raw.McapChannel | None:
-    """A scan's channel (None: an id it has no record of); a ROS1 connection reads as a
-    ros1-encoded channel."""
-    if isinstance(scan, mcap_raw.McapScan):
-        return scan.channels.get(cid)
-    c = scan.connections.get(cid)
-    if c is None:
-        return None
-    return mcap_raw.McapChannel(cid, c.topic, "ros1", c.msgtype, "ros1msg", c.msgdef)
-
-
-def _bind(store: Any, msgtype: str, ros1_encoded: bool) -> Callable[[bytes], Any]:
-    """The deserialiser of one message type."""
-    fn = store.deserialize_ros1 if ros1_encoded else store.deserialize_cdr
-    return functools.partial(fn, typename=msgtype)
-
-
 def _tagged(
     k: int, items: Iterator[tuple[int, str, bytes]]
 ) -> Iterator[tuple[int, int, str, bytes]]:
     """(t, source index, topic, raw): what the time merge sorts on, ties broken by file."""
     for t, topic, raw in items:
         yield t, k, topic, raw
-
-
-def _exact_span(path: Path, reader: Any, is_ros1: bool) -> tuple[int, int]:
-    """(first, last) message time in ns. rosbags reports an end "after the latest message",
-    which writers fill in differently; the index (ROS1) or the storage files (ROS2) are exact."""
-    if not reader.message_count:
-        return 0, 0
-    if is_ros1:
-        times = [idx[k].time for idx in reader.indexes.values() if idx for k in (0, -1)]
-        return min(times), max(times)
-    spans = []
-    files = [path] if path.is_file() else sorted(path.glob("*.db3")) + sorted(path.glob("*.mcap"))
-    for f in files:
-        if f.suffix == ".db3":
-            import sqlite3
-
-            with sqlite3.connect(f"file:{f}?mode=ro", uri=True) as db:
-                lo, hi = db.execute(
-                    "select min(timestamp), max(timestamp) from messages where timestamp >= 0"
-                ).fetchone()
-            if lo is not None:
-                spans.append((int(lo), int(hi)))
-        else:
-            summary = mcap_raw.read_summary(f)
-            if summary is not None and summary[1]:
-                spans.append((summary[2], summary[3]))
-    if not spans:
-        spans.append((int(reader.start_time), int(reader.end_time)))
-    lo, hi = min(a for a, _ in spans), max(b for _, b in spans)
-    return (lo, hi) if 0 <= lo <= hi <= mcap_raw.MAX_NS else (0, 0)
-
-
-def _kind(path: Path) -> str:
-    if path.is_dir():
-        if (path / "metadata.yaml").exists():
-            return "rosbag2"
-        raise SourceError(f"{path}: a directory without metadata.yaml is not a ROS2 bag")
-    try:
-        with path.open("rb") as fh:
-            head = fh.read(16)
-    except FileNotFoundError as err:
-        raise SourceError(f"{path}: no such file") from err
-    except OSError as err:
-        raise SourceError(f"{path}: cannot read ({err.strerror or err})") from err
-    if head.startswith(ros1.MAGIC[:12]):
-        return "ros1"
-    if head.startswith(mcap_raw.MAGIC):
-        return "mcap"
-    if head.startswith(b"SQLite format 3"):
-        return "db3"
-    raise SourceError(f"{path}: not a recording (expected a ROS1 bag, a ROS2 bag, .mcap or .db3)")
-
-
-def _open(path: Path) -> _Source:
-    kind = _kind(path)
-    if kind == "mcap":
-        return _ScanSource(path, "mcap")
-    if kind == "ros1":
-        from rosbags.rosbag1 import Reader as Reader1
-
-        reader = Reader1(path)
-        try:
-            reader.open()
-        except Exception:
-            return _ScanSource(path, "ros1")
-        return _RosbagsSource(path, reader, True)
-    from rosbags.rosbag2 import Reader as Reader2
-
-    try:
-        reader2 = Reader2(path)
-        reader2.open()
-    except Exception as err:
-        mcaps = sorted(path.glob("*.mcap")) if path.is_dir() else []
-        if len(mcaps) == 1:  # a ROS2 mcap bag still being written or cut short
-            return _ScanSource(mcaps[0], "mcap")
-        raise SourceError(f"{path}: cannot open ROS2 bag ({err})") from err
-    return _RosbagsSource(path, reader2, False)
 
 
 class Recording:
@@ -372,13 +105,13 @@ class Recording:
             if key in seen:
                 raise SourceError(f"{p}: given twice (as {seen[key]} too)")
             seen[key] = p
-        self._sources: list[_Source] = []
+        self._sources: list[Source] = []
         self._warned: set[str] = set()
 
     def __enter__(self) -> Recording:
         try:
             for p in self.paths:
-                self._sources.append(_open(p))
+                self._sources.append(open_source(p))
         except BaseException:
             self.close()
             raise
@@ -440,7 +173,7 @@ class Recording:
     @property
     def recovered(self) -> bool:
         """Whether any file was read by recovery (unindexed, truncated or still written)."""
-        return any(isinstance(s, _ScanSource) and s.kind == "ros1" for s in self._sources) or any(
+        return any(isinstance(s, ScanSource) and s.kind == "ros1" for s in self._sources) or any(
             s.lost for s in self._sources
         )
 
@@ -501,7 +234,7 @@ class Recording:
                 self._warned.add(line)
                 warnings.warn(f"recovered what was readable; lost: {line}", stacklevel=2)
 
-    def _decodable(self, src: _Source, topic: str) -> bool:
+    def _decodable(self, src: Source, topic: str) -> bool:
         msgtype = src.topics[topic][0]
         dec = getattr(src, "dec", None)
         if dec is not None and knows(dec.store, msgtype):
