@@ -26,13 +26,15 @@ FUZZ_ARGS ?= --cases 500
 fuzz: $(STAMP)
 	$(BIN)/python -m tests.fuzz $(FUZZ_ARGS)
 
-# mutmut over clustering/, density/, preprocess/, presence/, perception/legs.py (hours on 2 cores;
-# MUTANTS="harstream.clustering.*" for one package), then the score and the unexplained survivors
+# mutmut over clustering/, density/, preprocess/, presence/, perception/legs.py (about 50 minutes
+# on 2 cores; MUTANTS="name ..." re-runs those mutants only), then the score and the unexplained
+# survivors. mutmut mutates only covered lines: a source file changed since the last run is
+# generated again from the coverage of the tests that run, so re-run it with no names.
 MUTANTS ?=
 mutation: $(STAMP)
-	$(BIN)/python -m pip install --quiet 'mutmut>=3.3,<4'
+	$(BIN)/python -m pip install --quiet 'mutmut==3.10.0'
 	rm -f mutants/mutmut-stats.json  # map the tests afresh: new tests are run against old mutants
-	$(BIN)/mutmut run --max-children 2 $(MUTANTS)
+	HARSTREAM_SHARED_DATA=$(abspath ../shared/data) $(BIN)/mutmut run --max-children 2 $(MUTANTS)
 	$(BIN)/python -m tests.mutation_report
 
 mutation-report: $(STAMP)

@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
 import pytest
 
 ROOT = Path(__file__).resolve().parents[1]
-SHARED = ROOT.parent / "shared" / "data"
+# make mutation runs the tests from a copy of the checkout (mutants/): it says where the data is
+SHARED = Path(os.environ.get("HARSTREAM_SHARED_DATA", ROOT.parent / "shared" / "data"))
 POSITIONS = SHARED / "positions"
 
 

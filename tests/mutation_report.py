@@ -7,66 +7,38 @@ includes timeouts (a mutant that makes a test loop is caught) and segfaults.
 
 from __future__ import annotations
 
+import difflib
+import functools
 import json
+import re
 import sys
 from collections import Counter
 from pathlib import Path
 
+from tests.mutation_equivalent import EQUIVALENT
+
 ROOT = Path(__file__).resolve().parents[1]
 MUTANTS = ROOT / "mutants"
 
-_STABLE_INSIDE_LABEL = (
-    "argsort kind: the sort only groups equal labels; each group's hull, count, times and "
-    "label do not depend on the order inside it"
+# A surviving mutant is explained by one line: either a pattern below that is equivalent
+# wherever it occurs, or an entry of EQUIVALENT keyed by its function and its mutated line (so
+# that an entry survives mutmut renumbering the mutants of a function that changed elsewhere).
+PATTERNS: list[tuple[str, str, str]] = [
+    # (regex on the original line, the mutated line made from it by re.sub, argument)
+    (r"strict=True", "strict=False", "the zipped sequences always have the same length"),
+    (r"strict=True", "strict=None", "the zipped sequences always have the same length"),
+    (r", strict=True\)", ", )", "the zipped sequences always have the same length"),
+    (r'"stable"', '"STABLE"', "numpy takes the sort kind case-insensitively"),
+    (r"\.astype\(np\.float64\)", ".astype(None)", "astype(None) is astype(float64)"),
+]
+CONVERSION = (
+    "np.asarray / np.array without its dtype: what reaches it is already of that dtype (arrays "
+    "harstream built, or lists of Python numbers of that kind), so it is the same array"
 )
-_UPPER_STABLE = "numpy takes the sort kind case-insensitively: 'STABLE' is 'stable'"
-_INT_INPUT = "without the float64 cast, int input compares and wraps the same way"
-_NO_PICKLE = "np.load's allow_pickle is False by default (and None is falsy)"
-_NEGATIVE = "reshape takes any negative size as 'the rest': -2 is -1"
-_SHAPE_KEPT = "reshape(None) keeps the (P, 2) shape: indexing with it marks the same legs"
-_BOOL_NONE = "None assigned into a bool array is False"
-_FLOAT_FLAGS = "float 0/1 flags test and set like bools"
-_INT_FILL = "np.full / np.zeros of an int fill without a dtype: the same values, compared alike"
-_ARC = "an arc of 34 or more sectors plus one each side covers all 36 sectors either way"
-_BEST = "any arc replaces the initial best; a tie at 36 sectors is the whole disc either way"
-_FALSY = "endpoint=None is falsy: the same rays"
-_SKIPPED = "a cell pushed while owned is popped and skipped: the same flood"
-_SAME_ROWS = "rebuilding the index from unchanged rows gives the same index"
-_SPARE_ROWS = "the copy holds the spare (empty) rows too; they are never read before reuse"
-_STRICT = "the zipped sequences always have the same length"
+_INT_FULL = re.compile(r"np\.full\(.*?, [+-]?\d+(, np\.int64\))")
+_CONVERT = re.compile(r"np\.(asarray|array)\(")
+_DTYPE = re.compile(r",\s*(dtype=)?(np\.(float64|int64|float32)|bool)\s*(?=\))")
 
-EQUIVALENT: dict[str, str] = {
-    "harstream.clustering.hars.x_build_hars__mutmut_9": _STABLE_INSIDE_LABEL,
-    "harstream.clustering.hars.x_build_hars__mutmut_11": _STABLE_INSIDE_LABEL,
-    "harstream.clustering.hars.x_build_hars__mutmut_13": _STABLE_INSIDE_LABEL,
-    "harstream.density.filter.x_density_filter__mutmut_5": _INT_INPUT,
-    "harstream.density.filter.x_density_filter__mutmut_7": _INT_INPUT,
-    "harstream.density.state.x_load_state__mutmut_2": _NO_PICKLE,
-    "harstream.density.state.x_load_state__mutmut_4": _NO_PICKLE,
-    "harstream.density.grid.xǁGridDensityǁ_keep_rows__mutmut_9": _STRICT,
-    "harstream.density.grid.xǁGridDensityǁ_keep_rows__mutmut_12": _STRICT,
-    "harstream.presence.fov.xǁFieldOfViewǁadd__mutmut_3": _INT_INPUT,
-    "harstream.presence.fov.xǁFieldOfViewǁadd__mutmut_5": _INT_INPUT,
-    "harstream.presence.fov.xǁFieldOfViewǁsectors__mutmut_6": _BEST,
-    "harstream.presence.fov.xǁFieldOfViewǁsectors__mutmut_28": _ARC,
-    "harstream.presence.fov.xǁFieldOfViewǁsectors__mutmut_30": _ARC,
-    "harstream.presence.fov.x_rays_in_view__mutmut_6": _FALSY,
-    "harstream.perception.legs.x_split_legs__mutmut_18": _NEGATIVE,
-    "harstream.perception.legs.x_split_pairs__mutmut_6": _BOOL_NONE,
-    "harstream.perception.legs.x_split_pairs__mutmut_7": _SHAPE_KEPT,
-    "harstream.perception.legs.x_split_pairs__mutmut_9": _NEGATIVE,
-    "harstream.perception.legs.x_pair_indices__mutmut_25": _FLOAT_FLAGS,
-    "harstream.perception.legs.x_pair_indices__mutmut_27": _FLOAT_FLAGS,
-    "harstream.perception.legs.x_pair_indices__mutmut_35": _UPPER_STABLE,
-    "harstream.presence.regions.x__watershed__mutmut_9": _INT_FILL,
-    "harstream.presence.regions.x__watershed__mutmut_12": _INT_FILL,
-    "harstream.presence.regions.x__watershed__mutmut_35": _SKIPPED,
-    "harstream.presence.regions.x__watershed__mutmut_36": _SKIPPED,
-    "harstream.presence.regions.x_regions__mutmut_9": _INT_FILL,
-    "harstream.presence.regions.x_regions__mutmut_11": _INT_FILL,
-    "harstream.presence.tiles.xǁTileGridǁ_rebase__mutmut_13": _SAME_ROWS,
-    "harstream.presence.tiles.xǁTileGridǁcopy__mutmut_10": _SPARE_ROWS,
-}
 
 KILLED = {"killed", "timeout", "segfault", "caught by type check"}
 
@@ -77,14 +49,90 @@ def _status(code: int | None) -> str:
     return str(status_by_exit_code[code])
 
 
+@functools.cache
+def _functions(module_file: Path) -> dict[str, list[str]]:
+    """Every function of a mutated module file by name (``x_f__mutmut_3``), its lines."""
+    out: dict[str, list[str]] = {}
+    name, indent = None, 0
+    for line in module_file.read_text().splitlines():
+        m = re.match(r"(\s*)def (x\S*?__mutmut_(?:orig|\d+))\(", line)
+        if m:
+            name, indent = m.group(2), len(m.group(1))
+            out[name] = []
+        elif (
+            name
+            and line.strip()
+            and len(line) - len(line.lstrip()) <= indent
+            and not line.lstrip().startswith(")")  # a signature's closing line
+        ):
+            name = None
+        if name:
+            out[name].append(line)
+    return out
+
+
+def mutated_line(module_file: Path, name: str) -> tuple[str, str]:
+    """(original, mutated) text of the lines a mutant changed, each stripped and joined."""
+    short = name.rsplit(".", 1)[1]
+    funcs = _functions(module_file)
+    orig = funcs[short.rsplit("__mutmut_", 1)[0] + "__mutmut_orig"][1:]
+    mut = funcs[short][1:]
+    old, new = [], []
+    for d in difflib.ndiff(orig, mut):
+        if d.startswith("- "):
+            old.append(d[2:].strip())
+        elif d.startswith("+ "):
+            new.append(d[2:].strip())
+    return " ".join(old), " ".join(new)
+
+
+def explain(module_file: Path, name: str) -> str | None:
+    """Why a surviving mutant is equivalent, or None."""
+    old, new = mutated_line(module_file, name)
+    function = name.rsplit("__mutmut_", 1)[0].removeprefix("harstream.")
+    if (function, new) in EQUIVALENT:
+        return EQUIVALENT[(function, new)]
+    for m in _INT_FULL.finditer(old):
+        for cut in (", None)", ", )"):
+            if old[: m.start(1)] + cut + old[m.end(1) :] == new:
+                return "np.full with an integer fill and no dtype is int64"
+    for pattern, replacement, why in PATTERNS:
+        for m in re.finditer(pattern, old):
+            if old[: m.start()] + replacement + old[m.end() :] == new:
+                return why
+    if _reshape_minus_two(old, new):
+        return "reshape takes any negative size as 'the rest': -2 is -1"
+    if _CONVERT.search(old) and _DTYPE.search(old):
+        for m in _DTYPE.finditer(old):
+            for cut in ("", ", None", ", dtype=None"):
+                if old[: m.start()] + cut + old[m.end() :] in (new, new.replace(", )", ")")):
+                    return CONVERSION
+    return None
+
+
+def _reshape_minus_two(old: str, new: str) -> bool:
+    """new is old with a -1 inside a reshape( ... ) call made -2."""
+    for m in re.finditer(r"reshape\(", old):
+        depth, k = 1, m.end()
+        while k < len(old) and depth:
+            depth += {"(": 1, ")": -1}.get(old[k], 0)
+            k += 1
+        for a in re.finditer(r"(?<![\w.])-1(?![\w.])", old[m.end() : k]):
+            at = m.end() + a.start()
+            if old[:at] + "-2" + old[at + 2 :] == new:
+                return True
+    return False
+
+
 def collect() -> dict[str, Counter[str]]:
     """module -> status -> count; survivors are split into 'equivalent' and 'survived'."""
     out: dict[str, Counter[str]] = {}
     for meta in sorted(MUTANTS.rglob("*.py.meta")):
         module = str(meta.relative_to(MUTANTS / "harstream"))[: -len(".py.meta")]
+        source = meta.with_suffix("")
         for name, code in json.loads(meta.read_text())["exit_code_by_key"].items():
             status = _status(code)
-            if status == "survived" and name in EQUIVALENT:
+            if status == "survived" and explain(source, name) is not None:
                 status = "equivalent"
             out.setdefault(module, Counter())[status] += 1
             if status == "survived":
