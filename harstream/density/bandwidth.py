@@ -21,9 +21,11 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from harstream.errors import ParameterError
-from harstream.observation import FloatArray
+from harstream.observation import FloatArray, IntArray
 
 MAX_EXTENT_M = 1e6  # positions spread wider than this are no building's (1,000 km)
+NEAR_CELLS = 32  # pairs closer than this many grid cells are counted exactly
+NEAR_STEPS = 128  # ... in this many distance steps
 
 
 def pair_distance_histogram(
@@ -41,31 +43,37 @@ def pair_distance_histogram(
     if extent <= 0:
         raise ParameterError("sigma=auto needs positions that are not all identical")
     width = extent / (bins - 1)
-    r0 = 32 * width
-    idx = np.minimum(np.floor((pts - lo) / width + 0.5).astype(np.int64), bins - 1)
+    near_r, near_c = near_pairs(pts, NEAR_CELLS * width)
+    far_r, far_c = far_pairs(np.rint((pts - lo) / width).astype(np.int64), bins, width)
+    return np.concatenate([near_r, far_r]), np.concatenate([near_c, far_c]), width
+
+
+def near_pairs(pts: FloatArray, r0: float) -> tuple[FloatArray, FloatArray]:
+    """Ordered pairs closer than ``r0``, exactly (k-d tree), in 128 steps; the first holds the
+    pairs of duplicates at distance 0 (each position once, weighted by its copies)."""
+    uniq, mult = np.unique(pts, axis=0, return_counts=True)
+    w = mult.astype(np.float64)
+    edges = np.linspace(0.0, r0, NEAR_STEPS + 1)
+    tree = cKDTree(uniq)
+    cumulative = tree.count_neighbors(tree, edges, weights=(w, w))  # ordered, with i == j
+    return np.r_[0.0, 0.5 * (edges[1:] + edges[:-1])], np.diff(np.r_[len(pts), cumulative])
+
+
+def far_pairs(idx: IntArray, bins: int, width: float) -> tuple[FloatArray, FloatArray]:
+    """Ordered pairs of grid cells ``NEAR_CELLS`` or more cells apart (cell indices in
+    ``[0, bins)``), by lag length in quarter-cell steps: one autocorrelation of the cell counts
+    on a ``2 bins`` square grid (no lag wraps). Only steps that hold pairs are returned."""
     image = np.zeros((2 * bins, 2 * bins))
     np.add.at(image, (idx[:, 0], idx[:, 1]), 1.0)
     spectrum = np.fft.rfft2(image)
-    auto = np.rint(np.fft.irfft2(spectrum * np.conj(spectrum), s=image.shape)).clip(min=0.0)
+    auto = np.rint(np.fft.irfft2(spectrum * np.conj(spectrum), s=image.shape))
     lag = np.fft.fftfreq(2 * bins, d=1.0 / (2 * bins))  # integer lags, wrapped
-    r = (np.hypot(lag[:, None], lag[None, :]) * width).ravel()
-    far = r >= r0
-    step = width / 4
-    counts = np.bincount((r[far] / step).astype(np.int64), weights=auto.ravel()[far])
-    far_r = (np.arange(len(counts)) + 0.5) * step
-    uniq, mult = np.unique(pts, axis=0, return_counts=True)  # duplicates weigh, not count
-    tree = cKDTree(uniq)
-    edges = np.linspace(0.0, r0, 129)
-    w = mult.astype(np.float64)
-    cumulative = tree.count_neighbors(tree, edges, weights=(w, w))  # ordered pairs, with i == j
-    near_counts = np.diff(np.r_[len(pts), cumulative])  # drops the n self pairs
-    near_r = np.r_[0.0, 0.5 * (edges[1:] + edges[:-1])]
-    keep = counts > 0
-    return (
-        np.concatenate([near_r, far_r[keep]]),
-        np.concatenate([near_counts, counts[keep]]),
-        width,
-    )
+    cells = np.hypot(lag[:, None], lag[None, :]).ravel()
+    far = cells >= NEAR_CELLS
+    steps = np.floor(cells[far] * 4).astype(np.int64)
+    counts = np.bincount(steps, weights=auto.ravel()[far])
+    keep = np.flatnonzero(counts > 0.5)
+    return (keep + 0.5) * width / 4, np.asarray(counts[keep], np.float64)
 
 
 def lscv_curve(xy: FloatArray, sigmas: FloatArray, bins: int = 1024) -> FloatArray:
@@ -102,21 +110,23 @@ def lscv_sigma(xy: FloatArray, *, bins: int = 1024, candidates: int = 400) -> fl
         raise ParameterError("sigma=auto needs positions that are not all identical")
     sig = np.geomspace(extent / (bins - 1), extent / 2, candidates)
     score = lscv_curve(pts, sig, bins)
-    k = int(np.argmin(score))
-    if k == 0:
+    if int(np.argmin(score)) == 0:
         warnings.warn(
             f"sigma=auto: the LSCV minimum lies at the smallest candidate ({sig[0]:.4g} m); "
             "the positions are (near-)duplicates, give sigma explicitly",
             stacklevel=2,
         )
-    if 0 < k < len(sig) - 1:
-        x = np.log(sig[k - 1 : k + 2])
-        y = score[k - 1 : k + 2]
-        denom = (x[0] - x[1]) * (x[0] - x[2]) * (x[1] - x[2])
-        a = (x[2] * (y[1] - y[0]) + x[1] * (y[0] - y[2]) + x[0] * (y[2] - y[1])) / denom
-        b = (
-            x[2] ** 2 * (y[0] - y[1]) + x[1] ** 2 * (y[2] - y[0]) + x[0] ** 2 * (y[1] - y[2])
-        ) / denom
-        if a > 0:
-            return float(np.exp(np.clip(-b / (2 * a), x[0], x[2])))
-    return float(sig[k])
+    return lowest(sig, score)
+
+
+def lowest(sig: FloatArray, score: FloatArray) -> float:
+    """The candidate with the lowest score, refined by the parabola (in log sigma) through it
+    and its two neighbours; a candidate on either edge as it is."""
+    k = int(np.argmin(score))
+    if k == 0 or k == len(sig) - 1:
+        return float(sig[k])
+    x = np.log(sig[k - 1 : k + 2] / sig[k])
+    a, b, _ = np.polyfit(x, score[k - 1 : k + 2], 2)
+    # the first lowest point has a higher left neighbour: the parabola curves up (a > 0), its
+    # vertex lies between the neighbours
+    return float(sig[k] * np.exp(-b / (2 * a)))

@@ -94,6 +94,14 @@ class Segments:
         return [slice(a, b) for a, b in itertools.pairwise(bounds)]
 
 
+_NO_SEGMENTS = Segments(
+    np.empty(0, np.int64),
+    np.empty((0, 2)),
+    np.empty((0, len(FEATURES)), np.float32),
+    np.empty(0, np.int64),
+)
+
+
 def segment(
     scans: list[Scan],
     jump: float = JUMP,
@@ -106,15 +114,12 @@ def segment(
     ``max_width`` (metres, end to end) drops wider segments before their features are
     computed: detection passes MAX_LEG_WIDTH, which no labelled leg comes near, so walls
     (most of a scan's points) cost nothing; training keeps every segment."""
+    if not scans:
+        return _NO_SEGMENTS
     pts, sid, rng_all = _points_of(scans)
     n = len(pts)
     if n == 0:
-        return Segments(
-            np.empty(0, np.int64),
-            np.empty((0, 2)),
-            np.empty((0, len(FEATURES)), np.float32),
-            np.empty(0, np.int64),
-        )
+        return _NO_SEGMENTS
     step = np.hypot(*np.diff(pts, axis=0).T)
     new = np.r_[True, (step > jump) | (sid[1:] != sid[:-1])]
     start = np.flatnonzero(new)
@@ -140,6 +145,8 @@ def segment(
     rank = np.cumsum(keep) - 1  # order among the segments of enough points, before any gate
     if max_width is not None:
         keep &= np.hypot(*(first - last).T) <= max_width
+    if not keep.any():
+        return _NO_SEGMENTS
     rank = rank[keep]
     p = pts[np.repeat(keep, count)]
     rp = rng_all[np.repeat(keep, count)]
@@ -149,33 +156,19 @@ def segment(
     seg_of = np.repeat(np.arange(len(start)), count)
     offsets = np.r_[0, np.cumsum(count)[:-1]]
     cnt = count.astype(np.float64)
-    mean = np.add.reduceat(p, offsets, axis=0) / cnt[:, None] if len(p) else np.empty((0, 2))
+    mean = np.add.reduceat(p, offsets, axis=0) / cnt[:, None]
     d = p - mean[seg_of]
-    std = (
-        np.sqrt(np.add.reduceat((d * d).sum(axis=1), offsets) / np.maximum(cnt - 1, 1))
-        if len(p)
-        else np.empty(0)
-    )
-    median = (
-        np.column_stack([_segment_median(p[:, c], seg_of, offsets, count) for c in (0, 1)])
-        if len(p)
-        else np.empty((0, 2))
-    )
-    mad = (
-        np.add.reduceat(np.hypot(*(p - median[seg_of]).T), offsets) / cnt if len(p) else np.empty(0)
-    )
+    std = np.sqrt(np.add.reduceat((d * d).sum(axis=1), offsets) / np.maximum(cnt - 1, 1))
+    median = np.column_stack([_segment_median(p[:, c], seg_of, offsets, count) for c in (0, 1)])
+    mad = np.add.reduceat(np.hypot(*(p - median[seg_of]).T), offsets) / cnt
     width = np.hypot(*(pts[start] - pts[end - 1]).T)
-    radius, centre_c = _kasa(d, seg_of, offsets, cnt)
-    circ = (
-        np.add.reduceat((radius[seg_of] - np.hypot(*(d - centre_c[seg_of]).T)) ** 2, offsets)
-        if len(p)
-        else np.empty(0)
-    )
-    extra = _extra_features(p, rp, d, seg_of, offsets, count, mean, occl_prev, occl_next)
+    radius, centre_c = _kasa(d, offsets, cnt)
+    circ = np.add.reduceat((radius[seg_of] - np.hypot(*(d - centre_c[seg_of]).T)) ** 2, offsets)
+    extra = _extra_features(p, rp, d, offsets, count, mean, occl_prev, occl_next)
     scan_of = sid[start]
     partner = _partners(mean, scan_of, width, rank)
     feats = np.column_stack([jump_prev, jump_next, std, mad, width, radius, circ, extra, partner])
-    return Segments(scan_of, mean, feats.astype(np.float32), count.astype(np.int64))
+    return Segments(scan_of, mean, feats.astype(np.float32), count)
 
 
 def _partners(centre: FloatArray, scan: IntArray, width: FloatArray, rank: IntArray) -> FloatArray:
@@ -210,7 +203,6 @@ def _extra_features(
     p: FloatArray,
     rp: FloatArray,
     d: FloatArray,
-    seg_of: IntArray,
     offsets: IntArray,
     count: IntArray,
     mean: FloatArray,
@@ -218,8 +210,6 @@ def _extra_features(
     occl_next: FloatArray,
 ) -> FloatArray:
     """(S, 9) EXTRA_FEATURES of segments (points p, their ranges rp, centred d)."""
-    if len(p) == 0:
-        return np.empty((0, len(EXTRA_FEATURES)))
     cnt = count.astype(np.float64)
     sxx = np.add.reduceat(d[:, 0] * d[:, 0], offsets)
     syy = np.add.reduceat(d[:, 1] * d[:, 1], offsets)
@@ -261,12 +251,8 @@ def _segment_median(
     return np.asarray(0.5 * (s[lo] + s[hi]))
 
 
-def _kasa(
-    d: FloatArray, seg_of: IntArray, offsets: IntArray, cnt: FloatArray
-) -> tuple[FloatArray, FloatArray]:
+def _kasa(d: FloatArray, offsets: IntArray, cnt: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Least-squares circle per segment (points already centred): radius (S,), centre (S, 2)."""
-    if len(d) == 0:
-        return np.empty(0), np.empty((0, 2))
     x, y = d[:, 0], d[:, 1]
     z = x * x + y * y
 
@@ -274,24 +260,18 @@ def _kasa(
         return np.asarray(np.add.reduceat(v, offsets))
 
     sxx, sxy, syy, sx, sy = s(x * x), s(x * y), s(y * y), s(x), s(y)
-    a = np.stack(
-        [np.stack([sxx, sxy, sx], -1), np.stack([sxy, syy, sy], -1), np.stack([sx, sy, cnt], -1)],
-        axis=1,
-    )
+    a = np.column_stack([sxx, sxy, sx, sxy, syy, sy, sx, sy, cnt]).reshape(-1, 3, 3)
     b = -np.stack([s(x * z), s(y * z), s(z)], axis=-1)
     a = a + np.eye(3)[None] * 1e-12  # collinear points: a huge, capped radius instead of an error
     sol = np.linalg.solve(a, b[..., None])[..., 0]
     centre = -0.5 * sol[:, :2]
-    r2 = (centre * centre).sum(axis=1) - sol[:, 2]
-    radius = np.sqrt(np.clip(r2, 0, MAX_RADIUS**2))
-    return np.minimum(radius, MAX_RADIUS), centre
+    r2 = (centre * centre).sum(axis=1) - sol[:, 2]  # |centre|^2 + mean z >= 0 (centred points)
+    return np.sqrt(np.minimum(r2, MAX_RADIUS**2)), centre
 
 
 def _points_of(scans: list[Scan]) -> tuple[FloatArray, IntArray, FloatArray]:
-    """Valid points (laser frame), their scan index and range, for a batch of scans. Scans that
-    share one beam layout (the usual case) are done in one go."""
-    if not scans:
-        return np.empty((0, 2)), np.empty(0, np.int64), np.empty(0)
+    """Valid points (laser frame), their scan index and range, for a (non-empty) batch of
+    scans. Scans that share one beam layout (the usual case) are done in one go."""
     a0 = scans[0].angles
     if all(len(s.angles) == len(a0) for s in scans) and all(
         s.angles is a0 or np.array_equal(s.angles, a0) for s in scans
@@ -301,7 +281,7 @@ def _points_of(scans: list[Scan]) -> tuple[FloatArray, IntArray, FloatArray]:
         rows, cols = np.nonzero(ok)
         rr = r[rows, cols]
         pts = np.column_stack([rr * np.cos(a0)[cols], rr * np.sin(a0)[cols]])
-        return pts, rows.astype(np.int64), rr
+        return pts, rows, rr
     pts_list, sid_list, rng_list = [], [], []
     for k, s in enumerate(scans):
         ok = np.isfinite(s.ranges)

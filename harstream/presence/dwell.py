@@ -203,9 +203,9 @@ class DwellClassifier:
         n = (hi - lo).astype(np.float64)
         st, stt = c[hi] - c[lo], ctt[hi] - ctt[lo]
         sx, stx = cx[hi] - cx[lo], ctx[hi] - ctx[lo]
-        denom = n * stt - st * st
+        denom = n * stt - st * st  # n^2 var(t): > 0 wherever good
         span = ts[np.maximum(hi - 1, lo)] - ts[lo]
-        good = (n >= 3) & (span >= half / 2) & (denom > 1e-12)
+        good = (n >= 3) & (span >= half / 2)
         with np.errstate(divide="ignore", invalid="ignore"):
             slope = (n[:, None] * stx - st[:, None] * sx) / denom[:, None]
         speed = np.where(good, np.hypot(slope[:, 0], slope[:, 1]), np.nan)
@@ -216,7 +216,7 @@ class DwellClassifier:
             if np.ptp(tt) <= 0:
                 speed[k] = np.inf
                 continue
-            tc = tt - tt.mean()
-            v = (tc[:, None] * (pp - pp.mean(axis=0))).sum(axis=0) / (tc * tc).sum()
+            tc = tt - tt.mean()  # sums to 0: the positions need no centring
+            v = (tc[:, None] * pp).sum(axis=0) / (tc * tc).sum()
             speed[k] = float(np.hypot(*v))
         return np.asarray(speed)

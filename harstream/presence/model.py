@@ -141,7 +141,9 @@ class PresenceModel:
             self._sectors = self.fov.sectors()
         # messages within DISC_VIEW_NS of each other share one view (the robot barely moved)
         t = np.asarray(t_ns, np.int64)
-        window = (t - t[0]) // DISC_VIEW_NS if len(t) else t
+        if len(t) == 0:
+            return
+        window = (t - t[0]) // DISC_VIEW_NS
         cut = np.flatnonzero(np.diff(window)) + 1
         groups = np.split(np.arange(len(t)), cut)
         poses = np.array([poses[g[0]] for g in groups]).reshape(-1, 3)
@@ -151,7 +153,7 @@ class PresenceModel:
         views: list[View] = []
         secs: list[float] = []
         times: list[int] = []
-        alone: dict[tuple[int, int, int], int] = {}  # messages that saw nobody share a view
+        alone: dict[tuple[int, int, int | None], int] = {}  # messages that saw nobody share a view
         cells = self.coverage.grid.cell_of(np.nan_to_num(poses[:, :2], nan=0.0))
         step = 2 * math.pi / DISC_RAYS
         for k, (pose, s, stamp) in enumerate(
@@ -163,7 +165,7 @@ class PresenceModel:
             key = (
                 int(cells[k, 0]),
                 int(cells[k, 1]),
-                -1 if sectors is None else round(pose[2] / step),
+                None if sectors is None else round(pose[2] / step),
             )
             if len(seen[k]) == 0 and key in alone:
                 secs[alone[key]] += s
@@ -261,14 +263,12 @@ class PresenceModel:
         pts = np.asarray(self._thin_xy, np.float64).reshape(-1, 2)
         if len(pts) < MIN_AUTO_SIGMA and not final:
             return floor
-        lscv = math.nan
-        if len(pts) >= 2 and np.ptp(pts, axis=0).max() > 0:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                try:
-                    lscv = lscv_sigma(pts)
-                except HarstreamError:
-                    lscv = math.nan
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:  # fewer than 2 positions, or all at one spot: no LSCV, the floor
+                lscv = lscv_sigma(pts)
+            except HarstreamError:
+                lscv = math.nan
         self.sigma = max(floor, lscv) if math.isfinite(lscv) else floor
         self.sigma_note = (
             f"auto: LSCV on {len(pts)} dwell positions (one per track per "

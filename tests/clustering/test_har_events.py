@@ -4,6 +4,8 @@ Written against the mutants ``make mutation`` found surviving in clustering/."""
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pytest
 
@@ -214,3 +216,39 @@ def test_knee_eps_when_only_the_last_point_stands_out():
     d = k_distances(xy, 2)
     assert d[0] == d[-2] == 1.0 < d[-1] == 5.0
     assert knee_eps(xy, 2) == 1.0
+
+
+def test_knee_eps_is_the_kneedle_point_on_many_small_clouds():
+    """Small clouds whose first k-distances differ: the scaling uses both ends exactly."""
+    for seed in range(30):
+        r = np.random.default_rng(seed)
+        xy = np.concatenate([r.normal(0, 0.2, (12, 2)), r.uniform(-5, 5, (6, 2))])
+        assert knee_eps(xy, 3) == _kneedle(k_distances(xy, 3)), seed
+
+
+def test_knee_eps_when_only_the_first_point_is_closer():
+    """A regular pentagon round its centre: the centre's 2nd neighbour is 1 m away, every
+    corner's 1.18 m. Not a flat curve: the knee is the centre's distance."""
+    a = np.linspace(0, 2 * np.pi, 5, endpoint=False)
+    xy = np.vstack([np.column_stack([np.cos(a), np.sin(a)]), [[0.0, 0.0]]])
+    d = k_distances(xy, 3)
+    assert d[0] < d[1] == pytest.approx(d[-1])
+    assert knee_eps(xy, 3) == pytest.approx(1.0)
+
+
+def test_knee_eps_scales_by_the_whole_span_of_the_curve():
+    """A cloud whose two smallest k-distances differ a lot (seed found by search): the y
+    axis is scaled by last minus first, not by last minus second."""
+    r = np.random.default_rng(628)
+    xy = np.concatenate([r.normal(0, 0.2, (8, 2)), r.uniform(-5, 5, (4, 2))])
+    d = k_distances(xy, 3)
+    assert knee_eps(xy, 3) == _kneedle(d) == d[10]
+
+
+def test_knee_eps_when_all_but_the_first_are_equal():
+    """A square round its centre: the centre's 2nd neighbour is 1 m away, every corner's
+    exactly sqrt(2) m. Not a flat curve: the knee is the centre's distance."""
+    xy = np.array([[0.0, 0.0], [1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+    d = k_distances(xy, 3)
+    assert d[0] == 1.0 and d[1] == d[-1] == math.sqrt(2)
+    assert knee_eps(xy, 3) == 1.0

@@ -17,6 +17,16 @@ def test_exact_density_excludes_self_and_sums_others():
     assert d == pytest.approx([e1 + e4, e1 + e5, e4 + e5])
 
 
+def test_exact_density_weighs_the_others_and_refuses_a_zero_sigma():
+    xy = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 2.0]])
+    e1, e4, e5 = np.exp(-0.5), np.exp(-2.0), np.exp(-2.5)
+    d = exact_density(xy, 1.0, weights=[2, 3, 0.5])  # a list of ints and floats
+    assert d == pytest.approx([3 * e1 + 0.5 * e4, 2 * e1 + 0.5 * e5, 2 * e4 + 3 * e5])
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(ParameterError, match="sigma must be > 0"):
+            exact_density(xy, bad)
+
+
 def test_exact_density_chunking_does_not_change_result(rng):
     xy = rng.normal(0, 2, (500, 2))
     assert np.allclose(exact_density(xy, 0.5, chunk=7), exact_density(xy, 0.5, chunk=4096))

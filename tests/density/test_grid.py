@@ -120,6 +120,9 @@ def test_merge_equals_state_of_both_inputs(n_a, n_b, seed):
     q = rng.normal(1, 3, (40, 2))
     assert np.allclose(merged.density(q).values, both.density(q).values, rtol=1e-10, atol=1e-10)
     assert a.count == n_a and b.count == n_b, "merge must not change its inputs"
+    (mc, mw), (bc, bw) = merged.cells(), both.cells()
+    om, ob = np.lexsort(mc.T), np.lexsort(bc.T)
+    assert np.array_equal(mc[om], bc[ob]) and np.allclose(mw[om], bw[ob])  # weights add up
 
 
 def test_merge_refuses_different_sigma():
@@ -168,6 +171,7 @@ def test_decay_forgets_old_cells_and_bounds_what_it_forgot():
     res = grid.density(np.array([[0.0, 0.0]]))
     assert res.values[0] == 0.0
     assert res.bound[0] >= 0.999 * 2.0**-70  # the forgotten weight is part of the bound
+    assert grid.density(np.array([[50.0, 50.0]])).values[0] == pytest.approx(1.0)  # the kept one
 
 
 def test_save_and_load_round_trip(tmp_path, rng):
@@ -200,28 +204,127 @@ def test_load_rejects_other_files(tmp_path):
 
 
 @pytest.mark.parametrize(
-    "kwargs",
+    ("kwargs", "why"),
     [
-        {"sigma": 0},
-        {"sigma": -1.0},
-        {"sigma": float("nan")},
-        {"sigma": 0.5, "tol": 0},
-        {"sigma": 0.5, "half_life_ns": 0},
+        ({"sigma": 0}, r"^sigma must be a finite number > 0, got 0$"),
+        ({"sigma": -1.0}, r"^sigma must be a finite number > 0, got -1.0$"),
+        ({"sigma": float("nan")}, r"^sigma must be a finite number > 0, got nan$"),
+        ({"sigma": 0.5, "tol": 0}, r"^tol must be in \(0, 1\), got 0$"),
+        ({"sigma": 0.5, "tol": 1}, r"^tol must be in \(0, 1\), got 1$"),
+        ({"sigma": 0.5, "tol": 1.5}, r"^tol must be in \(0, 1\), got 1.5$"),
+        ({"sigma": 0.5, "half_life_ns": 0}, r"^half_life_ns must be > 0, got 0$"),
     ],
 )
-def test_bad_parameters(kwargs):
-    with pytest.raises(ParameterError):
+def test_bad_parameters(kwargs, why):
+    with pytest.raises(ParameterError, match=why):
         GridDensity(**kwargs)
 
 
+def test_the_smallest_settings_are_accepted():
+    g = GridDensity(0.5, half_life_ns=1)  # one nanosecond is a half-life
+    g.add(np.array([[0.0, 0.0]]), t_ns=[0])
+    assert g.density(np.array([[0.0, 0.0]])).values[0] == pytest.approx(1.0)
+    assert GridDensity(0.5).prune_weight == 1e-9
+
+
 def test_non_finite_positions_are_refused():
-    with pytest.raises(ParameterError, match="finite"):
+    with pytest.raises(
+        ParameterError, match=r"^positions must be finite \(pre-processing rejects the others\)$"
+    ):
         GridDensity(0.5).add(np.array([[0.0, np.nan]]))
+
+
+def test_positions_up_to_the_last_cell_index_and_not_beyond():
+    from harstream.density.grid import _MAX_CELL
+
+    g = GridDensity(1.0)
+    g.add(np.array([[_MAX_CELL - 1.5, 0.0]]))  # cell _MAX_CELL - 2
+    g.add(np.array([[-(_MAX_CELL - 1.0), 0.0]]))  # cell -(_MAX_CELL - 1): still fine
+    assert g.n_cells == 2
+    with pytest.raises(
+        ParameterError, match=r"^positions are too far from the origin for this sigma$"
+    ):
+        g.add(np.array([[float(_MAX_CELL), 0.0]]))
 
 
 def test_empty_state_and_empty_query():
     grid = GridDensity(0.5)
-    assert grid.density(np.array([[1.0, 2.0]])).values.tolist() == [0.0]
+    empty = grid.density(np.array([[1.0, 2.0]]))
+    assert empty.values.tolist() == [0.0] and empty.bound.tolist() == [0.0]
+    assert empty.radius_cells == 0
     grid.add(np.empty((0, 2)))
     grid.add(np.array([[0.0, 0.0]]))
     assert len(grid.density(np.empty((0, 2))).values) == 0
+
+
+@pytest.mark.parametrize("sigma", [0.05, 0.3, 1.1])
+def test_queries_anywhere_match_the_exact_sum_within_the_bound(rng, sigma):
+    """Queries scattered over and between far-apart clusters (not at the data points), a
+    sparse state whose peak is below 1, a decaying state queried later with exclude_self."""
+    xy = np.concatenate(
+        [rng.normal(0, 0.4, (400, 2)), rng.normal(30, 2.0, (300, 2)), rng.uniform(-60, 60, (50, 2))]
+    )
+    g = GridDensity(sigma, tol=1e-6)
+    g.add(xy)
+    q = np.concatenate([rng.uniform(-5, 35, (300, 2)), rng.normal(0, 0.5, (100, 2))])
+    d2 = ((q[:, None, :] - xy[None, :, :]) ** 2).sum(-1)
+    exact = np.exp(-d2 / (2 * sigma**2)).sum(1)
+    got = g.density(q)
+    assert (np.abs(got.values - exact) <= got.bound + 1e-12).all()
+    assert got.bound.max() <= 1e-6 * exact.max() * (1 + 1e-9)
+    assert 3 <= got.radius_cells <= 12
+    far = rng.uniform(-40, 40, (60, 2)) * sigma  # kernels barely overlap: peak far below 1
+    sparse = GridDensity(sigma, tol=1e-6)
+    sparse.add(far)
+    s = sparse.density(far, exclude_self=True)
+    d2s = ((far[:, None, :] - far[None, :, :]) ** 2).sum(-1)
+    want = np.exp(-d2s / (2 * sigma**2)).sum(1) - 1.0
+    assert 0 < want.max() < 1.0
+    assert (np.abs(s.values - want) <= s.bound + 1e-15).all()
+    assert s.bound.max() <= 1e-6 * want.max() * (1 + 1e-9)
+
+
+def test_a_decaying_state_queried_later_without_each_query_itself(rng):
+    h = 10**9
+    xy = rng.normal(0, 0.5, (200, 2))
+    t = np.sort(rng.integers(0, 20 * h, 200))
+    g = GridDensity(0.4, half_life_ns=5 * h)
+    g.add(xy, t_ns=t)
+    at = 30 * h
+    got = g.density(xy, exclude_self=True, t_ns=t, at_ns=at)
+    w = np.exp2((t - at) / (5 * h))
+    d2 = ((xy[:, None, :] - xy[None, :, :]) ** 2).sum(-1)
+    want = np.exp(-d2 / (2 * 0.4**2)) @ w - w
+    assert np.allclose(got.values, want, rtol=1e-6, atol=1e-9)
+    assert (np.abs(got.values - want) <= got.bound + 1e-9 * want.max()).all()
+    assert got.bound.max() <= g.tol * got.values.max()  # the bound, decayed alike, is tight
+    latest = g.density(xy, exclude_self=True, t_ns=t)  # at the latest insertion by default
+    w_last = np.exp2((t - t.max()) / (5 * h))
+    assert np.allclose(latest.values, np.exp(-d2 / (2 * 0.4**2)) @ w_last - w_last, rtol=1e-6)
+
+
+def test_big_cells_added_twice_and_more_queries_than_a_batch(rng):
+    """A cell of 100 positions added twice holds both (the matrix-product path adds up), and
+    70,000 queries (more than one evaluation batch) each get their own value."""
+    pile = rng.normal(0, 0.05, (100, 2)) + 0.3
+    twice, once = GridDensity(0.5), GridDensity(0.5)
+    twice.add(pile)
+    twice.add(pile)
+    once.add(np.vstack([pile, pile]))
+    q = rng.uniform(-1, 2, (50, 2))
+    assert np.allclose(twice.density(q).values, once.density(q).values, rtol=1e-12)
+    xy = rng.uniform(-3, 3, (300, 2))
+    g = GridDensity(0.4, tol=1e-6)
+    g.add(xy)
+    many = rng.uniform(-4, 4, (70_000, 2))
+    got = g.density(many)
+    d2 = ((many[:, None, :] - xy[None, :, :]) ** 2).sum(-1)
+    exact = np.exp(-d2 / (2 * 0.4**2)).sum(1)
+    assert (np.abs(got.values - exact) <= got.bound + 1e-12).all()
+
+
+def test_the_latest_time_never_moves_back():
+    for g in (GridDensity(0.5), GridDensity(0.5, half_life_ns=10**9)):
+        g.add(np.array([[0.0, 0.0]]), t_ns=[10 * 10**9])
+        g.add(np.array([[1.0, 0.0]]), t_ns=[5 * 10**9])  # late-arriving
+        assert g.t_last_ns == 10 * 10**9

@@ -82,3 +82,43 @@ def test_a_file_that_is_not_a_state_or_whose_arrays_disagree_is_refused(tmp_path
     save_state(tmp_path / "bad.npz", "harstream.grid-density/1", meta, **arrays)
     with pytest.raises(DensityError, match="inconsistent density state arrays"):
         GridDensity.load(tmp_path / "bad.npz")
+
+
+def test_forgotten_weight_decays_with_each_rebase_and_adds_up():
+    g = _pruned()  # 0.5 forgotten at 71 s
+    g.add(np.array([[-40.0, 10.0], [20.0, -20.0]]), t_ns=[71 * H] * 2, weights=[0.7, 4.0])
+    g._rebase(72 * H)  # everything halves: B (1 -> 0.5) and the 0.7 cell are forgotten too
+    assert g._dropped == pytest.approx(0.5 * 0.5 + 0.5 + 0.35, rel=1e-12)
+    assert g.n_cells == 1 and g.cells()[1].tolist() == [pytest.approx(4.0)]  # as of 71 s
+
+
+def test_cells_weigh_as_of_the_latest_time():
+    g = GridDensity(0.5, half_life_ns=H)
+    g.add(A, t_ns=[0])
+    g.add(B, t_ns=[2 * H])
+    assert sorted(g.cells()[1].tolist()) == [pytest.approx(0.25), pytest.approx(1.0)]
+
+
+def test_a_partial_prune_keeps_the_moments_of_the_cells_it_keeps(rng):
+    """A pile of 40 copies of 30 positions (cells of weight 40 or more) and lone positions
+    far away: one rebase forgets the lone ones; the density at the pile is unchanged."""
+    pile = np.repeat(rng.normal(0, 0.5, (30, 2)), 40, axis=0)
+    lone = rng.uniform(60, 90, (50, 2))
+    g = GridDensity(0.5, half_life_ns=H, prune_weight=0.6)
+    g.add(np.vstack([pile, lone]), t_ns=np.zeros(len(pile) + 50, np.int64))
+    before = g.density(pile[::40]).values
+    g._rebase(H)
+    assert g._dropped == pytest.approx(25.0)  # 50 lone positions of weight 0.5
+    assert np.allclose(g.density(pile[::40], at_ns=H).values, before / 2, rtol=1e-9)
+
+
+def test_merging_decaying_states_adds_forgotten_weight_and_keeps_the_latest_time():
+    a, b = _pruned(), _pruned()  # 0.5 forgotten each, latest insertion at 71 s
+    b.add(B, t_ns=[75 * H], weights=[1.0])
+    m = merge(a, b)
+    assert m.t_last_ns == 75 * H and merge(b, a).t_last_ns == 75 * H
+    assert m._dropped * m._now_factor() == pytest.approx(0.5 * 2.0**-4 + 0.5 * 2.0**-4)
+    assert GridDensity(0.5, half_life_ns=H).t_last_ns is None
+    assert merge(GridDensity(0.5), GridDensity(0.5)).t_last_ns is None
+    with pytest.raises(DensityError, match=r"^cannot merge density states with different sigma"):
+        merge(a, GridDensity(0.5))

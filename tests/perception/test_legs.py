@@ -300,6 +300,7 @@ def test_a_batch_of_scans_segments_as_the_scans_one_by_one():
 
     scans = _cluttered_scans(0)
     pts, sid, rng = _points_of(scans)
+    assert sid.dtype == np.int64
     for k, s in enumerate(scans):
         ok = np.isfinite(s.ranges)
         assert np.array_equal(pts[sid == k], s.points[ok]) and np.array_equal(
@@ -324,8 +325,8 @@ def test_a_batch_of_scans_segments_as_the_scans_one_by_one():
 
 
 def test_the_circle_fit_recovers_circles_per_segment():
-    """_kasa: two arcs of known circles in one batch (off-centre, so every term counts), a
-    gently curved segment, and no points at all."""
+    """_kasa: two arcs of known circles in one batch (off-centre, so every term counts), and
+    gently curved segments: radius 4 m, 8 m, and 20 m (capped at MAX_RADIUS, 10 m)."""
     from harstream.perception.legs import _kasa
 
     arcs = []
@@ -335,17 +336,120 @@ def test_the_circle_fit_recovers_circles_per_segment():
     ):
         a = np.linspace(a0, a1, 9)
         arcs.append(np.column_stack([cx + r * np.cos(a), cy + r * np.sin(a)]))
-    a = np.linspace(-0.05, 0.05, 5)
-    line = np.column_stack([4.0 * np.sin(a), 4.0 - 4.0 * np.cos(a)])  # an arc of radius 4 m
-    d = np.vstack([*arcs, line])
-    seg = np.repeat([0, 1, 2], [9, 9, 5])
-    offsets = np.array([0, 9, 18])
-    radius, centre = _kasa(d, seg, offsets, np.array([9.0, 9.0, 5.0]))
+    for big in (4.0, 8.0, 20.0):  # flat arcs; one beyond MAX_RADIUS
+        a = np.linspace(-0.05, 0.05, 5)
+        arcs.append(np.column_stack([big * np.sin(a), big - big * np.cos(a)]))
+    d = np.vstack(arcs)
+    offsets = np.array([0, 9, 18, 23, 28])
+    cnt = np.array([9.0, 9.0, 5.0, 5.0, 5.0])
+    radius, centre = _kasa(d, offsets, cnt)
     assert radius[:2] == pytest.approx([0.06, 0.12], abs=1e-9)
     assert centre[:2].tolist() == [
         pytest.approx([0.3, -0.2], abs=1e-9),
         pytest.approx([-1.0, 0.5], abs=1e-9),
     ]
-    assert radius[2] == pytest.approx(4.0, rel=1e-6)
-    r0, c0 = _kasa(np.zeros((0, 2)), np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0))
-    assert r0.shape == (0,) and c0.shape == (0, 2)
+    assert radius[2:].tolist() == [pytest.approx(4.0, rel=1e-6), pytest.approx(8.0, rel=1e-6), 10.0]
+
+
+def test_scans_of_one_length_but_other_beams_use_their_own_angles():
+    """Mutation survivors of _points_of: the shared-layout path only when the angles agree."""
+    from harstream.perception.legs import _points_of
+
+    a = np.linspace(-1.0, 1.0, 50)
+    r = np.linspace(1.0, 3.0, 50)
+    scans = [Scan(0, "laser", a, r), Scan(1, "laser", a + 0.1, r), Scan(2, "laser", a.copy(), r)]
+    pts, sid, _ = _points_of(scans)
+    for k, s in enumerate(scans):
+        assert np.allclose(pts[sid == k], s.points)
+
+
+def test_the_width_gate_keeps_exactly_the_segments_up_to_it():
+    """max_width keeps a segment exactly max_width wide, drops wider ones, and still drops
+    segments of too few points; when nothing is left the batch is empty, not an error."""
+    leg = arc(2.0, -0.5, 0.06, 8)
+    wall = np.column_stack([np.full(40, 3.0), np.linspace(0.2, 1.4, 40)])
+    tiny = np.array([[4.0, 2.5], [4.0, 2.51]])
+    s = scan_of(np.vstack([leg, tiny, wall]))
+    every = segment([s])
+    assert every.n_points.tolist() == [8, 40]
+    ok = np.isfinite(s.ranges)
+    p = s.points[ok]
+    width = float(np.hypot(*(p[0] - p[7])))  # the leg's first and last point, as segment() has it
+    gated = segment([s], max_width=width)
+    assert gated.n_points.tolist() == [8]
+    assert np.array_equal(gated.features, every.features[:1])
+    assert segment([s], max_width=np.nextafter(width, 0)).n_points.tolist() == []
+    for none in (segment([s], max_width=0.01), segment([scan_of(tiny)])):
+        assert none.features.shape == (0, len(FEATURES)) and none.features.dtype == np.float32
+        assert none.centre.shape == (0, 2) and none.n_points.dtype == np.int64
+    assert every.features.dtype == np.float32 and every.centre.dtype == np.float64
+
+
+def test_partners_are_the_nearest_narrow_segment_within_the_window(rng):
+    """_partners against a direct search: same scan, another segment, rank within
+    PARTNER_WINDOW, narrower than PARTNER_WIDTH, nearest (capped at PARTNER_FAR)."""
+    from harstream.perception.legs import PARTNER_FAR, _partners
+
+    n = 300
+    scan = np.sort(rng.integers(0, 6, n))
+    gapped = np.sort(rng.choice(2 * n, n, replace=False))  # segments dropped by the gate
+    for rank in (gapped, np.arange(n)):  # and none dropped: every window slot filled
+        _check_partners(rng, n, scan, rank)
+    # two narrow segments equally far on either side: the one earlier in the scan wins
+    tie = _partners(
+        np.array([[-1.0, 0.0], [0.0, 0.0], [1.0, 0.0]]),
+        np.zeros(3, np.int64),
+        np.array([0.1, 0.9, 0.3]),
+        np.arange(3),
+    )
+    assert tie[1].tolist() == [1.0, 0.1]
+    none = _partners(np.zeros((3, 2)), np.zeros(3, np.int64), np.full(3, 0.9), np.arange(3))
+    assert none.tolist() == [[PARTNER_FAR, 0.0]] * 3
+
+
+def _check_partners(rng, n, scan, rank):
+    from harstream.perception.legs import PARTNER_FAR, PARTNER_WIDTH, PARTNER_WINDOW, _partners
+
+    centre = rng.uniform(-4, 4, (n, 2))
+    width = rng.choice([0.1, 0.3, PARTNER_WIDTH, 0.7], n, p=[0.4, 0.4, 0.1, 0.1])
+    got = _partners(centre, scan, width, rank)
+    for i in range(n):
+        j = np.flatnonzero(
+            (scan == scan[i])
+            & (np.arange(n) != i)
+            & (np.abs(rank - rank[i]) <= PARTNER_WINDOW)
+            & (width < PARTNER_WIDTH)
+        )
+        d = np.hypot(*(centre[j] - centre[i]).T)
+        near = d < PARTNER_FAR
+        want = (d[near].min(), width[j[near]][np.argmin(d[near])]) if near.any() else (5.0, 0.0)
+        assert got[i].tolist() == pytest.approx(list(want))
+
+
+def test_legs_split_at_the_default_gap_of_half_a_metre():
+    from harstream.perception.legs import split_legs
+
+    legs = np.array([[0.0, 0.0], [0.49, 0.0], [5.0, 0.0], [5.51, 0.0]])
+    mid, sc, lone, lone_sc = split_legs(legs, np.array([0.6, 0.8, 0.9, 0.7]))
+    assert mid.tolist() == [pytest.approx([0.245, 0.0])] and sc.tolist() == [pytest.approx(0.7)]
+    assert lone.tolist() == [[5.0, 0.0], [5.51, 0.0]] and lone_sc.tolist() == [0.9, 0.7]
+    two = split_legs(legs[2:] + np.array([0.0, 0.02]), np.array([0.9, 0.7]))  # two legs, far out
+    assert len(two[0]) == 0 and len(two[2]) == 2  # 0.51 m apart: not a pair
+    pair = split_legs(np.array([[5.0, 2.0], [5.3, 2.0]]), np.array([0.9, 0.7]))
+    assert pair[0].tolist() == [pytest.approx([5.15, 2.0])] and len(pair[2]) == 0
+
+
+def test_a_jump_of_exactly_the_threshold_stays_in_the_segment_and_three_points_are_enough():
+    """Points 0.125 m apart along one bearing with jump = 0.125: one segment (a new one starts
+    only beyond the threshold); a segment of exactly min_points points is kept; with
+    min_points = 2 a pair's spread is its half-distance times sqrt(2)."""
+    one = Scan(0, "laser", np.zeros(3), np.array([1.0, 1.125, 1.25]))
+    assert segment([one], jump=0.125).n_points.tolist() == [3]
+    assert segment([one], jump=0.1).n_points.tolist() == []
+    pair = Scan(0, "laser", np.zeros(2), np.array([2.0, 2.125]))
+    got = segment([pair], jump=0.125, min_points=2)
+    assert got.features[0, FEATURES.index("std")] == pytest.approx(0.125 / math.sqrt(2))
+    assert (
+        got.features[0, FEATURES.index("boundary_regularity")] == 0.0
+    )  # one gap: no spread of gaps
+    assert got.scan.dtype == np.int64

@@ -58,3 +58,8 @@ def test_the_range_and_the_occupied_threshold_are_inclusive_limits():
     obs = Observations.create(np.arange(4), xy, robot_xy=robot)
     status = preprocess(obs, max_range=5.0, occupancy=grid)
     assert status.tolist() == ["kept", "out_of_range", "occupied", "kept"]
+
+
+def test_a_range_below_a_metre_is_a_range():
+    obs = Observations.create([0, 1], [[0.3, 0.0], [0.6, 0.0]], robot_xy=[[0.0, 0.0], [0.0, 0.0]])
+    assert preprocess(obs, max_range=0.5).tolist() == ["kept", "out_of_range"]

@@ -201,3 +201,26 @@ def test_coverage_fills_the_cells_whose_centres_a_view_covers():
     half[:90] = True
     d3 = cov.disc(np.array([3.01, 3.02]), 1.0, None, half)
     assert len(d3) == 91 and np.allclose(d3[0], [3.1, 3.1])
+
+
+def test_a_new_map_is_ray_cast_afresh_at_a_cell_already_seen():
+    data = np.zeros((100, 100), np.int8)
+    walled = data.copy()
+    walled[:, 60] = 100  # a wall at x = 3.0 m
+    cov = Coverage(TileGrid(0.1))
+    here = np.array([1.0, 2.5])
+    open_disc = cov.disc(here, 4.0, OccupancyMap(data, 0.05))
+    cut_disc = cov.disc(here, 4.0, OccupancyMap(walled, 0.05))
+    assert open_disc[0, 0] > 4.5 and cut_disc[0, 0] < 3.1  # ray 0 looks east, at the wall
+
+
+def test_every_view_after_one_of_no_time_counts_and_triangles_too():
+    cov = Coverage(TileGrid(0.1))
+    square = np.array([[0.0, 0.0], [1.0, 0.0], [1.0, 1.0], [0.0, 1.0]])
+    triangle = np.array([[2.0, 0.0], [3.0, 0.0], [2.0, 1.0]])
+    cov.add(
+        [square, square + np.array([0.0, 2.0]), triangle],
+        np.array([0.0, 2.0, 3.0]),
+        np.array([0, 1, 2]),
+    )
+    assert _seen(cov, (0.5, 0.5), (0.5, 2.5), (2.2, 0.2)) == [0.0, 2.0, 3.0]

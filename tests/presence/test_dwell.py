@@ -132,3 +132,173 @@ def test_nothing_settled_is_empty_arrays_of_the_right_kinds():
         assert len(s.key) == len(s.track) == len(s.t_ns) == len(s.seconds) == 0
         assert s.key.dtype == s.track.dtype == s.t_ns.dtype == np.int64
         assert s.xy.shape == (0, 2) and s.dwell.dtype == np.bool_
+
+
+def _reference_speeds(t: np.ndarray, xy: np.ndarray, window_s: float) -> np.ndarray:
+    """The module docstring's speeds, one detection at a time: the least-squares slope over
+    the detections within window_s / 2 (3 or more, spanning window_s / 4), else over the 4
+    nearest in time (earlier first on ties); inf when those share one time."""
+    half = round(window_s / 2 * NS)
+    out = np.empty(len(t))
+    for i in range(len(t)):
+        w = np.flatnonzero(np.abs(t - t[i]) <= half)
+        if len(w) < 3 or (t[w].max() - t[w].min()) < half / 2:
+            w = np.argsort(np.abs(t - t[i]), kind="stable")[:4]
+        s = (t[w] - t[i]) / NS
+        if np.ptp(s) == 0:
+            out[i] = np.inf
+            continue
+        a = np.vstack([s, np.ones(len(s))]).T
+        slope = np.linalg.lstsq(a, xy[w], rcond=None)[0][0]
+        out[i] = np.hypot(*slope)
+    return out
+
+
+def test_speeds_are_least_squares_slopes_over_the_window_or_the_nearest_four(rng):
+    """_speeds against a direct computation, on one track with dense stretches, sparse ones,
+    windows of exactly 3 detections, spans of exactly window_s / 4 and repeated times, at
+    epoch-sized bag times; numpy errors raised, not hidden, outside the guarded division."""
+    gaps = rng.choice([0.25, 0.5, 1.0, 3.0, 9.0, 0.0], 400, p=[0.3, 0.3, 0.2, 0.1, 0.05, 0.05])
+    t = 1_700_000_000 * NS + np.cumsum(np.round(gaps * 4) * (NS // 4)).astype(np.int64)
+    xy = np.cumsum(rng.normal(0, 0.2, (400, 2)), axis=0) + np.array([350.0, -80.0])
+    for window_s in (4.0, 1.0):
+        clf = DwellClassifier(window_s=window_s)
+        with np.errstate(all="raise"):
+            got = clf._speeds(t, xy, 0, len(t))
+        want = _reference_speeds(t, xy, window_s)
+        assert np.array_equal(np.isinf(got), np.isinf(want))
+        fin = np.isfinite(want)
+        assert np.allclose(got[fin], want[fin], rtol=1e-6, atol=1e-9)
+        part = clf._speeds(t, xy, 150, 170)  # a stretch: the same speeds as in one pass
+        assert np.allclose(part, got[150:170], rtol=1e-7, atol=1e-9)
+
+
+def test_a_detection_settles_once_half_a_window_of_its_future_is_known():
+    """Walking at 1 m/s, 1 detection a second: at bag time 10 s the detections up to 8 s
+    (10 - window_s / 2, inclusive) are settled as transit, the rest wait."""
+    t = np.arange(0.0, 11.0)
+    clf = DwellClassifier(window_s=4.0)
+    clf.add(*_track(t, np.column_stack([t, 0 * t]), 1, 0))
+    got = clf.settle(10 * NS)
+    assert got.key.tolist() == list(range(9)) and not got.dwell.any()
+    assert clf.n_pending == 2
+
+
+def test_a_slow_run_not_yet_long_enough_waits_for_its_end():
+    """Sitting for 2 s of a 5 s min_s, the track still seen: nothing of the run is settled;
+    the walk before it is."""
+    t = np.arange(0.0, 5.0, 0.25)  # walk at 1 m/s until 2 s, then sit
+    x = np.minimum(t, 2.0)
+    clf = DwellClassifier(window_s=1.0)
+    clf.add(*_track(t, np.column_stack([x, 0 * x]), 1, 0))
+    got = clf.settle(int(4.6 * NS))
+    assert got.key.tolist() == list(range(9)) and not got.dwell.any()  # the walk, to 2.0 s
+    assert clf.settle(None).dwell.sum() == 0  # ended now: the 2.75 s run was not long enough
+
+
+def test_settling_forgets_exactly_what_no_later_speed_needs():
+    """What a track keeps after settle: from the earliest of (the first detection within
+    window_s / 2 before the first unsettled one, _KEEP before the first unsettled, the
+    current run's first)."""
+    # 1 Hz walk, settled to 4 s at 6 s: window reaches back to 3 s, _KEEP to 1 s -> from 1 s
+    t = np.arange(0.0, 7.0)
+    clf = DwellClassifier(window_s=4.0)
+    clf.add(*_track(t, np.column_stack([t, 0 * t]), 1, 0))
+    clf.settle(6 * NS)
+    assert clf._tracks[1].t[0] == 1 * NS and clf._tracks[1].done == 4
+    # 10 Hz walk settled to 8.0 s at 10 s: the window reaches back to exactly 6.1 s
+    t = np.round(np.arange(0.0, 10.05, 0.1), 1)
+    clf = DwellClassifier(window_s=4.0)
+    clf.add(*_track(t, np.column_stack([t, 0 * t]), 1, 0))
+    clf.settle(10 * NS)
+    rec = clf._tracks[1]
+    assert rec.t[0] == round(6.1 * NS) and rec.t[rec.done] == round(8.1 * NS)
+
+
+def test_parameters_are_checked_by_name_and_zero_is_allowed_where_it_means_something():
+    import pytest
+
+    from harstream.errors import ParameterError
+
+    DwellClassifier(speed=0.0, window_s=0.5, min_s=0.0)  # nobody slow enough; every run dwell
+    for kwargs, name in (
+        ({"speed": np.inf}, "speed"),
+        ({"window_s": -1.0}, "window_s"),
+        ({"min_s": np.nan}, "min_s"),
+    ):
+        with pytest.raises(ParameterError, match=f"^{name} must be a finite number >= 0, got"):
+            DwellClassifier(**kwargs)
+    with pytest.raises(ParameterError, match=r"^window_s must be > 0, got 0.0$"):
+        DwellClassifier(window_s=0.0)
+
+
+def test_exactly_the_speed_is_not_slow_and_exactly_min_s_is_dwell():
+    t = np.arange(0.0, 21.0)
+    walk = DwellClassifier(speed=0.5)
+    walk.add(*_track(t, np.column_stack([0.5 * t, 0 * t]), 1, 0))
+    assert not walk.settle(None).dwell.any()  # 0.5 m/s exactly: moving
+    sit = np.arange(0.0, 5.0 + 1e-9, 0.5)  # a run of exactly min_s = 5 s, then the track ends
+    clf = DwellClassifier(speed=0.3, min_s=5.0)
+    clf.add(*_track(sit, np.zeros((len(sit), 2)), 1, 0))
+    got = clf.settle(None)
+    assert got.dwell.all() and len(got.key) == len(sit)
+
+
+def test_a_track_gone_for_more_than_a_minute_is_settled_whole_and_forgotten():
+    from harstream.presence.dwell import TRACK_GONE_S
+
+    t = np.arange(0.0, 10.0)
+    walk = np.column_stack([t, 0 * t])
+    clf = DwellClassifier()
+    clf.add(*_track(t, walk, 1, 0))
+    last = int(9 * NS)
+    at_limit = clf.settle(last + int(TRACK_GONE_S * NS))  # exactly a minute: still there
+    assert 1 in clf._tracks and at_limit.key.tolist() == list(range(10))
+    rest = clf.settle(last + int(TRACK_GONE_S * NS) + 1)
+    assert len(rest.key) == 0 and clf._tracks == {}
+    early = DwellClassifier()  # gone before its last detections' windows are full
+    early.add(*_track(t, walk, 1, 0))
+    assert early.settle(last + int(TRACK_GONE_S * NS) + 1).key.tolist() == list(range(10))
+
+
+def test_the_end_of_a_track_settles_its_walk_and_its_short_stop_together():
+    t = np.arange(0.0, 8.0, 0.25)
+    x = np.minimum(t, 4.0)  # walks 4 s, then stands 4 s (shorter than min_s)
+    clf = DwellClassifier(window_s=1.0)
+    clf.add(*_track(t, np.column_stack([x, 0 * x]), 1, 0))
+    got = clf.settle(None)
+    assert sorted(got.key.tolist()) == list(range(len(t))) and not got.dwell.any()
+    assert len(got.dwell) == len(got.key) == len(got.t_ns)
+
+
+def test_ready_detections_with_a_wider_window():
+    t = np.arange(0.0, 11.0)
+    clf = DwellClassifier(window_s=6.0)
+    clf.add(*_track(t, np.column_stack([t, 0 * t]), 1, 0))
+    assert clf.settle(10 * NS).key.tolist() == list(range(8))  # up to 10 - 3 = 7 s
+
+
+def test_speeds_of_isolated_triplets_and_of_one_instant():
+    """Three detections spanning 0.75 s, alone within 2 s: under window_s / 4 = 1 s, so the
+    nearest four give the speed; five detections at one instant have no speed (inf)."""
+    clf = DwellClassifier(window_s=4.0)
+    t = np.array([0, 250, 750, 6000, 12000, 12000, 12000, 12000, 12000], np.int64) * 10**6
+    xy = np.column_stack([[0.0, 0.1, 0.3, 3.0, 5.0, 5.0, 5.0, 5.0, 5.0], np.zeros(9)])
+    got = clf._speeds(t, xy, 0, len(t))
+    want = _reference_speeds(t, xy, 4.0)
+    assert np.isinf(got[4:]).all() and np.isinf(want[4:]).all()
+    assert np.allclose(got[:4], want[:4], rtol=1e-9)
+
+
+def test_a_pending_run_does_not_shorten_what_the_window_needs():
+    """10 Hz: walking until 5 s, then standing (a run not yet min_s long). Settled to 6.0 s
+    at 8 s, the track keeps from 4.1 s (half a window before 6.1 s) though its run began
+    later and _KEEP would allow more to go."""
+    t = np.round(np.arange(0.0, 8.05, 0.1), 1)
+    x = np.minimum(t, 5.0)
+    clf = DwellClassifier(window_s=4.0)
+    clf.add(*_track(t, np.column_stack([x, 0 * x]), 1, 0))
+    clf.settle(8 * NS)
+    rec = clf._tracks[1]
+    assert rec.run and rec.t[rec.run[0]] > round(4.1 * NS)
+    assert rec.t[0] == round(4.1 * NS)

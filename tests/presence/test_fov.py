@@ -47,7 +47,8 @@ def test_an_arc_within_two_sectors_of_the_disc_is_the_disc(arc, whole):
     fov = FieldOfView()
     fov.counts[:arc] = 10
     got = fov.sectors()
-    assert got.all() == whole
+    assert got.all() == whole and got.dtype == np.bool_
+    assert FieldOfView().sectors().dtype == np.bool_  # nothing seen yet: the whole disc
     if not whole:
         assert got.sum() == arc + 2 and not got[arc + 1]
 
@@ -71,7 +72,7 @@ def test_the_fixed_view_is_the_extent_with_a_margin_and_refuses_a_square_kilomet
     assert lo.tolist() == [2 - MARGIN, 3 - MARGIN] and hi.tolist() == [5 + MARGIN, 11 + MARGIN]
     side = math.sqrt(MAX_FIXED_AREA_M2) - 2 * MARGIN
     _fixed_view(np.array([[0.0, 0.0], [side, side]]))  # exactly 1 km²: allowed
-    with pytest.raises(SourceError, match=r"span 1e\+03 m x 1e\+03 m"):
+    with pytest.raises(SourceError, match=r"span 1e\+03 m x 1e\+03 m, more than 1 km² one fixed"):
         _fixed_view(np.array([[0.0, 0.0], [side + 1, side]]))
     with pytest.raises(SourceError):  # long and thin: 1,000 km x 2.5 m
         _fixed_view(np.array([[0.0, 0.0], [MAX_FIXED_AREA_M2, 0.5]]))

@@ -257,7 +257,11 @@ def test_online_updates_report_what_was_settled_and_found():
     assert mid.t_ns == t[119] and mid.n_valid == n + 9
     assert 0 < len(mid.rows) < n + 9 and set(mid.rows.tolist()) <= set(range(n + 9))
     assert mid.n_used == int((mid.status == DWELL).sum())
-    assert set(mid.heatmaps) >= {"coverage", "rate"} and mid.track is not None
+    assert set(mid.heatmaps) == {"coverage", "rate", "density"} and mid.track is not None
+    units = {k: (h.unit, h.top) for k, h in mid.heatmaps.items()}
+    assert units["rate"] == ("person-s per observed s", 1.0)  # the rate's scale is fixed
+    assert units["coverage"][0] == "seconds observed" and units["coverage"][1] > 1.0
+    assert units["density"][0] == "dwell person-s within sigma"
     end = m.update(int(t[-1]), final=True)
     rows = np.r_[mid.rows, end.rows]
     assert sorted(rows.tolist()) == list(range(n + 9))  # every row settled exactly once
@@ -310,3 +314,325 @@ def test_views_are_shared_only_by_messages_that_saw_nobody_at_one_place_and_head
     h.observe_discs(turn, np.array([3.0, 5.0]), t2, None, [np.zeros((0, 2))] * 2)
     assert _observed(h, [32.0, 30.0])[0] == pytest.approx(3.0)  # east: the first only
     assert _observed(h, [28.0, 30.0])[0] == pytest.approx(5.0)  # west: the second only
+
+
+def test_messages_within_half_a_second_share_the_first_ones_view():
+    """observe_discs groups messages by DISC_VIEW_NS windows from the first one: two poses
+    0.2 s apart (one window) make one disc at the first pose for both their seconds; 0.6 s
+    apart, two discs. No messages: nothing observed."""
+    from harstream.presence.model import DISC_VIEW_NS, PresenceModel
+    from harstream.presence.params import PresenceParams
+
+    assert DISC_VIEW_NS == 500_000_000
+    nobody = [np.zeros((0, 2))] * 2
+    poses = np.array([[0.0, 0.0, np.nan], [3.0, 0.0, np.nan]])
+    reach = PresenceParams(view_range=2.0)
+    together, apart = PresenceModel(reach), PresenceModel(reach)
+    base = 1_700_000_000 * 10**9 + 450_000_000  # windows counted from the first message
+    together.observe_discs(
+        poses, np.array([1.0, 2.0]), np.array([base, base + 2 * 10**8]), None, nobody
+    )
+    apart.observe_discs(
+        poses, np.array([1.0, 2.0]), np.array([base, base + 6 * 10**8]), None, nobody
+    )
+    assert _observed(together, [[0.0, 0.0], [4.5, 0.0]]).tolist() == [3.0, 0.0]
+    assert _observed(apart, [[0.0, 0.0], [4.5, 0.0]]).tolist() == [1.0, 2.0]
+    empty = PresenceModel(reach)
+    empty.observe_discs(np.zeros((0, 3)), np.zeros(0), np.zeros(0, np.int64), None, [])
+    assert empty.coverage.grid.n_tiles == 0
+
+
+def test_the_field_of_view_is_learnt_from_headed_sightings_only_once_enough():
+    """Sightings without a heading teach nothing; the view is fixed once MIN_SEEN headed
+    sightings are in (360 degrees until then)."""
+    from harstream.presence.fov import MIN_SEEN
+    from harstream.presence.model import PresenceModel
+    from harstream.presence.params import PresenceParams
+
+    m = PresenceModel(PresenceParams())
+    n = MIN_SEEN
+    ahead = [np.array([[11.0, 10.0]])] * n
+    headless = np.column_stack([np.full(n, 10.0), np.full(n, 10.0), np.full(n, np.nan)])
+    m.observe_discs(headless, np.ones(n), np.arange(n) * 10**9, None, ahead)
+    assert m.fov.seen == 0 and m.field_of_view_deg == 360.0
+    headed = headless.copy()
+    headed[:, 2] = 0.0
+    m.observe_discs(
+        headed[: n - 1], np.ones(n - 1), (n + np.arange(n - 1)) * 10**9, None, ahead[1:]
+    )
+    assert m.fov.seen == n - 1 and m.field_of_view_deg == 360.0  # one short
+    m.observe_discs(headed[:1], np.ones(1), np.array([3 * n * 10**9]), None, ahead[:1])
+    fixed = m.field_of_view_deg
+    assert fixed == 30.0  # straight ahead: its sector and one either side
+    left = [np.array([[10.0, 11.0]])] * n  # later sightings to the left change nothing
+    m.observe_discs(headed, np.ones(n), (4 * n + np.arange(n)) * 10**9, None, left)
+    assert m.field_of_view_deg == fixed
+
+
+def _two_desks(**params):
+    """A fixed observer over 12 x 8 m, two people sitting 4 minutes at two desks, a walker."""
+    from harstream.presence.model import PresenceModel
+    from harstream.presence.params import PresenceParams
+
+    rng = np.random.default_rng(5)
+    m = PresenceModel(PresenceParams(**params), heatmap=True)
+    n = 240
+    t = 10**9 + np.arange(n, dtype=np.int64) * 10**9
+    m.observe_everything(np.array([-1.0, -1.0]), np.array([12.0, 8.0]), 250.0, int(t[-1]))
+    for k, desk in enumerate(([3.0, 3.0], [9.0, 5.0])):
+        xy = np.array(desk) + rng.normal(0, 0.03, (n, 2))
+        m.detect("positions", np.arange(n) + k * n, t, xy, np.ones(n), np.full(n, k))
+    walk = np.column_stack([np.linspace(0.0, 8.0, 9), np.full(9, 6.0)])
+    m.detect("positions", np.arange(2 * n, 2 * n + 9), t[:9], walk, np.ones(9), np.full(9, 7))
+    m.update(int(t[-1]), final=True)
+    return m
+
+
+def test_lookup_is_each_points_cell_rate_and_har():
+    """lookup against a dictionary of the field's cells and the regions' cells."""
+    m = _two_desks()
+    f = m.field
+    assert len(m._hars) == 2
+    rate_of = {tuple(c): r for c, r in zip(f.ij.tolist(), f.rate.tolist(), strict=True)}
+    har_of = {}
+    for label, cells in enumerate(m._regions):
+        for c in f.ij[cells].tolist():
+            har_of[tuple(c)] = m.tracker.label_ids[label]
+    rng = np.random.default_rng(0)
+    q = np.vstack(
+        [
+            np.array([3.0, 3.0]) + rng.normal(0, 0.1, (30, 2)),
+            np.array([9.0, 5.0]) + rng.normal(0, 0.1, (30, 2)),
+            rng.uniform(-3, 15, (200, 2)),  # inside and outside what was observed
+            [[np.nan, 1.0], [f.ij[:, 0].max() * f.cell + 0.01, f.ij[:, 1].max() * f.cell + 0.01]],
+        ]
+    )
+    rate, har = m.lookup(q)
+    assert rate.dtype == np.float64 and har.dtype == np.int64
+    for k, (x, y) in enumerate(q.tolist()):
+        if not np.isfinite(x):
+            assert np.isnan(rate[k]) and har[k] == -1
+            continue
+        c = (math.floor(x / f.cell), math.floor(y / f.cell))
+        want = rate_of.get(c, np.nan)
+        assert rate[k] == want or (np.isnan(want) and np.isnan(rate[k])), (k, c)
+        assert har[k] == har_of.get(c, -1), (k, c)
+    assert {int(h) for h in har[:60]} == set(m.tracker.label_ids)
+    assert np.isfinite(rate[:60]).all() and (har[60:260] == -1).any()
+    nothing = _empty_lookup()
+    assert nothing[0].tolist() == [] and nothing[1].dtype == np.int64
+
+
+def _empty_lookup():
+    from harstream.presence.model import PresenceModel
+    from harstream.presence.params import PresenceParams
+
+    m = PresenceModel(PresenceParams())
+    rate, har = m.lookup(np.array([[1.0, 2.0]]))
+    assert np.isnan(rate).all() and har.tolist() == [-1]
+    return m.lookup(np.zeros((0, 2)))
+
+
+def test_each_har_reports_its_cells_positions_times_and_peak():
+    """The HARs of two desks, field by field against the grids they come from."""
+    m = _two_desks()
+    f = m.field
+    t0, t1 = 10**9, 240 * 10**9
+    assert sorted(h.id for h in m._hars) == [1, 2]
+    for label, cells in enumerate(m._regions):
+        h = next(h for h in m._hars if h.id == m.tracker.label_ids[label])
+        ij = f.ij[cells]
+        assert h.n_positions == 240  # every dwell detection of one desk, none of the other
+        assert h.dwell_s == pytest.approx(m.dwell.values_at(ij).sum()) and h.dwell_s == 240.0
+        assert (h.first_seen_ns, h.last_seen_ns) == (t0, t1)
+        ok = (f.low[cells] > m.params.rate) & (f.observed[cells] >= m.params.min_observed_s)
+        peak = cells[ok][np.argmax(f.rate[cells][ok])]
+        assert (h.observed_s, h.rate, h.rate_low) == (f.observed[peak], f.rate[peak], f.low[peak])
+        assert (
+            h.area_m2 > 0
+            and np.hypot(*(h.centroid - np.array([[3.0, 3.0], [9.0, 5.0]])).T).min() < 0.3
+        )
+    assert set(m.totals()) == {
+        "observed_m2_s",
+        "dwell_person_s",
+        "transit_person_s",
+        "tiles",
+        "positions_field_of_view_deg",
+    }
+    assert m.totals()["tiles"] == float(m.coverage.grid.n_tiles) > 0
+    assert m.totals()["positions_field_of_view_deg"] == 360.0
+
+
+def test_with_a_half_life_every_grid_forgets_at_the_same_pace():
+    """half_life_s: dwell, transit and coverage decay to the final update's time."""
+    h = 60.0
+    m = _two_desks(half_life_s=h)
+    t = 10**9 + np.arange(240, dtype=np.int64) * 10**9
+    end = int(t[-1])
+    want = 2 * np.sum(np.exp2((t - end) / 1e9 / h))  # two desks, 1 s each
+    assert m.totals()["dwell_person_s"] == pytest.approx(want, rel=1e-9)
+    walk = np.exp2((t[:9] - end) / 1e9 / h).sum()
+    assert m.totals()["transit_person_s"] == pytest.approx(walk, rel=1e-9)
+    assert m.count.total() == pytest.approx(want, rel=1e-9)  # counts decay alike
+
+
+def test_an_update_with_nobody_staying_finds_no_har_and_no_heatmap_unless_asked():
+    from harstream.presence.model import PresenceModel
+    from harstream.presence.params import PresenceParams
+
+    for heat in (False, True):
+        m = PresenceModel(PresenceParams(), heatmap=heat)
+        t = 10**9 + np.arange(9, dtype=np.int64) * 10**9
+        m.observe_everything(np.array([-1.0, -1.0]), np.array([10.0, 8.0]), 10.0, int(t[-1]))
+        walk = np.column_stack([np.linspace(0.0, 8.0, 9), np.full(9, 6.0)])
+        m.detect("positions", np.arange(9), t, walk, np.ones(9))
+        up = m.update(int(t[-1]), final=True)
+        assert up.hars == [] and up.events == [] and m.totals()["transit_person_s"] == 9.0
+        assert bool(up.heatmaps) == heat
+
+
+def test_one_detection_counts_and_sources_keep_their_own_tracks():
+    """A single detection is still a detection; two sources at one place and time are chained
+    apart; several detections of one stamp are several tracks."""
+    from harstream.presence.model import PresenceModel
+    from harstream.presence.params import PresenceParams
+
+    m = PresenceModel(PresenceParams())
+    m.detect("camera", np.array([0]), np.array([10**9]), np.array([[1.0, 1.0]]), np.ones(1))
+    assert m._n_valid == 1 and m.motion.n_pending == 1
+    alone = PresenceModel(PresenceParams())
+    alone.detect("camera", np.array([0]), np.array([10**9]), np.array([[1.0, 1.0]]), np.ones(1))
+    assert alone.update(10**9, final=True).rows.tolist() == [0]
+    assert alone.totals()["transit_person_s"] == 1.0  # one detection, settled and counted
+    t = np.repeat(np.arange(2, 6, dtype=np.int64) * 10**9, 2)
+    xy = np.tile([[1.0, 1.0], [4.0, 4.0]], (4, 1))
+    m.detect("camera", np.arange(1, 9), t, xy, np.ones(8))
+    m.detect("laser", np.arange(9, 17), t, xy, np.ones(8))
+    up = m.update(6 * 10**9, final=True)
+    track = dict(zip(up.rows.tolist(), up.track.tolist(), strict=True))
+    cam = {track[k] for k in range(1, 9)}
+    las = {track[k] for k in range(9, 17)}
+    assert len(cam) == len(las) == 2 and not cam & las  # two people per source, apart
+
+
+def test_sigma_is_given_or_chosen_once_from_two_or_more_distinct_positions():
+    from harstream.presence.model import MIN_AUTO_SIGMA, PresenceModel
+    from harstream.presence.params import PresenceParams
+
+    given = PresenceModel(PresenceParams(sigma=0.4))
+    assert (given.sigma, given.sigma_note) == (0.4, "given")
+    auto = PresenceModel(PresenceParams(sigma="auto"))
+    assert math.isnan(auto.sigma) and auto.sigma_note == "auto: not chosen yet"
+    assert auto.field is None and auto._regions == [] and auto._hars == []
+    assert MIN_AUTO_SIGMA > 2
+    for pts, lscv_used in (
+        ([[1.0, 1.0]], False),  # one position: no LSCV, the floor
+        ([[1.0, 1.0], [1.0, 1.0]], False),  # two at one spot: the floor
+        ([[1.0, 1.0], [1.3, 1.0]], True),  # two apart: LSCV (half their distance)
+    ):
+        m = PresenceModel(PresenceParams(sigma="auto"))
+        m._thin_xy = [tuple(p) for p in pts]
+        got = m._resolve_sigma(final=True)
+        floor = m.params.cell
+        assert got == (max(floor, 0.15) if lscv_used else floor), pts
+        assert m._thin_xy == [] and "auto: LSCV on" in m.sigma_note
+    early = PresenceModel(PresenceParams(sigma="auto"))
+    early._thin_xy = [(1.0, 1.0), (1.3, 1.0)]
+    assert early._resolve_sigma(final=False) == early.params.cell  # too few: not chosen yet
+    assert math.isnan(early.sigma)
+
+
+def test_the_final_update_chooses_sigma_auto_whatever_it_has():
+    m = _two_desks(sigma="auto")
+    assert math.isfinite(m.sigma) and m.sigma_note.startswith("auto: LSCV on")
+
+
+def test_the_classifier_and_a_headless_message_after_the_view_is_learnt():
+    """The dwell classifier takes its speed and min_s from the parameters and a 4 s window; a
+    message without a heading still sees the whole disc once a field of view is learnt, and
+    does not share a view with a headed one at its cell."""
+    from harstream.presence.dwell import WINDOW_S
+    from harstream.presence.fov import MIN_SEEN
+    from harstream.presence.model import PresenceModel
+    from harstream.presence.params import PresenceParams
+
+    m = PresenceModel(PresenceParams(dwell_speed=0.2, dwell_min_s=7.0))
+    assert (m.motion.speed, m.motion.window_s, m.motion.min_s) == (0.2, WINDOW_S, 7.0)
+    n = MIN_SEEN
+    ahead = [np.array([[11.0, 10.0]])] * n
+    poses = np.column_stack([np.full(n, 10.0), np.full(n, 10.0), np.zeros(n)])
+    m.observe_discs(poses, np.zeros(n), np.arange(n) * 10**9, None, ahead)
+    assert m.field_of_view_deg < 360.0
+    t = np.array([1000, 1002], np.int64) * 10**9
+    both = np.array([[30.0, 30.0, np.nan], [30.0, 30.0, -0.04]])  # headless; heading ~ -2 deg
+    m.observe_discs(both, np.array([3.0, 5.0]), t, None, [np.zeros((0, 2))] * 2)
+    assert _observed(m, [28.0, 30.0])[0] == pytest.approx(3.0)  # west: the headless one only
+    assert _observed(m, [32.0, 30.0])[0] == pytest.approx(8.0)  # east: both
+
+
+def test_a_message_of_no_time_does_not_stop_the_ones_after_it():
+    from harstream.presence.model import PresenceModel
+    from harstream.presence.params import PresenceParams
+
+    m = PresenceModel(PresenceParams(view_range=2.0))
+    poses = np.array([[0.0, 0.0, np.nan], [10.0, 0.0, np.nan]])
+    m.observe_discs(poses, np.array([0.0, 3.0]), np.array([0, 10**9]), None, [np.zeros((0, 2))] * 2)
+    assert _observed(m, [[0.0, 0.0], [10.0, 0.0]]).tolist() == [0.0, 3.0]
+
+
+def test_a_regions_peak_is_its_best_passing_cell():
+    """PresenceModel._har on a hand-made field: the peak (observed, rate, bound) is the highest
+    rate among cells whose bound exceeds the rate threshold and that were observed at least
+    min_observed_s (exactly that is enough); nothing seen: first and last seen are 0."""
+    from harstream.presence.model import PresenceModel
+    from harstream.presence.params import PresenceParams
+    from harstream.presence.regions import Field
+
+    p = PresenceParams()
+    m = PresenceModel(p)
+    ij = np.array([[0, 0], [1, 0], [2, 0], [3, 0]])
+    observed = np.array([p.min_observed_s, 100.0, p.min_observed_s / 2, 100.0])
+    rate = np.array([0.5, 2.0, 0.9, 1.5])
+    low = np.array([p.rate * 1.5, p.rate / 10, p.rate * 2, p.rate])  # (3, 0): exactly p.rate
+    f = Field(p.cell, ij, observed, rate, rate, low)
+    h = m._har(f, np.arange(4), 0)
+    assert (h.observed_s, h.rate, h.rate_low) == (p.min_observed_s, 0.5, p.rate * 1.5)
+    assert (h.first_seen_ns, h.last_seen_ns, h.n_positions, h.dwell_s) == (0, 0, 0, 0.0)
+
+
+def test_lookup_finds_the_cell_with_the_largest_key():
+    m = _two_desks()
+    f = m.field
+    key = (f.ij[:, 0].astype(np.int64) << 32) + f.ij[:, 1]
+    last = int(np.argmax(key))
+    rate, _ = m.lookup((f.ij[last : last + 1] + 0.5) * f.cell)
+    assert rate[0] == f.rate[last]
+
+
+def test_coverage_forgets_with_the_half_life_too():
+    from harstream.presence.model import PresenceModel
+    from harstream.presence.params import PresenceParams
+
+    m = PresenceModel(PresenceParams(half_life_s=30.0))
+    m.observe_everything(np.array([0.0, 0.0]), np.array([1.95, 0.95]), 8.0, 0)
+    m.detect("positions", np.array([0]), np.array([60 * 10**9]), np.array([[0.5, 0.5]]), np.ones(1))
+    m.update(60 * 10**9, final=True)
+    cells = 10 * 5  # 0.2 m cells over 2 m x 1 m
+    assert m.params.cell == 0.2
+    assert m.totals()["observed_m2_s"] == pytest.approx(8.0 * cells * 0.04 / 4)  # two half-lives
+
+
+def test_a_final_update_chooses_sigma_from_few_positions_and_heatmaps_are_off_by_default():
+    from harstream.presence.model import MIN_AUTO_SIGMA, PresenceModel
+    from harstream.presence.params import PresenceParams
+
+    m = PresenceModel(PresenceParams(sigma="auto"))
+    assert m.heatmap is False
+    n = 60  # one person, one minute: fewer thinned positions than MIN_AUTO_SIGMA
+    t = 10**9 + np.arange(n, dtype=np.int64) * 10**9
+    m.observe_everything(np.array([0.0, 0.0]), np.array([4.0, 4.0]), 61.0, int(t[-1]))
+    xy = np.array([2.0, 2.0]) + np.random.default_rng(9).normal(0, 0.2, (n, 2))
+    m.detect("positions", np.arange(n), t, xy, np.ones(n), np.full(n, 1))
+    assert len(m._thin_xy) < MIN_AUTO_SIGMA  # not enough to choose before the end
+    up = m.update(int(t[-1]), final=True)
+    assert math.isfinite(m.sigma) and up.heatmaps == {}

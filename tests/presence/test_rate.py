@@ -37,3 +37,16 @@ def test_bad_parameters():
         lower_bound(1.0, 1.0, tau_s=0.0)
     with pytest.raises(ParameterError, match="credible"):
         lower_bound(1.0, 1.0, credible=1.0)
+
+
+def test_the_bound_at_short_times_and_the_edges_of_its_parameters():
+    """A cell seen for 0.4 s with 0.3 person-s, tau_s = 0.5 (a valid value below 1 s); a
+    credible level of 0 is refused like 1; negative inputs count as 0."""
+    d, e, tau = 0.3, 0.4, 0.5
+    want = gamma.ppf(0.1, PRIOR_SHAPE + d / tau, scale=1.0 / (PRIOR_LOOKS + e / tau))
+    assert lower_bound(d, e, tau_s=tau, credible=0.9) == pytest.approx(want, rel=1e-9)
+    assert lower_bound([-1.0], [-2.0]).tolist() == lower_bound([0.0], [0.0]).tolist()
+    with pytest.raises(ParameterError, match=r"^credible must be in \(0, 1\), got 0.0$"):
+        lower_bound(1.0, 1.0, credible=0.0)
+    with pytest.raises(ParameterError, match=r"^tau_s must be a finite number > 0, got inf$"):
+        lower_bound(1.0, 1.0, tau_s=float("inf"))

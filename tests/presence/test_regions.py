@@ -168,10 +168,12 @@ def test_the_rate_field_is_the_dense_smoothing_across_tiles():
     cov, dwell = TileGrid(c), TileGrid(c)
     cov.add_raster(25, 3, np.full((20, 10), 10.0))
     cov.add_raster(30, 20, np.full((3, 3), 4.0))  # a second patch, separate
+    cov.add_raster(-12, 28, np.full((6, 9), 0.5))  # below 1 s, across tiles in j, i < 0
     dwell.add_points(np.array([[6.3, 1.0], [6.5, 1.1], [8.7, 2.5]]), np.array([3.0, 4.0, 1.0]))
-    f = smooth(cov, dwell, sigma, tau_s=10.0, credible=0.95)
+    dwell.add_points(np.array([[-1.9, 6.4]]), np.array([0.2]))
+    f = smooth(cov, dwell, sigma, tau_s=7.0, credible=0.9)
     s = sigma / c
-    i0, j0, w, h = -20, -20, 100, 70
+    i0, j0, w, h = -40, -20, 120, 90
     dc, dd = cov.window(i0, j0, w, h), dwell.window(i0, j0, w, h)
     k_cov = gaussian_filter(dc, s, mode="constant", truncate=3.0)
     k_seen = gaussian_filter((dc > 0).astype(float), s, mode="constant", truncate=3.0)
@@ -183,6 +185,11 @@ def test_the_rate_field_is_the_dense_smoothing_across_tiles():
     assert np.allclose(f.observed, k_cov[a, b] / k_seen[a, b], rtol=1e-9)
     assert np.allclose(f.dwell, np.maximum(k_dw[a, b], 0), rtol=1e-9, atol=1e-12)
     assert np.allclose(f.rate, f.dwell / f.observed)
+    assert (f.observed < 0.6).any() and (f.ij[:, 1] >= 32).any() and (f.ij[:, 0] < 0).any()
+    from harstream.presence.rate import lower_bound
+
+    assert np.array_equal(f.low, lower_bound(f.dwell, f.observed, tau_s=7.0, credible=0.9))
+    assert f.centres().shape == f.ij.shape
     assert np.allclose(f.centres(), (f.ij + 0.5) * c) and np.allclose(
         f.centres(np.array([0])), (f.ij[:1] + 0.5) * c
     )
@@ -203,3 +210,116 @@ def test_regions_come_in_order_of_their_first_cell_and_keep_their_outline():
     one = Field(0.2, ij[:3], np.full(3, 60.0), rate[:3], rate[:3], rate[:3])
     (only,) = regions(one, rate_min=0.2, min_observed_s=10.0, outline=0.5)
     assert only.tolist() == [0, 1, 2]  # a single place: the whole component is its own
+
+
+def test_regions_are_ordered_by_their_first_cell_not_any_other():
+    """Region A: (0, 3), down column 3 and along row 6 to (6, 30); region B: (0, 20), (0, 21).
+    A's first cell comes first, though its second-listed cell is further on than B's."""
+    from harstream.presence.regions import Field, regions
+
+    a = [(0, 3), (6, 30)] + [(i, 3) for i in range(1, 7)] + [(6, j) for j in range(4, 30)]
+    cells = [a[0], a[1], (0, 20), (0, 21), *a[2:]]
+    ij = np.array(cells, np.int64)
+    n = len(ij)
+    f = Field(0.2, ij, np.full(n, 60.0), np.ones(n), np.ones(n), np.ones(n))
+    got = regions(f, rate_min=0.2, min_observed_s=10.0, outline=0.5)
+    assert [sorted(map(tuple, f.ij[idx].tolist())) for idx in got] == [
+        sorted(a),
+        [(0, 20), (0, 21)],
+    ]
+
+
+def _blob(rng, n: int) -> set[tuple[int, int]]:
+    """A random 8-connected set of cells grown from one cell (touching corners included)."""
+    cells = {(0, 0)}
+    while len(cells) < n:
+        i, j = list(cells)[rng.integers(len(cells))]
+        di, dj = rng.integers(-1, 2, 2)
+        cells.add((int(i + di), int(j + dj)))
+    return cells
+
+
+def _outside(cells: set[tuple[int, int]]) -> set[tuple[int, int]]:
+    """Background cells 4-connected to the border of the bounding box (not holes)."""
+    i0, j0 = min(i for i, _ in cells) - 1, min(j for _, j in cells) - 1
+    i1, j1 = max(i for i, _ in cells) + 1, max(j for _, j in cells) + 1
+    todo, seen = [(i0, j0)], {(i0, j0)}
+    while todo:
+        i, j = todo.pop()
+        for n in ((i + 1, j), (i - 1, j), (i, j + 1), (i, j - 1)):
+            if n not in seen and n not in cells and i0 <= n[0] <= i1 and j0 <= n[1] <= j1:
+                seen.add(n)
+                todo.append(n)
+    return seen
+
+
+def test_outlines_of_random_blobs_hold_their_cells_and_nothing_outside():
+    """Random 8-connected blobs: the outline is counter-clockwise, its corners on the grid with
+    no vertex inside a straight run, its area the cells' and their holes', every cell centre
+    inside and every outside cell's centre outside."""
+    from scipy.ndimage import label
+
+    rng = np.random.default_rng(11)
+    for k in range(60):
+        cells = _blob(rng, int(rng.integers(1, 40)))
+        ij = np.array(sorted(cells))
+        poly = outline(ij, CELL)
+        out = _outside(cells)
+        i0, j0 = ij.min(axis=0) - 1
+        i1, j1 = ij.max(axis=0) + 1
+        box = {(i, j) for i in range(i0, i1 + 1) for j in range(j0, j1 + 1)}
+        holes = box - cells - out
+        assert area(poly) == pytest.approx((len(cells) + len(holes)) * CELL**2), k
+        assert contains(poly, (ij + 0.5) * CELL).all(), k
+        outside = np.array(sorted(out))
+        assert not contains(poly, (outside + 0.5) * CELL).any(), k
+        corners = poly / CELL
+        assert np.allclose(corners, np.round(corners))
+        a, b, c = np.roll(corners, 1, axis=0), corners, np.roll(corners, -1, axis=0)
+        cross = (b - a)[:, 0] * (c - b)[:, 1] - (b - a)[:, 1] * (c - b)[:, 0]
+        assert (cross != 0).all(), k  # a corner at every vertex
+        grid = np.zeros((i1 - i0 + 1, j1 - j0 + 1), int)
+        grid[ij[:, 0] - i0, ij[:, 1] - j0] = 1
+        assert label(grid, structure=np.ones((3, 3)))[1] == 1  # one 8-connected set
+
+
+def test_components_are_the_eight_connected_labels_of_random_cells():
+    from scipy.ndimage import label
+
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        ij = np.unique(rng.integers(-15, 15, (120, 2)), axis=0)
+        got = components(ij)
+        grid = np.zeros((30, 30), int)
+        grid[ij[:, 0] + 15, ij[:, 1] + 15] = 1
+        lab, n = label(grid, structure=np.ones((3, 3)))
+        want = lab[ij[:, 0] + 15, ij[:, 1] + 15]
+        assert len(set(got.tolist())) == n
+        pairs = {(int(a), int(b)) for a, b in zip(got, want, strict=True)}
+        assert len(pairs) == n  # the same partition
+        assert got.dtype == np.int64
+
+
+def test_region_thresholds_at_their_exact_values():
+    """A seed needs a lower bound above rate_min (equal is not enough) and at least
+    min_observed_s observed (equal is enough); cells join an outline at exactly
+    outline x rate_min, and at exactly outline x their place's peak."""
+    from harstream.presence.regions import Field
+
+    ij = np.array([(0, 0), (1, 0), (2, 0), (3, 0), (10, 0), (11, 0)])
+    observed = np.array([10.0, 10.0, 10.0, 10.0, 9.999, 10.0])
+    rate = np.array([0.1, 0.4, 0.2, 0.1, 0.9, 0.9])
+    low = np.array([0.0, 0.3, 0.0, 0.0, 0.9, 0.2])  # (11, 0): low exactly rate_min
+    f = Field(CELL, ij, observed, rate, rate, low)
+    got = regions(f, rate_min=0.2, min_observed_s=10.0, outline=0.5)
+    assert [f.ij[idx].tolist() for idx in got] == [[[1, 0], [2, 0]]]  # 0.2 = 0.5 x 0.4: in
+    wide = regions(f, rate_min=0.2, min_observed_s=10.0, outline=0.25)  # 0.1 = 0.25 x 0.4
+    assert [f.ij[idx].tolist() for idx in wide] == [[[0, 0], [1, 0], [2, 0], [3, 0]]]
+
+
+def test_nothing_observed_is_an_empty_field_of_the_grids_cell():
+    f = smooth(TileGrid(CELL), TileGrid(CELL), 0.5, tau_s=10.0, credible=0.95)
+    assert f.cell == CELL and f.ij.shape == (0, 2) and f.ij.dtype == np.int64
+    for a in (f.observed, f.dwell, f.rate, f.low):
+        assert a.shape == (0,) and a.dtype == np.float64
+    assert regions(f, rate_min=0.2, min_observed_s=10.0, outline=0.5) == []
