@@ -84,8 +84,8 @@ def log_status_context(rec: rr.RecordingStream) -> None:
         ),
         static=True,
     )
-    for path in POSITION_PATHS:
-        rec.log(path, rr.Points3D.from_fields(radii=[0.05]), static=True)
+    for path in POSITION_PATHS:  # the annotation context is the legend: no text per point
+        rec.log(path, rr.Points3D.from_fields(radii=[0.05], show_labels=False), static=True)
 
 
 def send_positions(
@@ -111,9 +111,16 @@ def send_positions(
             )
 
 
+def har_label(h: Har) -> str:
+    """The one label a HAR's outline carries: ``HAR 3 · 1.8 m² · 41 min`` (minutes of dwell;
+    the thesis method, which has none, gives its number of positions instead)."""
+    what = f"{h.dwell_s / 60:.0f} min" if math.isfinite(h.dwell_s) else f"{h.n_positions} positions"
+    return f"HAR {h.id} · {h.area_m2:.1f} m² · {what}"
+
+
 def log_hars(rec: rr.RecordingStream, hars: list[Har], t_ns: int) -> None:
-    """HAR outlines (closed, at z = 0) labelled with their ids, and a markdown table, at bag
-    time ``t_ns`` (an empty list clears the outlines)."""
+    """HAR outlines (closed, at z = 0) labelled once each (:func:`har_label`), and a markdown
+    table, at bag time ``t_ns`` (an empty list clears the outlines)."""
     _at(rec, t_ns)
     strips = [
         np.column_stack([np.vstack([h.polygon, h.polygon[:1]]), np.full(len(h.polygon) + 1, 0.02)])
@@ -122,7 +129,7 @@ def log_hars(rec: rr.RecordingStream, hars: list[Har], t_ns: int) -> None:
     rec.log(
         E.HARS,
         rr.LineStrips3D(
-            strips, labels=[f"HAR {h.id}" for h in hars], colors=[HAR_COLOR], radii=[0.04]
+            strips, labels=[har_label(h) for h in hars], colors=[HAR_COLOR], radii=[0.06]
         ),
     )
     presence = any(math.isfinite(h.rate) for h in hars)

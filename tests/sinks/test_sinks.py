@@ -119,3 +119,31 @@ def test_rrd_holds_positions_by_status_and_har_outlines(tmp_path, result):
     assert strips is not None and len(strips[0]) == len(result.hars)
     first = np.array(strips[0][0])[:-1, :2]
     assert np.allclose(first, result.hars[0].polygon, atol=1e-5)
+
+
+def test_positions_carry_no_text_and_each_har_one_label(tmp_path, result):
+    """The status legend is the annotation context, so no position draws its label; a HAR's
+    outline is labelled once with its id, area and what it holds."""
+    from dataclasses import replace
+
+    from harstream.sinks.rerun_sink import har_label
+
+    rr.set_strict_mode(True)
+    path = tmp_path / "regions.rrd"
+    write_regions_rrd(path, result)
+    show, labels = {}, None
+    for chunk in RrdReader(path).stream().to_chunks():
+        entity = str(chunk.entity_path).lstrip("/")
+        batch = chunk.to_record_batch()
+        if chunk.is_static and "Points3D:show_labels" in batch.schema.names:
+            show[entity] = batch.column("Points3D:show_labels").to_pylist()[0]
+        if entity == E.HARS:
+            labels = batch.column("LineStrips3D:labels").to_pylist()[0]
+    assert set(show) >= {E.POSITIONS_KEPT, E.POSITIONS_FILTERED, E.POSITIONS_REJECTED}
+    assert all(v == [False] for v in show.values())
+    h = result.hars[0]
+    assert (
+        labels[0] == har_label(h) == f"HAR {h.id} · {h.area_m2:.1f} m² · {h.n_positions} positions"
+    )
+    sat = replace(h, dwell_s=2460.0)
+    assert har_label(sat) == f"HAR {h.id} · {h.area_m2:.1f} m² · 41 min"
