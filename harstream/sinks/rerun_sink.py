@@ -163,27 +163,46 @@ def _iso(t_ns: int) -> str:
     return str(np.datetime64(int(t_ns), "ns").astype("datetime64[ms]")).replace("T", " ")
 
 
-def default_blueprint() -> rrb.Blueprint:
-    """Camera view, top-down map view (positions and robot path as history), metrics, events
-    and the HAR table."""
+def default_blueprint(
+    extent: tuple[float, float, float, float] | None = None, camera: bool = True
+) -> rrb.Blueprint:
+    """Camera view (when there is a camera), the map seen straight from above (fitted to
+    ``extent``, x0, y0, x1, y1 metres, when known; positions and robot path as history), one
+    plot per metric, the events and the HAR table; it opens following the end of the data."""
     history = rrb.VisibleTimeRanges(
         timeline=E.TIMELINE,
         start=rrb.TimeRangeBoundary.infinite(),
         end=rrb.TimeRangeBoundary.cursor_relative(),
     )
+    eye = rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital)
+    if extent is not None:
+        x0, y0, x1, y1 = extent
+        cx, cy, side = (x0 + x1) / 2, (y0 + y1) / 2, max(x1 - x0, y1 - y0, 1.0)
+        eye = rrb.EyeControls3D(
+            kind=rrb.Eye3DKind.Orbital,
+            position=[cx, cy - 1e-3 * side, 1.1 * side],  # straight down, north up
+            look_target=[cx, cy, 0.0],
+            eye_up=[0.0, 1.0, 0.0],
+        )
     world = rrb.Spatial3DView(
         origin=E.WORLD,
         name="map (top-down)",
         overrides={**dict.fromkeys(POSITION_PATHS, history), E.ROBOT_PATH: history},
-        eye_controls=rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital),
+        eye_controls=eye,
+    )
+    metrics = rrb.Vertical(
+        rrb.TimeSeriesView(origin=E.METRIC_RATE, name="positions per second"),
+        rrb.TimeSeriesView(origin=E.METRIC_KEPT, name="share kept or dwelling (0-1)"),
+        rrb.TimeSeriesView(origin=E.METRIC_HARS, name="HARs"),
+    )
+    left = (
+        rrb.Vertical(rrb.Spatial2DView(origin=E.CAMERA, name="camera"), metrics, row_shares=[3, 2])
+        if camera
+        else metrics
     )
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Vertical(
-                rrb.Spatial2DView(origin=E.CAMERA, name="camera"),
-                rrb.TimeSeriesView(origin=E.METRICS, name="metrics"),
-                row_shares=[3, 2],
-            ),
+            left,
             rrb.Vertical(
                 world,
                 rrb.Horizontal(
@@ -194,6 +213,7 @@ def default_blueprint() -> rrb.Blueprint:
             ),
             column_shares=[2, 3],
         ),
+        rrb.TimePanel(timeline=E.TIMELINE, play_state="following"),
         collapse_panels=False,
     )
 
@@ -218,6 +238,7 @@ class RerunSink:
         except (OSError, RuntimeError, ValueError) as err:
             raise SinkError(f"cannot write {path}: {err}") from err
         self.counts: dict[str, int] = {}
+        self._extent: tuple[float, float, float, float] | None = None
         log_status_context(self.rec)
         self.rec.log(
             E.SCAN, rr.Points3D.from_fields(colors=[SCAN_COLOR], radii=[0.02]), static=True
@@ -240,6 +261,10 @@ class RerunSink:
         """The occupancy grid, static (a newer map replaces it)."""
         h, w = occupancy.data.shape
         ox, oy, yaw = occupancy.origin
+        c, s, r = math.cos(yaw), math.sin(yaw), occupancy.resolution
+        xs = [ox + r * (c * u - s * v) for u in (0, w) for v in (0, h)]
+        ys = [oy + r * (s * u + c * v) for u in (0, w) for v in (0, h)]
+        self._extent = (min(xs), min(ys), max(xs), max(ys))  # for the top-down view
         self.rec.log(
             E.MAP,
             rr.GridMap(
@@ -351,7 +376,8 @@ class RerunSink:
         """Flush and close the file, written as ``NAME.rrd.partial``; ``complete`` (a run that
         ended, or was interrupted and wrote what it had) renames it to ``NAME.rrd``, else it
         stays ``.partial`` beside the earlier ``NAME.rrd``, which is left as it was."""
-        try:
+        try:  # the blueprint again, now that the map and the sensors are known
+            self.rec.send_blueprint(default_blueprint(self._extent, "image" in self.counts))
             self.rec.flush()
             self.rec.disconnect()
         except (OSError, RuntimeError) as err:

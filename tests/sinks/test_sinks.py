@@ -147,3 +147,35 @@ def test_positions_carry_no_text_and_each_har_one_label(tmp_path, result):
     )
     sat = replace(h, dwell_s=2460.0)
     assert har_label(sat) == f"HAR {h.id} · {h.area_m2:.1f} m² · 41 min"
+
+
+def _views(bp):
+    import rerun.blueprint as rrb
+
+    out, todo = [], [bp.root_container]
+    while todo:
+        x = todo.pop()
+        if isinstance(x, rrb.View):
+            out.append(x)
+        elif isinstance(x, rrb.Container):
+            todo += list(x.contents)
+    return out
+
+
+def test_the_blueprint_looks_down_on_the_map_plots_each_metric_and_follows_the_end():
+    from harstream.sinks.rerun_sink import default_blueprint
+
+    with_camera = {v.name for v in _views(default_blueprint((0.0, 0.0, 20.0, 10.0), True))}
+    without = {v.name for v in _views(default_blueprint((0.0, 0.0, 20.0, 10.0), False))}
+    metrics = {"positions per second", "share kept or dwelling (0-1)", "HARs"}
+    assert without >= {"map (top-down)", "HAR events"} | metrics and "camera" not in without
+    assert with_camera == without | {"camera"}
+    (world,) = [
+        v for v in _views(default_blueprint((0.0, 0.0, 20.0, 10.0))) if v.name == "map (top-down)"
+    ]
+    eye = world.properties["EyeControls3D"]
+    at = eye.position.as_arrow_array().to_pylist()[0]
+    assert at[0] == 10.0 and abs(at[1] - 5.0) < 0.1 and at[2] > 20.0  # above the centre
+    assert eye.look_target.as_arrow_array().to_pylist()[0] == [10.0, 5.0, 0.0]
+    assert eye.eye_up.as_arrow_array().to_pylist()[0] == [0.0, 1.0, 0.0]  # north up
+    assert default_blueprint().time_panel.play_state == "following"  # opens at the end
