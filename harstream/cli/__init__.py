@@ -32,12 +32,24 @@ def build_parser() -> argparse.ArgumentParser:
         regions,
         run,
         simulate,
+        snapshot,
     )
 
     parser = _Parser(prog="harstream", description="Human Activity Regions from robot recordings.")
     parser.add_argument("--version", action="version", version=f"harstream {__version__}")
     sub = parser.add_subparsers(dest="command", required=True, parser_class=_Parser)
-    for module in (info, simulate, run, detect, legs, regions, evaluate, eval_people, demo):
+    for module in (
+        info,
+        simulate,
+        run,
+        detect,
+        legs,
+        regions,
+        evaluate,
+        eval_people,
+        demo,
+        snapshot,
+    ):
         module.register(sub)
     return parser
 

@@ -1,0 +1,45 @@
+"""``harstream snapshot``: PNG pictures of a recording at chosen moments (headless viewer)."""
+
+from __future__ import annotations
+
+import argparse
+import re
+from pathlib import Path
+from typing import Any
+
+from harstream.errors import ParameterError
+
+
+def register(sub: Any) -> None:
+    """Add the subcommand."""
+    p = sub.add_parser(
+        "snapshot",
+        help="pictures of a recording at chosen moments",
+        description="Open a recording in a headless Rerun viewer and save a picture of the "
+        "whole viewer at each moment (seconds from the start, M:SS, or end).",
+    )
+    p.add_argument("recording", type=Path, metavar="RECORDING.rrd")
+    p.add_argument("--at", nargs="+", required=True, metavar="T", help="moments: 95, 1:35, end")
+    p.add_argument("--out", type=Path, default=Path("."), metavar="DIR", help="where (default .)")
+    p.add_argument("--size", metavar="WxH", help="scale each picture to W x H pixels")
+    p.set_defaults(run=run)
+
+
+def _size(text: str | None) -> tuple[int, int] | None:
+    if text is None:
+        return None
+    m = re.fullmatch(r"(\d+)x(\d+)", text.strip().lower())
+    if not m or not 0 < int(m.group(1)) <= 8192 or not 0 < int(m.group(2)) <= 8192:
+        raise ParameterError(f"--size {text!r}: give WxH in pixels, e.g. 1280x720")
+    return int(m.group(1)), int(m.group(2))
+
+
+def run(args: argparse.Namespace) -> int:
+    from harstream.sinks.snapshot import parse_moment, snapshot
+
+    size = _size(args.size)
+    for m in args.at:
+        parse_moment(m)  # a bad moment is refused before the viewer starts
+    for png in snapshot(args.recording, args.at, args.out, size):
+        print(f"wrote {png}")
+    return 0
