@@ -84,8 +84,8 @@ def test_radius_then_order_are_the_smallest_within_the_budget(rng):
         assert q.radius_and_order(exact) == (m, p)
     for m0 in (4, 5, 6):  # a budget met exactly at the full order by radius m0
         exact = float(q.bound(m0, full).max())
-        if float(q.bound(m0 - 1, full).max()) > exact:
-            assert q.radius_and_order(exact)[0] == m0
+        assert float(q.bound(m0 - 1, full).max()) > exact  # (so m0 is the smallest radius)
+        assert q.radius_and_order(exact)[0] == m0
     assert q.radius_and_order(0.0) == (6, full)  # no peak known: 6 cells, the full order
     assert q.radius_and_order(1e-300) == (11, full)  # unreachable: the widest radius
 
@@ -115,5 +115,5 @@ def test_no_order_beyond_the_grid_is_chosen(rng):
     q = Queries(xy, g)
     full = g.order
     between = float(q.bound(11, full + 1).max())  # reachable only by an order the grid lacks
-    if between < float(q.bound(11, full).max()):
-        assert q.radius_and_order(between) == (11, full)
+    assert between < float(q.bound(11, full).max())
+    assert q.radius_and_order(between) == (11, full)
