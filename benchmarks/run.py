@@ -30,6 +30,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from engine import bench_engine
+from evidence import bench_evidence
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared" / "data" / "positions"
@@ -165,7 +166,7 @@ def main() -> None:
     parser.add_argument("--child", nargs=3, help=argparse.SUPPRESS)
     parser.add_argument(
         "--only",
-        choices=("data", "recordings", "perception", "engine"),
+        choices=("data", "recordings", "perception", "engine", "evidence"),
         help="run one section",
     )
     parser.add_argument("--no-memory", action="store_true", help="engine: skip the 60-min run")
@@ -185,6 +186,10 @@ def main() -> None:
         tmp = Path(os.environ.get("TMPDIR", "/tmp")) / "harstream-bench-engine"
         tmp.mkdir(parents=True, exist_ok=True)
         bench_engine(tmp, SHARED.parent / "laser", with_memory=not args.no_memory)
+        bench_evidence(tmp / "evidence")
+        return
+    if args.only == "evidence":
+        bench_evidence(Path(os.environ.get("TMPDIR", "/tmp")) / "harstream-bench-evidence")
         return
     plan = [  # (dataset, reference method, baselines)
         ("office-1e4", "harstream", ["exact", "kdtree"]),

@@ -30,6 +30,7 @@ def build_parser() -> argparse.ArgumentParser:
         info,
         legs,
         regions,
+        report,
         run,
         simulate,
         snapshot,
@@ -49,6 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
         eval_people,
         demo,
         snapshot,
+        report,
     ):
         module.register(sub)
     return parser

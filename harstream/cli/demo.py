@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from harstream.cli.run import add_report_options
 from harstream.engine.config import RunConfig
 
 
@@ -23,7 +24,8 @@ def register(sub: Any) -> None:
         help="simulate an office bag, run it, write recordings/demo.rrd",
         description="Simulate a small office recording with camera, depth and laser, "
         "stream it through the pipeline and write recordings/demo.rrd, "
-        "recordings/demo.hars.geojson, a positions table and a summary.",
+        "recordings/demo.hars.geojson, a positions table, a summary and a review report "
+        "(recordings/demo.report.html).",
     )
     p.add_argument("--out-dir", type=Path, default=Path("recordings"), help="default: recordings/")
     p.add_argument("--duration", type=float, default=300.0, help="simulated seconds (300)")
@@ -34,13 +36,14 @@ def register(sub: Any) -> None:
         help="simulator seed (1; seed 0 has a localisation burst in room B)",
     )
     p.add_argument("--format", choices=("bag", "mcap", "db3"), default="bag")
+    add_report_options(p, default=True)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=run)
 
 
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand."""
-    from harstream.cli.run import Progress, report, run_to
+    from harstream.cli.run import Progress, report, run_to, write_review
     from harstream.sim.recording import simulate_recording, truth_path
     from harstream.sinks.rerun_sink import RerunSink
 
@@ -66,7 +69,9 @@ def run(args: argparse.Namespace) -> int:
     print(report(result, paths, sink.counts, where=False))
     print()
     print(check_against_truth(result.regions.hars, sim.truth))
-    print(f"\nrecording: {paths['rrd']}   (open it with: rerun {paths['rrd']})")
+    print()
+    write_review(args, paths)
+    print(f"recording: {paths['rrd']}   (open it with: rerun {paths['rrd']})")
     return 0
 
 

@@ -6,6 +6,8 @@ import argparse
 import contextlib
 import sys
 import time
+import warnings
+from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
 
@@ -94,8 +96,38 @@ def register(sub: Any) -> None:
         metavar="ROLE=TOPIC",
         help="name a topic for a role (camera, depth, camera_info, scan, positions, map)",
     )
+    add_report_options(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=run)
+
+
+def add_report_options(p: argparse.ArgumentParser, default: bool = False) -> None:
+    """--report (or --no-report) and --no-snapshots."""
+    p.add_argument(
+        "--report",
+        action=argparse.BooleanOptionalAction,
+        default=default,
+        help="write <stem>.report.html at the end (harstream report)"
+        + (" (default)" if default else ""),
+    )
+    p.add_argument(
+        "--no-snapshots",
+        action="store_true",
+        help="the report without the viewer's pictures (the plan is drawn anyway)",
+    )
+
+
+def write_review(args: argparse.Namespace, out: dict[str, Path]) -> None:
+    """The review report of a finished run, when asked for (see ``harstream report``)."""
+    if not args.report:
+        return
+    from harstream.sinks.report import write_report
+
+    sys.stderr.write("harstream: writing the review report\n")
+    path, done = write_report(out["rrd"], None, out["summary"], not args.no_snapshots)
+    for note in done.notes:
+        sys.stderr.write(f"harstream: note: {note}\n")
+    print(f"report: {path}")
 
 
 def config_from(args: argparse.Namespace) -> RunConfig:
@@ -176,7 +208,10 @@ def run(args: argparse.Namespace) -> int:
     out = default_paths(args)
     result, sink = run_to(args.recordings, cfg, out, Progress(args.quiet), RerunSink)
     print(report(result, out, sink.counts))
-    return 130 if result.stats.interrupted else 0
+    if result.stats.interrupted:
+        return 130
+    write_review(args, out)
+    return 0
 
 
 def run_to(
@@ -193,7 +228,8 @@ def run_to(
         check_target(path)
     sink = sink_cls(out["rrd"], recording_id=f"harstream-{stem}")
     try:
-        result = Engine(cfg, sink, progress).run(recordings)
+        with recorded_warnings() as said:
+            result = Engine(cfg, sink, progress).run(recordings)
     except HarstreamError as err:  # the run so far stays readable, beside the earlier .rrd
         _close_unfinished(sink)
         raise type(err)(f"{err} (the run so far: {sink.partial})") from err
@@ -208,7 +244,7 @@ def run_to(
             put_in_place(sink.partial, out["rrd"], keep=True)
             write_hars(out["hars"], result.regions.hars, meta_of(result.regions))
             write_positions(out["positions"], result.regions)
-            write_atomic(out["summary"], json_text(summary_json(result, out)))
+            write_atomic(out["summary"], json_text(summary_json(result, out, recordings, said)))
     except HarstreamError as err:
         raise type(err)(f"{err}; no output was replaced (the run so far: {sink.partial})") from err
     return result, sink
@@ -219,8 +255,31 @@ def _close_unfinished(sink: Any) -> None:
         sink.close(complete=False)
 
 
-def summary_json(result: Any, out: dict[str, Path]) -> dict[str, Any]:
-    """The run's summary as JSON-ready data (the method and its parameters included)."""
+@contextlib.contextmanager
+def recorded_warnings() -> Iterator[list[str]]:
+    """The warnings shown inside the block, in order (each still shown as usual)."""
+    said: list[str] = []
+    shown = warnings.showwarning
+
+    def show(message: Warning | str, *args: Any, **kwargs: Any) -> None:
+        said.append(str(message))
+        shown(message, *args, **kwargs)
+
+    warnings.showwarning = show
+    try:
+        yield said
+    finally:
+        warnings.showwarning = shown
+
+
+def summary_json(
+    result: Any,
+    out: dict[str, Path],
+    recordings: list[Path] | None = None,
+    said: list[str] | None = None,
+) -> dict[str, Any]:
+    """The run's summary as JSON-ready data: the files read, the method and its parameters,
+    the counts, HARs and events, and the warnings shown during the run."""
     r = result.regions
     status, n_status = np.unique(r.status, return_counts=True)
     source, n_source = np.unique(r.obs.source, return_counts=True)
@@ -245,6 +304,7 @@ def summary_json(result: Any, out: dict[str, Path]) -> dict[str, Any]:
             "peak_density": r.peak,
         }
     return {
+        "inputs": [{"path": str(p), "bytes": _size_of(p)} for p in recordings or []],
         "start_ns": result.start_ns,
         "end_ns": result.end_ns,
         "duration_s": (result.end_ns - result.start_ns) / NS,
@@ -266,8 +326,18 @@ def summary_json(result: Any, out: dict[str, Path]) -> dict[str, Any]:
         ],
         "wall_s": round(result.stats.seconds, 3),
         "interrupted": result.stats.interrupted,
+        "warnings": list(said or []),
         "outputs": {k: str(v) for k, v in out.items()},
     }
+
+
+def _size_of(path: Path) -> int:
+    """Bytes of a file, or of every file in a folder (a ROS 2 bag)."""
+    with contextlib.suppress(OSError):
+        if path.is_dir():
+            return sum(f.stat().st_size for f in path.rglob("*") if f.is_file())
+        return path.stat().st_size
+    return 0
 
 
 def har_json(h: Any) -> dict[str, Any]:

@@ -21,7 +21,15 @@ def register(sub: Any) -> None:
     p.add_argument("recording", type=Path, metavar="RECORDING.rrd")
     p.add_argument("--at", nargs="+", required=True, metavar="T", help="moments: 95, 1:35, end")
     p.add_argument("--out", type=Path, default=Path("."), metavar="DIR", help="where (default .)")
-    p.add_argument("--size", metavar="WxH", help="scale each picture to W x H pixels")
+    p.add_argument("--size", metavar="WxH", help="scale each whole-viewer picture to W x H")
+    p.add_argument(
+        "--view",
+        action="append",
+        default=[],
+        metavar="NAME",
+        help="also a picture of this view alone, as the viewer titles it: 'map (top-down)', "
+        "camera, HARs, legend… (repeatable)",
+    )
     p.set_defaults(run=run)
 
 
@@ -40,6 +48,6 @@ def run(args: argparse.Namespace) -> int:
     size = _size(args.size)
     for m in args.at:
         parse_moment(m)  # a bad moment is refused before the viewer starts
-    for png in snapshot(args.recording, args.at, args.out, size):
+    for png in snapshot(args.recording, args.at, args.out, size, args.view):
         print(f"wrote {png}")
     return 0

@@ -1,4 +1,5 @@
-"""Runs and regions to a Rerun ``.rrd`` keyed by bag time (rerun-sdk 0.41).
+"""Runs and regions to a Rerun ``.rrd`` keyed by bag time (rerun-sdk 0.41); its look is in
+:mod:`style`, its views in :mod:`blueprint`.
 
 One explicit RecordingStream, no wall-clock timeline and no start-time property, so the same
 input gives the same file content. Bulk rows (positions, scans, robot samples) go by
@@ -23,34 +24,32 @@ from harstream.errors import SinkError
 from harstream.geometry.occupancy import OccupancyMap
 from harstream.observation import FloatArray, IntArray
 from harstream.sinks import entities as E
+from harstream.sinks.blueprint import default_blueprint, legend, view_side
 from harstream.sinks.files import free_space, put_in_place, side_name
+from harstream.sinks.labels import place_labels
+from harstream.sinks.style import (
+    ARROW_M,
+    ARROW_PT,
+    DECIDED,
+    HAR_COLOR,
+    HAR_LINE_PT,
+    HEATMAP_OPACITY,
+    HEATMAP_Z,
+    HEATMAPS,
+    LABEL_CHAR_PX,
+    LABEL_LINE_PX,
+    MAP_VIEW_PX,
+    PATH_PT,
+    POSITION_PATHS,
+    POSITION_PT,
+    ROBOT_COLOR,
+    SCAN_COLOR,
+    SCAN_PT,
+    STATUS_COLORS,
+)
 
 BLOCK = 1000
-STATUS_COLORS = {
-    "kept": (40, 170, 70),
-    "filtered": (230, 150, 30),
-    "non_finite": (120, 120, 120),
-    "out_of_range": (150, 150, 150),
-    "outside_map": (110, 110, 140),
-    "occupied": (140, 110, 110),
-    "no_depth": (90, 90, 90),
-    "no_tf": (90, 90, 90),
-    "dwell": (40, 170, 70),
-    "transit": (70, 140, 230),
-}
-HEATMAPS = {"density": E.DENSITY, "coverage": E.COVERAGE, "rate": E.RATE}
-HEATMAP_OPACITY = {"density": 0.55, "coverage": 0.35, "rate": 0.55}
-HEATMAP_Z = {"density": 0.0, "coverage": -0.005, "rate": 0.005}  # coverage under, rate on top
-DECIDED = {
-    "kept": E.POSITIONS_KEPT,
-    "filtered": E.POSITIONS_FILTERED,
-    "dwell": E.POSITIONS_DWELL,
-    "transit": E.POSITIONS_TRANSIT,
-}
-POSITION_PATHS = (*DECIDED.values(), E.POSITIONS_REJECTED)
-HAR_COLOR = (220, 40, 40)
 PARTIAL = ".partial"  # an .rrd being written: NAME.rrd.partial, renamed at the end
-SCAN_COLOR = (60, 120, 230)
 
 
 def open_recording(
@@ -85,7 +84,7 @@ def log_status_context(rec: rr.RecordingStream) -> None:
         static=True,
     )
     for path in POSITION_PATHS:  # the annotation context is the legend: no text per point
-        rec.log(path, rr.Points3D.from_fields(radii=[0.05], show_labels=False), static=True)
+        rec.log(path, rr.Points3D.from_fields(radii=[POSITION_PT], show_labels=False), static=True)
 
 
 def send_positions(
@@ -114,22 +113,53 @@ def send_positions(
 def har_label(h: Har) -> str:
     """The one label a HAR's outline carries: ``HAR 3 · 1.8 m² · 41 min`` (minutes of dwell;
     the thesis method, which has none, gives its number of positions instead)."""
-    what = f"{h.dwell_s / 60:.0f} min" if math.isfinite(h.dwell_s) else f"{h.n_positions} positions"
-    return f"HAR {h.id} · {h.area_m2:.1f} m² · {what}"
+    return label_text(h.id, h.area_m2, h.dwell_s, h.n_positions)
 
 
-def log_hars(rec: rr.RecordingStream, hars: list[Har], t_ns: int) -> None:
-    """HAR outlines (closed, at z = 0) labelled once each (:func:`har_label`), and a markdown
-    table, at bag time ``t_ns`` (an empty list clears the outlines)."""
+def label_text(har_id: int, area_m2: float, dwell_s: float, n_positions: int) -> str:
+    """:func:`har_label` from the HAR's fields (NaN dwell: the thesis method)."""
+    minutes = dwell_s / 60
+    what = (
+        f"{n_positions} positions"
+        if not math.isfinite(minutes)
+        else f"{minutes:.1f} min"
+        if minutes < 9.95
+        else f"{minutes:.0f} min"
+    )
+    return f"HAR {har_id} · {area_m2:.1f} m² · {what}"
+
+
+def log_hars(
+    rec: rr.RecordingStream,
+    hars: list[Har],
+    t_ns: int,
+    extent: tuple[float, float, float, float] | None = None,
+) -> None:
+    """HAR outlines (closed, at z = 0), each labelled once (:func:`har_label`) beside it where
+    no other label covers it in the default view of ``extent``, and a markdown table, at bag
+    time ``t_ns`` (an empty list clears them)."""
     _at(rec, t_ns)
     strips = [
         np.column_stack([np.vstack([h.polygon, h.polygon[:1]]), np.full(len(h.polygon) + 1, 0.02)])
         for h in hars
     ]
+    rec.log(E.HARS, rr.LineStrips3D(strips, colors=[HAR_COLOR], radii=[HAR_LINE_PT]))
+    texts = [har_label(h) for h in hars]
+    rings = [np.asarray(h.polygon, np.float64) for h in hars]
+    m_px = view_side(extent or _bounds(rings)) / MAP_VIEW_PX  # metres per pixel on screen
+    sizes = [(LABEL_CHAR_PX * len(t) * m_px, LABEL_LINE_PX * m_px) for t in texts]
+    anchors = [
+        at or (float(r[:, 0].mean()), float(r[:, 1].max()) + size[1])
+        for at, r, size in zip(place_labels(rings, sizes), rings, sizes, strict=True)
+    ]
     rec.log(
-        E.HARS,
-        rr.LineStrips3D(
-            strips, labels=[har_label(h) for h in hars], colors=[HAR_COLOR], radii=[0.06]
+        E.HAR_LABELS,
+        rr.Points3D(
+            [(x, y, 0.05) for x, y in anchors] if anchors else np.zeros((0, 3)),
+            labels=texts,
+            colors=[HAR_COLOR],
+            radii=[0.01],
+            show_labels=True,
         ),
     )
     presence = any(math.isfinite(h.rate) for h in hars)
@@ -159,62 +189,37 @@ def log_hars(rec: rr.RecordingStream, hars: list[Har], t_ns: int) -> None:
     )
 
 
+def _bounds(rings: list[npt.NDArray[np.float64]]) -> tuple[float, float, float, float]:
+    if not rings:
+        return (0.0, 0.0, 1.0, 1.0)
+    pts = np.vstack(rings)
+    return (*pts.min(axis=0).tolist(), *pts.max(axis=0).tolist())
+
+
 def _iso(t_ns: int) -> str:
     return str(np.datetime64(int(t_ns), "ns").astype("datetime64[ms]")).replace("T", " ")
 
 
-def default_blueprint(
-    extent: tuple[float, float, float, float] | None = None, camera: bool = True
-) -> rrb.Blueprint:
-    """Camera view (when there is a camera), the map seen straight from above (fitted to
-    ``extent``, x0, y0, x1, y1 metres, when known; positions and robot path as history), one
-    plot per metric, the events and the HAR table; it opens following the end of the data."""
-    history = rrb.VisibleTimeRanges(
-        timeline=E.TIMELINE,
-        start=rrb.TimeRangeBoundary.infinite(),
-        end=rrb.TimeRangeBoundary.cursor_relative(),
-    )
-    eye = rrb.EyeControls3D(kind=rrb.Eye3DKind.Orbital)
-    if extent is not None:
-        x0, y0, x1, y1 = extent
-        cx, cy, side = (x0 + x1) / 2, (y0 + y1) / 2, max(x1 - x0, y1 - y0, 1.0)
-        eye = rrb.EyeControls3D(
-            kind=rrb.Eye3DKind.Orbital,
-            position=[cx, cy - 1e-3 * side, 1.1 * side],  # straight down, north up
-            look_target=[cx, cy, 0.0],
-            eye_up=[0.0, 1.0, 0.0],
-        )
-    world = rrb.Spatial3DView(
-        origin=E.WORLD,
-        name="map (top-down)",
-        overrides={**dict.fromkeys(POSITION_PATHS, history), E.ROBOT_PATH: history},
-        eye_controls=eye,
-    )
-    metrics = rrb.Vertical(
-        rrb.TimeSeriesView(origin=E.METRIC_RATE, name="positions per second"),
-        rrb.TimeSeriesView(origin=E.METRIC_KEPT, name="share kept or dwelling (0-1)"),
-        rrb.TimeSeriesView(origin=E.METRIC_HARS, name="HARs"),
-    )
-    left = (
-        rrb.Vertical(rrb.Spatial2DView(origin=E.CAMERA, name="camera"), metrics, row_shares=[3, 2])
-        if camera
-        else metrics
-    )
-    return rrb.Blueprint(
-        rrb.Horizontal(
-            left,
-            rrb.Vertical(
-                world,
-                rrb.Horizontal(
-                    rrb.TextLogView(origin=E.EVENTS, name="HAR events"),
-                    rrb.TextDocumentView(origin=E.HAR_TABLE, name="HARs"),
-                ),
-                row_shares=[3, 1],
-            ),
-            column_shares=[2, 3],
-        ),
-        rrb.TimePanel(timeline=E.TIMELINE, play_state="following"),
-        collapse_panels=False,
+def grid_map(
+    cells: npt.NDArray[np.uint8],
+    cell: float,
+    corner: tuple[float, float, float],
+    yaw: float,
+    colormap: rr.components.Colormap,
+    opacity: float | None = None,
+) -> rr.GridMap:
+    """Cells (H, W) with row 0 at ``corner`` (the OccupancyGrid layout) as a GridMap. Rerun
+    reads the buffer as an image, top row first, and puts its *lower*-left corner at the
+    translation: the rows go in reversed."""
+    h, w = cells.shape
+    return rr.GridMap(
+        data=np.ascontiguousarray(cells[::-1]).tobytes(),
+        format=rr.components.ImageFormat(width=w, height=h, color_model="L", channel_datatype="U8"),
+        cell_size=cell,
+        translation=list(corner),
+        rotation_axis_angle=rr.RotationAxisAngle(axis=[0, 0, 1], angle=yaw),
+        colormap=colormap,
+        opacity=opacity,
     )
 
 
@@ -241,16 +246,21 @@ class RerunSink:
         self._extent: tuple[float, float, float, float] | None = None
         log_status_context(self.rec)
         self.rec.log(
-            E.SCAN, rr.Points3D.from_fields(colors=[SCAN_COLOR], radii=[0.02]), static=True
+            E.SCAN, rr.Points3D.from_fields(colors=[SCAN_COLOR], radii=[SCAN_PT]), static=True
         )
         self.rec.log(
-            E.ROBOT_PATH, rr.Points3D.from_fields(colors=[(90, 90, 200)], radii=[0.03]), static=True
+            E.ROBOT_PATH,
+            rr.Points3D.from_fields(colors=[ROBOT_COLOR], radii=[PATH_PT]),
+            static=True,
+        )
+        self.rec.log(
+            E.ROBOT, rr.Arrows3D.from_fields(colors=[ROBOT_COLOR], radii=[ARROW_PT]), static=True
         )
         self.rec.log(E.BOXES, rr.Boxes2D.from_fields(colors=[(255, 60, 60)]), static=True)
         for path_, name in (
             (E.METRIC_RATE, "positions per second (bag time)"),
             (E.METRIC_KEPT, "share of valid positions kept (thesis) or dwelling (presence)"),
-            (E.METRIC_HARS, "HARs"),
+            (E.METRIC_HARS, "number of HARs"),
         ):
             self.rec.log(path_, rr.SeriesLines(names=name), static=True)
 
@@ -265,18 +275,10 @@ class RerunSink:
         xs = [ox + r * (c * u - s * v) for u in (0, w) for v in (0, h)]
         ys = [oy + r * (s * u + c * v) for u in (0, w) for v in (0, h)]
         self._extent = (min(xs), min(ys), max(xs), max(ys))  # for the top-down view
+        cells = np.ascontiguousarray(occupancy.data).view(np.uint8)
         self.rec.log(
             E.MAP,
-            rr.GridMap(
-                data=np.ascontiguousarray(occupancy.data).view(np.uint8).tobytes(),
-                format=rr.components.ImageFormat(
-                    width=w, height=h, color_model="L", channel_datatype="U8"
-                ),
-                cell_size=occupancy.resolution,
-                translation=[ox, oy, -0.01],
-                rotation_axis_angle=rr.RotationAxisAngle(axis=[0, 0, 1], angle=yaw),
-                colormap=rr.components.Colormap.RvizMap,
-            ),
+            grid_map(cells, r, (ox, oy, -0.01), yaw, rr.components.Colormap.RvizMap),
             static=True,
         )
         self._count("map")
@@ -317,7 +319,9 @@ class RerunSink:
         """Robot (x, y, yaw) samples: heading arrow and path."""
         p, t = poses, t_ns
         origin = np.column_stack([p[:, :2], np.zeros(len(p))])
-        vec = np.column_stack([0.6 * np.cos(p[:, 2]), 0.6 * np.sin(p[:, 2]), np.zeros(len(p))])
+        vec = np.column_stack(
+            [ARROW_M * np.cos(p[:, 2]), ARROW_M * np.sin(p[:, 2]), np.zeros(len(p))]
+        )
         ones = np.ones(len(p), int)
         self.rec.send_columns(
             E.ROBOT,
@@ -338,23 +342,17 @@ class RerunSink:
 
     def regions(self, t_ns: int, c: Clustering) -> None:
         """A re-clustering: outlines, table, heatmap, events and metrics at bag time ``t_ns``."""
-        log_hars(self.rec, c.hars, t_ns)
+        log_hars(self.rec, c.hars, t_ns, self._extent)
         for name, h in c.heatmaps.items():
             u8 = (np.clip(h.values / h.top, 0.0, 1.0) * 255).astype(np.uint8)
-            hh, ww = u8.shape
+            xyz = (h.origin[0], h.origin[1], HEATMAP_Z[name])
+            viridis = rr.components.Colormap.Viridis
             self.rec.log(
-                HEATMAPS[name],
-                rr.GridMap(
-                    data=u8.tobytes(),
-                    format=rr.components.ImageFormat(
-                        width=ww, height=hh, color_model="L", channel_datatype="U8"
-                    ),
-                    cell_size=h.cell,
-                    translation=[h.origin[0], h.origin[1], HEATMAP_Z[name]],
-                    colormap=rr.components.Colormap.Viridis,
-                    opacity=HEATMAP_OPACITY[name],
-                ),
+                HEATMAPS[name], grid_map(u8, h.cell, xyz, 0.0, viridis, HEATMAP_OPACITY[name])
             )
+        self.rec.log(
+            E.LEGEND, rr.TextDocument(legend(c.heatmaps), media_type=rr.MediaType.MARKDOWN)
+        )
         for ev in c.events:
             self.rec.log(E.EVENTS, rr.TextLog(ev.describe(), level=rr.TextLogLevel.INFO))
         used = "kept" if c.method == "thesis" else "dwell"
@@ -394,12 +392,14 @@ def write_regions_rrd(
     """The positions and final HARs of a regions run, as one ``.rrd`` file."""
     partial = side_name(path, PARTIAL)
     try:
-        rec = open_recording(partial, recording_id)
+        xy = result.obs.xy[np.isfinite(result.obs.xy).all(axis=1)]
+        extent = (*xy.min(axis=0).tolist(), *xy.max(axis=0).tolist()) if len(xy) else None
+        rec = open_recording(partial, recording_id, default_blueprint(extent, False, False))
         log_status_context(rec)
         codes = np.array([STATUS_CODE[s] for s in result.status.tolist()], np.int8)
         send_positions(rec, result.obs.t_ns, result.obs.xy, codes)
         if len(result.obs):
-            log_hars(rec, result.hars, int(result.obs.t_ns.max()))
+            log_hars(rec, result.hars, int(result.obs.t_ns.max()), extent)
         rec.flush()
         rec.disconnect()
     except (OSError, RuntimeError, ValueError) as err:

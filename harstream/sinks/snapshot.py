@@ -15,6 +15,7 @@ import socket
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
@@ -71,6 +72,30 @@ def time_span(path: Path) -> tuple[int, int]:
     return lo, hi
 
 
+def _chosen_views(viewer: Any, names: list[str]) -> list[tuple[str, str]]:
+    if not names:
+        return []
+    ids = view_ids(viewer.get_blueprint().blueprint)
+    missing = [n for n in names if n.strip().lower() not in ids]
+    if missing:
+        raise SinkError(
+            f"--view {missing[0]!r}: the recording has no such view (it has: "
+            f"{', '.join(sorted(ids))})"
+        )
+    return [(n, ids[n.strip().lower()]) for n in names]
+
+
+def _slug(name: str) -> str:
+    return re.sub(r"[^0-9a-z]+", "-", name.lower()).strip("-") or "view"
+
+
+def _resize(png: Path, size: tuple[int, int]) -> None:
+    img = cv2.imread(str(png))
+    if img is None:
+        raise SinkError(f"the viewer wrote no picture to {png}")
+    cv2.imwrite(str(png), cv2.resize(img, size, interpolation=cv2.INTER_AREA))
+
+
 def _free_port() -> int:
     with socket.socket() as s:
         s.bind(("127.0.0.1", 0))
@@ -82,10 +107,27 @@ def _viewer_executable() -> str | None:
     return str(here) if here.exists() else shutil.which("rerun")
 
 
+def view_ids(blueprint: dict[str, Any]) -> dict[str, str]:
+    """View name (lower case) -> view id, from the viewer's blueprint of a recording."""
+    out = {}
+    for key, value in blueprint.items():
+        parts = key.strip("/").split("/")
+        view = value.get("ViewBlueprint") if isinstance(value, dict) else None
+        if len(parts) == 2 and parts[0] == "view" and isinstance(view, dict):
+            out[str(view.get("display_name") or view.get("space_origin", "")).lower()] = parts[1]
+    return out
+
+
 def snapshot(
-    path: Path, moments: list[str], out_dir: Path, size: tuple[int, int] | None = None
+    path: Path,
+    moments: list[str],
+    out_dir: Path,
+    size: tuple[int, int] | None = None,
+    views: list[str] | None = None,
 ) -> list[Path]:
-    """One PNG of the whole viewer per moment, ``out_dir/<stem>-<moment>.png``."""
+    """One PNG of the whole viewer per moment, ``out_dir/<stem>-<moment>.png``, and one of each
+    view named in ``views`` (as the viewer titles it: ``camera``, ``map (top-down)``…),
+    ``out_dir/<stem>-<moment>-<view>.png``."""
     if not path.is_file():
         raise SinkError(f"{path}: no such recording")
     seconds = [parse_moment(m) for m in moments]
@@ -97,10 +139,16 @@ def snapshot(
     import rerun.experimental as rx
 
     out_dir.mkdir(parents=True, exist_ok=True)
+    quiet = "RUST_LOG" not in os.environ  # the viewer's own log: errors only, unless asked
+    if quiet:
+        os.environ["RUST_LOG"] = "error"
     try:
         viewer = rx.ViewerClient.spawn(headless=True, port=_free_port(), executable_path=exe)
     except (RuntimeError, OSError, TimeoutError) as err:
         raise SinkError(f"{NO_ADAPTER}: {err}") from err
+    finally:
+        if quiet:
+            del os.environ["RUST_LOG"]
     written = []
     try:
         viewer.open(str(path.resolve()))
@@ -112,20 +160,21 @@ def snapshot(
                     f"{path}: the viewer did not finish loading in {LOAD_TIMEOUT_S:g} s"
                 )
             time.sleep(0.3)
+        chosen = _chosen_views(viewer, views or [])
         for text, s in zip(moments, seconds, strict=True):
             at = end if s is None else min(end, start + round(s * NS))
             viewer.set_time(
                 timeline=E.TIMELINE, timestamp=np.datetime64(at, "ns"), play_state="paused"
             )
             time.sleep(1.0)  # a frame or two to draw the new moment
-            png = out_dir / f"{path.stem}-{moment_name(text)}.png"
-            viewer.save_screenshot(str(png))
-            if size is not None:
-                img = cv2.imread(str(png))
-                if img is None:
-                    raise SinkError(f"the viewer wrote no picture to {png}")
-                cv2.imwrite(str(png), cv2.resize(img, size, interpolation=cv2.INTER_AREA))
-            written.append(png)
+            stem = f"{path.stem}-{moment_name(text)}"
+            for png, view_id in [(out_dir / f"{stem}.png", None)] + [
+                (out_dir / f"{stem}-{_slug(name)}.png", vid) for name, vid in chosen
+            ]:
+                viewer.save_screenshot(str(png), view_id=view_id)
+                if size is not None and view_id is None:
+                    _resize(png, size)
+                written.append(png)
     except (RuntimeError, OSError) as err:
         raise SinkError(f"{NO_ADAPTER}: {err}") from err
     finally:

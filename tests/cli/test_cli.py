@@ -267,11 +267,15 @@ def test_demo_writes_everything(tmp_path):
     points and HAR outlines, and finds no HAR in the corridor."""
     from tests.engine.test_stream import read_rrd
 
-    proc = _run("demo", "--out-dir", str(tmp_path / "rec"), "--quiet")
+    proc = _run("demo", "--out-dir", str(tmp_path / "rec"), "--quiet", "--no-snapshots")
     assert proc.returncode == 0, proc.stderr
     rec = tmp_path / "rec"
     for name in ("demo.rrd", "demo.hars.geojson", "demo.positions.csv", "demo.summary.json"):
         assert (rec / name).stat().st_size > 0
+    review = (rec / "demo.report.html").read_text()  # the review report, by default
+    hars = json.loads((rec / "demo.summary.json").read_text())["hars"]
+    assert hars and all(f"<td>HAR {h['id']}</td>" in review for h in hars)
+    assert proc.stdout.splitlines()[-1].startswith("recording: ")  # the last line: where
     rrd = read_rrd(rec / "demo.rrd")
     for entity in ("camera/image", "camera/image/boxes", "world/scan", "world/hars"):
         assert rrd["rows"]["/" + entity] > 0, entity

@@ -138,15 +138,19 @@ def test_positions_carry_no_text_and_each_har_one_label(tmp_path, result):
         if chunk.is_static and "Points3D:show_labels" in batch.schema.names:
             show[entity] = batch.column("Points3D:show_labels").to_pylist()[0]
         if entity == E.HARS:
-            labels = batch.column("LineStrips3D:labels").to_pylist()[0]
+            assert "LineStrips3D:labels" not in batch.schema.names  # labelled beside, once
+        if entity == E.HAR_LABELS:
+            labels = batch.column("Points3D:labels").to_pylist()[0]
     assert set(show) >= {E.POSITIONS_KEPT, E.POSITIONS_FILTERED, E.POSITIONS_REJECTED}
     assert all(v == [False] for v in show.values())
+    assert len(labels) == len(result.hars)
     h = result.hars[0]
     assert (
         labels[0] == har_label(h) == f"HAR {h.id} · {h.area_m2:.1f} m² · {h.n_positions} positions"
     )
     sat = replace(h, dwell_s=2460.0)
     assert har_label(sat) == f"HAR {h.id} · {h.area_m2:.1f} m² · 41 min"
+    assert har_label(replace(h, dwell_s=18.0)).endswith(" · 0.3 min")  # short dwell: a decimal
 
 
 def _views(bp):
@@ -163,11 +167,11 @@ def _views(bp):
 
 
 def test_the_blueprint_looks_down_on_the_map_plots_each_metric_and_follows_the_end():
-    from harstream.sinks.rerun_sink import default_blueprint
+    from harstream.sinks.blueprint import default_blueprint
 
     with_camera = {v.name for v in _views(default_blueprint((0.0, 0.0, 20.0, 10.0), True))}
     without = {v.name for v in _views(default_blueprint((0.0, 0.0, 20.0, 10.0), False))}
-    metrics = {"positions per second", "share kept or dwelling (0-1)", "HARs"}
+    metrics = {"positions per second", "share kept or dwelling (0-1)", "number of HARs"}
     assert without >= {"map (top-down)", "HAR events"} | metrics and "camera" not in without
     assert with_camera == without | {"camera"}
     (world,) = [
@@ -175,7 +179,10 @@ def test_the_blueprint_looks_down_on_the_map_plots_each_metric_and_follows_the_e
     ]
     eye = world.properties["EyeControls3D"]
     at = eye.position.as_arrow_array().to_pylist()[0]
-    assert at[0] == 10.0 and abs(at[1] - 5.0) < 0.1 and at[2] > 20.0  # above the centre
+    assert at[0] == 10.0 and abs(at[1] - 5.0) < 0.1  # above the centre
+    assert max(10.0, 20.0 / 1.5) < at[2] < 1.5 * max(10.0, 20.0 / 1.5)  # the map fills the view
     assert eye.look_target.as_arrow_array().to_pylist()[0] == [10.0, 5.0, 0.0]
     assert eye.eye_up.as_arrow_array().to_pylist()[0] == [0.0, 1.0, 0.0]  # north up
     assert default_blueprint().time_panel.play_state == "following"  # opens at the end
+    regions = {v.name for v in _views(default_blueprint((0.0, 0.0, 20.0, 10.0), False, False))}
+    assert regions == {"map (top-down)", "HAR table"}  # harstream regions: no stream views

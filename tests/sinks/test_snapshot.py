@@ -14,7 +14,7 @@ from harstream.engine.regions import RegionParams, find_regions
 from harstream.errors import ParameterError
 from harstream.sim.positions import simulate_positions
 from harstream.sinks.rerun_sink import write_regions_rrd
-from harstream.sinks.snapshot import moment_name, parse_moment, time_span
+from harstream.sinks.snapshot import moment_name, parse_moment, time_span, view_ids
 
 
 def test_moments_are_seconds_minutes_and_seconds_or_the_end():
@@ -24,6 +24,16 @@ def test_moments_are_seconds_minutes_and_seconds_or_the_end():
         with pytest.raises(ParameterError, match="seconds from the start, M:SS or end"):
             parse_moment(bad)
     assert moment_name("1:35") == "1m35" and moment_name("end") == "end"
+
+
+def test_view_names_come_from_the_viewers_blueprint():
+    bp = {
+        "/view/1b": {"ViewBlueprint": {"display_name": "map (top-down)", "space_origin": "world"}},
+        "/view/1b/ViewContents": {"ViewContents": {"query": "$origin/**"}},
+        "/view/2c": {"ViewBlueprint": {"space_origin": "camera"}},
+        "/container/3d": {"ContainerBlueprint": {"contents": ["view/1b"]}},
+    }
+    assert view_ids(bp) == {"map (top-down)": "1b", "camera": "2c"}
 
 
 def test_bad_input_is_one_line(tmp_path, capsys):
@@ -42,7 +52,7 @@ def test_snapshots_at_two_moments_are_pictures_that_differ(tmp_path):
     start, end = time_span(path)
     assert (start, end) == (int(obs.t_ns.min()), int(obs.t_ns.max()))
     cmd = [sys.executable, "-m", "harstream", "snapshot", str(path), "--at", "0:01", "end"]
-    cmd += ["--out", str(tmp_path / "shots"), "--size", "640x360"]
+    cmd += ["--out", str(tmp_path / "shots"), "--size", "640x360", "--view", "map (top-down)"]
     try:  # a subprocess: a viewer that cannot start must not hang the suite
         done = subprocess.run(cmd, capture_output=True, text=True, timeout=180, check=False)
     except subprocess.TimeoutExpired:
@@ -51,8 +61,15 @@ def test_snapshots_at_two_moments_are_pictures_that_differ(tmp_path):
         assert "graphics adapter" in done.stderr or "viewer" in done.stderr, done.stderr
         pytest.skip(f"no headless viewer here: {done.stderr.strip().splitlines()[-1]}")
     pngs = sorted((tmp_path / "shots").glob("*.png"))
-    assert [p.name for p in pngs] == ["regions-0m01.png", "regions-end.png"]
-    images = [cv2.imread(str(p)) for p in pngs]
+    assert [p.name for p in pngs] == [
+        "regions-0m01-map-top-down.png",
+        "regions-0m01.png",
+        "regions-end-map-top-down.png",
+        "regions-end.png",
+    ]
+    views = [cv2.imread(str(p)) for p in pngs[::2]]  # one view alone: smaller, not blank
+    assert all(0 < v.shape[0] < 1080 and float(v.std()) > 2.0 for v in views)
+    images = [cv2.imread(str(p)) for p in pngs[1::2]]
     assert all(img.shape == (360, 640, 3) for img in images)
     assert all(float(img.std()) > 5.0 for img in images)  # not blank
     assert float(np.abs(images[0].astype(int) - images[1]).mean()) > 0.5  # moments differ

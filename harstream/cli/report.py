@@ -1,0 +1,38 @@
+"""``harstream report``: one self-contained HTML file a reviewer can read."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+
+def register(sub: Any) -> None:
+    """Add the subcommand."""
+    p = sub.add_parser(
+        "report",
+        help="a self-contained HTML review of a run",
+        description="Write one HTML file (pictures embedded, no network) from a run's outputs "
+        "beside its .rrd (<stem>.summary.json, .hars.geojson, the positions table): what was "
+        "read, the method and parameters, the HARs, a plan of them over the map and heatmap, "
+        "viewer snapshots at the end and when each HAR appeared (where a viewer can start), "
+        "each HAR's presence over time, counts by status and source, events and warnings.",
+    )
+    p.add_argument("recording", type=Path, metavar="RECORDING.rrd")
+    p.add_argument("--out", type=Path, metavar="F.html", help="default <stem>.report.html")
+    p.add_argument("--summary", type=Path, metavar="F.json", help="default <stem>.summary.json")
+    p.add_argument(
+        "--no-snapshots", action="store_true", help="no viewer pictures (the plan is drawn anyway)"
+    )
+    p.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the subcommand."""
+    from harstream.sinks.report import write_report
+
+    path, done = write_report(args.recording, args.out, args.summary, not args.no_snapshots)
+    for note in done.notes:
+        print(f"harstream report: note: {note}")
+    print(f"wrote {path}")
+    return 0
