@@ -243,7 +243,8 @@ class RerunSink:
         except (OSError, RuntimeError, ValueError) as err:
             raise SinkError(f"cannot write {path}: {err}") from err
         self.counts: dict[str, int] = {}
-        self._extent: tuple[float, float, float, float] | None = None
+        self._extent: tuple[float, float, float, float] | None = None  # the map's
+        self._seen = np.array([np.inf, np.inf, -np.inf, -np.inf])  # robot and positions
         log_status_context(self.rec)
         self.rec.log(
             E.SCAN, rr.Points3D.from_fields(colors=[SCAN_COLOR], radii=[SCAN_PT]), static=True
@@ -318,6 +319,7 @@ class RerunSink:
     def robot(self, t_ns: IntArray, poses: FloatArray) -> None:
         """Robot (x, y, yaw) samples: heading arrow and path."""
         p, t = poses, t_ns
+        self._see(p[:, :2])
         origin = np.column_stack([p[:, :2], np.zeros(len(p))])
         vec = np.column_stack(
             [ARROW_M * np.cos(p[:, 2]), ARROW_M * np.sin(p[:, 2]), np.zeros(len(p))]
@@ -337,12 +339,13 @@ class RerunSink:
 
     def positions(self, t_ns: IntArray, xy: FloatArray, status: npt.NDArray[np.int8]) -> None:
         """Positions with the status they had at the re-clustering that followed them."""
+        self._see(xy)
         send_positions(self.rec, t_ns, xy, status)
         self._count("positions", len(t_ns))
 
     def regions(self, t_ns: int, c: Clustering) -> None:
         """A re-clustering: outlines, table, heatmap, events and metrics at bag time ``t_ns``."""
-        log_hars(self.rec, c.hars, t_ns, self._extent)
+        log_hars(self.rec, c.hars, t_ns, self.extent())
         for name, h in c.heatmaps.items():
             u8 = (np.clip(h.values / h.top, 0.0, 1.0) * 255).astype(np.uint8)
             xyz = (h.origin[0], h.origin[1], HEATMAP_Z[name])
@@ -370,12 +373,30 @@ class RerunSink:
         self.rec.log(E.METRIC_HARS, rr.Scalars(float(len(c.hars))))
         self._count("regions")
 
+    def _see(self, xy: FloatArray) -> None:
+        ok = xy[np.isfinite(xy).all(axis=1)]
+        if len(ok):
+            lo, hi = ok.min(axis=0), ok.max(axis=0)
+            self._seen = np.concatenate(
+                [np.minimum(self._seen[:2], lo), np.maximum(self._seen[2:], hi)]
+            )
+
+    def extent(self) -> tuple[float, float, float, float] | None:
+        """What the top-down view is fitted to: the map, else where the robot and the
+        positions were (a metre around them), else None (nothing seen yet)."""
+        if self._extent is not None:
+            return self._extent
+        if not np.isfinite(self._seen).all():
+            return None
+        x0, y0, x1, y1 = self._seen.tolist()
+        return (x0 - 1.0, y0 - 1.0, x1 + 1.0, y1 + 1.0)
+
     def close(self, complete: bool = True) -> None:
         """Flush and close the file, written as ``NAME.rrd.partial``; ``complete`` (a run that
         ended, or was interrupted and wrote what it had) renames it to ``NAME.rrd``, else it
         stays ``.partial`` beside the earlier ``NAME.rrd``, which is left as it was."""
         try:  # the blueprint again, now that the map and the sensors are known
-            self.rec.send_blueprint(default_blueprint(self._extent, "image" in self.counts))
+            self.rec.send_blueprint(default_blueprint(self.extent(), "image" in self.counts))
             self.rec.flush()
             self.rec.disconnect()
         except (OSError, RuntimeError) as err:

@@ -226,3 +226,18 @@ def test_report_of_a_thesis_run(tmp_path):
     for h in summary["hars"]:
         assert f"<td>HAR {h['id']}</td>" in html
     assert len(_pictures(html)) == 1
+
+
+def test_without_a_map_the_view_is_fitted_to_where_the_robot_and_the_people_were(tmp_path):
+    from harstream.sinks.blueprint import default_blueprint
+
+    sink = RerunSink(tmp_path / "nomap.rrd")
+    assert sink.extent() is None
+    sink.robot(np.array([1, 2]), np.array([[0.0, 0.0, 0.0], [4.0, 1.0, 0.5]]))
+    sink.positions(np.array([3]), np.array([[6.0, -2.0]]), np.array([0], np.int8))
+    sink.positions(np.array([4]), np.array([[np.nan, np.nan]]), np.array([2], np.int8))
+    assert sink.extent() == (-1.0, -3.0, 7.0, 2.0)  # a metre around what was seen
+    sink.map(0, OccupancyMap(np.zeros((4, 6), np.int8), 0.5, (1.0, 2.0, 0.0)))
+    assert sink.extent() == (1.0, 2.0, 4.0, 4.0)  # a map wins
+    sink.close()
+    assert default_blueprint(sink.extent()) is not None
