@@ -34,6 +34,7 @@ def build_parser() -> argparse.ArgumentParser:
         run,
         simulate,
         snapshot,
+        watch,
     )
 
     parser = _Parser(prog="harstream", description="Human Activity Regions from robot recordings.")
@@ -51,6 +52,7 @@ def build_parser() -> argparse.ArgumentParser:
         demo,
         snapshot,
         report,
+        watch,
     ):
         module.register(sub)
     return parser

@@ -53,6 +53,22 @@ def fraction(text: str) -> float:
     return value
 
 
+_UNIT_S = {"s": 1.0, "m": 60.0, "h": 3600.0, "d": 86400.0, "w": 604800.0}
+
+
+def duration(text: str) -> float:
+    """Seconds from ``90``, ``90s``, ``30m``, ``12h``, ``7d`` or ``2w`` (> 0)."""
+    t = text.strip().lower()
+    unit = _UNIT_S.get(t[-1:])
+    try:
+        value = float(t[:-1] if unit is not None else t) * (unit or 1.0)
+    except ValueError:
+        value = -1.0
+    if not (value > 0 and value < float("inf")):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a duration (90s, 30m, 12h, 7d)")
+    return value
+
+
 def non_negative(text: str) -> float:
     """argparse type: a finite number >= 0."""
     try:
@@ -117,6 +133,13 @@ def add_method_options(p: argparse.ArgumentParser, method: str | None = "presenc
     )
     g.add_argument("--dwell-speed", type=positive, help=f"m/s; slower is staying ({SPEED:g})")
     g.add_argument("--dwell-min", type=positive, help=f"seconds a stay must last ({MIN_S:g})")
+    g.add_argument(
+        "--half-life",
+        type=duration,
+        metavar="DURATION",
+        help="forget: what was learnt counts half after this much bag time (90s, 30m, 12h, "
+        "7d; default: never), so habits that ended fade out",
+    )
     g = p.add_argument_group("both methods")
     g.add_argument(
         "--sigma",
@@ -188,6 +211,7 @@ def presence_params_from(args: argparse.Namespace) -> PresenceParams:
         "view_range": args.view_range,
         "dwell_speed": args.dwell_speed,
         "dwell_min_s": args.dwell_min,
+        "half_life_s": args.half_life,
     }
     return PresenceParams(
         max_range=None if args.no_range_limit else args.max_range,

@@ -102,5 +102,6 @@ def presence_params(result: PresenceResult) -> dict[str, Any]:
         "dwell_min_s": p.dwell_min_s,
         "view_range_m": p.reach,
         "max_range_m": p.max_range,
+        "half_life_s": p.half_life_s,
         "observer": result.observer,
     }

@@ -215,9 +215,15 @@ def run(args: argparse.Namespace) -> int:
 
 
 def run_to(
-    recordings: list[Path], cfg: RunConfig, out: dict[str, Path], progress: Any, sink_cls: Any
+    recordings: list[Path],
+    cfg: RunConfig,
+    out: dict[str, Path],
+    progress: Any,
+    sink_cls: Any,
+    source: Any = None,
 ) -> tuple[Any, Any]:
-    """Run the engine into a Rerun sink and write the other outputs (also on an early stop)."""
+    """Run the engine into a Rerun sink and write the other outputs (also on an early stop);
+    ``source``: a message source to read instead of the recordings (``harstream watch``)."""
     from harstream.engine.stream import Engine
     from harstream.sinks.files import check_target, json_text, put_in_place, together, write_atomic
     from harstream.sinks.geojson import write_hars
@@ -229,7 +235,10 @@ def run_to(
     sink = sink_cls(out["rrd"], recording_id=f"harstream-{stem}")
     try:
         with recorded_warnings() as said:
-            result = Engine(cfg, sink, progress).run(recordings)
+            engine = Engine(cfg, sink, progress)
+            result = engine.run(recordings) if source is None else engine.run_source(source)
+        if source is not None:
+            recordings = [f.path for f in source.files]
     except HarstreamError as err:  # the run so far stays readable, beside the earlier .rrd
         _close_unfinished(sink)
         raise type(err)(f"{err} (the run so far: {sink.partial})") from err

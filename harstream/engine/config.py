@@ -114,6 +114,7 @@ _PRESENCE_KEYS = (
     "view_range",
     "dwell_speed",
     "dwell_min",
+    "half_life",
 )
 _RUN_KEYS = tuple(
     f.name for f in fields(RunConfig) if f.name not in ("regions", "presence", "topics")
@@ -134,6 +135,7 @@ _PRESENCE_FIELD = {
     "view_range": "view_range",
     "dwell_speed": "dwell_speed",
     "dwell_min": "dwell_min_s",
+    "half_life": "half_life_s",
 }
 
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 import time
 import warnings
 from collections import deque
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
@@ -53,6 +53,22 @@ ROBOT_NS = 200_000_000  # robot pose samples for the sink: 5 per second of bag t
 ROBOT_GAP_NS = 60 * 1_000_000_000  # more bag time than this between samples: start afresh
 MAX_IDLE_RECLUSTERS = 1000  # empty re-clusterings run in a row before a jump is skipped
 VIEW_NS = 200_000_000  # a laser's coverage is taken from one scan per 0.2 s of bag time
+
+
+class MessageSource(Protocol):
+    """Where messages come from: :class:`Recording` (finished files) or
+    :class:`harstream.sources.follow.Follower` (files being written; its times grow)."""
+
+    @property
+    def topics(self) -> list[TopicInfo]: ...
+
+    @property
+    def start_ns(self) -> int | None: ...
+
+    @property
+    def end_ns(self) -> int: ...
+
+    def messages(self, topics: Iterable[str] | None = None) -> Iterator[Message]: ...
 
 
 class Sink(Protocol):
@@ -223,60 +239,64 @@ class Engine:
 
     def run(self, paths: Iterable[str | Path]) -> RunResult:
         """Stream the recordings once and return the final state."""
-        wall = time.perf_counter()
         with Recording(paths) as rec:
-            self.topics = self._plan(rec.topics)
-            role_of = {t: role for role, ts in self.topics.items() for t in ts}
-            if not any(r in self.topics for r in ("camera", "depth", "scan", "positions")):
-                raise SourceError(
-                    f"nothing to detect people in: no {'/'.join(self.cfg.sources)} topic "
-                    "(see harstream info)"
-                )
-            if "camera" in self.topics or "depth" in self.topics:
-                detector = self._image_detector()
-                if detector == "depth" and "depth" not in self.topics:
-                    raise SourceError("the depth detector needs a depth image topic")
-                self._camera = CameraPeople(detector, self.cfg.model)
-            start, end = rec.start_ns, rec.end_ns
-            every = int(self.cfg.recluster_every * NS)
-            latency = int(self.cfg.latency * NS)
-            next_cluster = start + every
-            self._last_recluster_t = start
-            self._next_robot = start
-            next_drain = start + TICK_NS
-            now = start
-            try:
-                for m in rec.messages(set(role_of)):
-                    now = m.t_ns
-                    self._on_message(m, role_of[m.topic])
-                    if now >= next_drain:
-                        self._drain(now - latency)
-                        next_drain = now + TICK_NS
-                        if self.progress:
-                            self.progress(now, start, end, self.store.n)
-                    while now >= next_cluster + latency:
-                        self._drain(next_cluster)
-                        self._recluster(next_cluster)
-                        next_cluster += every
-                        idle = (now - latency - next_cluster) // every
-                        if idle > MAX_IDLE_RECLUSTERS:  # a jump in bag time: no message in
-                            next_cluster += idle * every  # between, nothing to re-cluster
-            except KeyboardInterrupt:
-                self.stats.interrupted = True
-            # the last messages wait for no newer TF: the newest transforms serve for them
-            self.tf.tolerance_ns = max(self.tf.tolerance_ns, latency)
-            self._drain(None)
-            for topic, (n, first) in self._unusable.items():
-                warnings.warn(
-                    f"{topic}: {n:,} message(s) unusable and skipped ({first})", stacklevel=2
-                )
-            end_t = max(now, start)
-            self._recluster(end_t, final=True)
-            self.stats.leg_model = self._laser.name
-            self.stats.world_frame = self.place.world_name
-            if self.progress:
-                self.progress(end_t, start, end, self.store.n)
+            return self.run_source(rec)
+
+    def run_source(self, rec: MessageSource) -> RunResult:
+        """Stream a source of messages (finished recordings, or ones being written) to its
+        end and return the final state."""
+        wall = time.perf_counter()
+        self.topics = self._plan(rec.topics)
+        role_of = {t: role for role, ts in self.topics.items() for t in ts}
+        if not any(r in self.topics for r in ("camera", "depth", "scan", "positions")):
+            raise SourceError(
+                f"nothing to detect people in: no {'/'.join(self.cfg.sources)} topic "
+                "(see harstream info)"
+            )
+        if "camera" in self.topics or "depth" in self.topics:
+            detector = self._image_detector()
+            if detector == "depth" and "depth" not in self.topics:
+                raise SourceError("the depth detector needs a depth image topic")
+            self._camera = CameraPeople(detector, self.cfg.model)
+        start, end = int(rec.start_ns or 0), rec.end_ns
+        every = int(self.cfg.recluster_every * NS)
+        latency = int(self.cfg.latency * NS)
+        next_cluster = start + every
+        self._last_recluster_t = start
+        self._next_robot = start
+        next_drain = start + TICK_NS
+        now = start
+        try:
+            for m in rec.messages(set(role_of)):
+                now = m.t_ns
+                self._on_message(m, role_of[m.topic])
+                if now >= next_drain:
+                    self._drain(now - latency)
+                    next_drain = now + TICK_NS
+                    if self.progress:
+                        self.progress(now, start, max(end, rec.end_ns), self.store.n)
+                while now >= next_cluster + latency:
+                    self._drain(next_cluster)
+                    self._recluster(next_cluster)
+                    next_cluster += every
+                    idle = (now - latency - next_cluster) // every
+                    if idle > MAX_IDLE_RECLUSTERS:  # a jump in bag time: no message in
+                        next_cluster += idle * every  # between, nothing to re-cluster
+        except KeyboardInterrupt:
+            self.stats.interrupted = True
+        # the last messages wait for no newer TF: the newest transforms serve for them
+        self.tf.tolerance_ns = max(self.tf.tolerance_ns, latency)
+        self._drain(None)
+        for topic, (n, first) in self._unusable.items():
+            warnings.warn(f"{topic}: {n:,} message(s) unusable and skipped ({first})", stacklevel=2)
+        end_t = max(now, start)
+        self._recluster(end_t, final=True)
+        self.stats.leg_model = self._laser.name
+        self.stats.world_frame = self.place.world_name
+        if self.progress:
+            self.progress(end_t, start, max(end, rec.end_ns), self.store.n)
         self.stats.seconds = time.perf_counter() - wall
+        end = max(end, rec.end_ns)
         return RunResult(self._result(), self.events, self.stats, start, end, self.topics)
 
     def _on_message(self, m: Message, role: str) -> None:

@@ -1,0 +1,126 @@
+"""``harstream watch``: follow recordings as they are written; resume after a crash."""
+
+from __future__ import annotations
+
+import argparse
+import signal
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from harstream.cli.common import duration, non_negative, positive
+from harstream.errors import SourceError
+
+NS = 1_000_000_000
+
+
+def register(sub: Any) -> None:
+    """Add the subcommand."""
+    p = sub.add_parser(
+        "watch",
+        help="follow recordings as they are written (folders too); resume after a crash",
+        description="Read recordings as they are written: files given, and the bags, .mcap "
+        "files and ROS2 bag folders that appear in the folders given, one after the other in "
+        "name order, each followed as it grows. The HARs so far are rewritten to "
+        "OUT/hars.geojson and OUT/summary.json at every re-clustering; at the end (after "
+        "--idle-exit seconds without new data, or on SIGINT/SIGTERM) everything is written "
+        "as harstream run writes it, the .rrd named by the UTC start of the data. --state "
+        "DIR keeps where the watch stands; started again on it after a crash, the watch "
+        "resumes (by reading its inputs again) and ends with the same HARs as one pass.",
+    )
+    p.add_argument("paths", nargs="+", type=Path, metavar="PATH")
+    p.add_argument("--state", type=Path, required=True, metavar="DIR")
+    p.add_argument("--out-dir", type=Path, metavar="D", help="default: the --state folder")
+    p.add_argument(
+        "--idle-exit", type=non_negative, metavar="S", help="end after S s without new data"
+    )
+    p.add_argument("--poll", type=positive, default=0.5, help="seconds between looks (0.5)")
+    p.add_argument("--config", type=Path, metavar="FILE.toml", help="options as for run")
+    p.add_argument(
+        "--half-life",
+        type=duration,
+        metavar="DURATION",
+        help="what was learnt counts half after this much bag time (12h, 7d; default: never)",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress lines")
+    p.set_defaults(run=run, topic=[])
+
+
+class _Stop:
+    """Set by SIGINT / SIGTERM: the watch ends and writes everything."""
+
+    def __init__(self) -> None:
+        self.asked = False
+
+    def __call__(self) -> bool:
+        return self.asked
+
+    def ask(self, signum: int, frame: Any) -> None:
+        self.asked = True
+
+
+class WatchProgress:
+    """A line on stderr every 10 s of wall time: bag time reached, positions, HARs so far."""
+
+    def __init__(self, quiet: bool) -> None:
+        self.quiet, self.next = quiet, 0.0
+
+    def __call__(self, now: int, start: int, end: int, n_positions: int) -> None:
+        if self.quiet or time.monotonic() < self.next:
+            return
+        self.next = time.monotonic() + 10.0
+        s = max(now - start, 0) // NS
+        sys.stderr.write(
+            f"harstream watch: {s // 3600:d}:{s // 60 % 60:02d}:{s % 60:02d} of bag time, "
+            f"{n_positions:,} positions\n"
+        )
+
+
+def run(args: argparse.Namespace) -> int:
+    """Run the subcommand."""
+    from harstream.cli.run import config_from, report
+    from harstream.sinks.progressive import ProgressiveSink
+    from harstream.sinks.watch_state import WatchState
+    from harstream.sources.follow import Follower, check_paths
+
+    cfg = config_from(args)
+    check_paths(args.paths)
+    stop = _Stop()
+    follower = Follower(args.paths, args.poll, args.idle_exit, stop)
+    state = WatchState(args.state, cfg, follower.inputs)
+    note = state.resumed()
+    if note:
+        sys.stderr.write(f"harstream watch: {note}\n")
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, stop.ask)
+    if not follower.prime():
+        raise SourceError("no recording arrived" + ("" if stop() else f" in {args.idle_exit:g} s"))
+    out_dir: Path = args.out_dir or args.state
+    start = int(follower.start_ns or 0)
+    stamp = str(np.datetime64(start, "ns").astype("datetime64[s]")).replace(":", "-")
+    out = {
+        "rrd": out_dir / f"{stamp}Z.rrd",
+        "hars": out_dir / "hars.geojson",
+        "positions": out_dir / "positions.csv",
+        "summary": out_dir / "summary.json",
+    }
+
+    def sink(path: Path, recording_id: str) -> ProgressiveSink:
+        return ProgressiveSink(
+            path,
+            out["hars"],
+            out["summary"],
+            {"method": cfg.method},
+            recording_id,
+            also=state.checkpoint,
+        )
+
+    from harstream.cli.run import run_to
+
+    result, made = run_to([], cfg, out, WatchProgress(args.quiet), sink, source=follower)
+    state.checkpoint(result.end_ns, finished=True)
+    print(report(result, out, made.counts))
+    return 0

@@ -1,0 +1,175 @@
+"""harstream watch: a recording written in parts into a watched folder, the watcher killed
+(SIGKILL) between parts and started again, ends with what one harstream run of the whole file
+gives; a state of another config is refused; SIGTERM ends a watch with everything written."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import pytest
+
+from harstream.cli import main
+from harstream.sim.recording import simulate_recording
+
+WATCH = [sys.executable, "-m", "harstream", "watch"]
+
+
+@pytest.fixture(scope="module")
+def office(tmp_path_factory):
+    """A 75-s office bag and what harstream run makes of it."""
+    tmp = tmp_path_factory.mktemp("watch")
+    bag = simulate_recording(tmp / "office.bag", "bag", 75.0, seed=2).path
+    assert main(["run", str(bag), "--out", str(tmp / "run.rrd"), "--quiet"]) == 0
+    return bag, tmp
+
+
+def _wait_for(pred, timeout=120.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if pred():
+            return True
+        time.sleep(0.2)
+    return False
+
+
+def _runs(state):
+    try:
+        return json.loads((state / "state.json").read_text())["runs"]
+    except (OSError, ValueError, KeyError):
+        return 0
+
+
+def test_killed_between_parts_and_restarted_it_ends_as_one_run(office, tmp_path):
+    bag, ref = office
+    data = bag.read_bytes()
+    watched, state = tmp_path / "watched", tmp_path / "state"
+    watched.mkdir()
+    growing = watched / "office.bag"
+    cuts = [int(0.4 * len(data)), int(0.75 * len(data)), len(data)]
+    growing.write_bytes(data[: cuts[0]])
+    args = [str(watched), "--state", str(state), "--quiet", "--poll", "0.1"]
+    done = subprocess.run(
+        [*WATCH, *args, "--idle-exit", "1"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    assert _runs(state) == 1
+    with growing.open("ab") as fh:
+        fh.write(data[cuts[0] : cuts[1]])
+    proc = subprocess.Popen(
+        [*WATCH, *args, "--idle-exit", "120"],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:  # killed once it has checkpointed (it replays, then follows the new part)
+        assert _wait_for(lambda: _runs(state) == 2), "the second watch never checkpointed"
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait(timeout=30)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == -signal.SIGKILL
+    assert "resuming" in proc.stderr.read()
+    mid = json.loads((state / "summary.json").read_text())  # rewritten at each update
+    assert mid["running"] and mid["reclusterings"] >= 1
+    assert json.loads((state / "hars.geojson").read_text())["type"] == "FeatureCollection"
+    with growing.open("ab") as fh:
+        fh.write(data[cuts[1] :])
+    done = subprocess.run(
+        [*WATCH, *args, "--idle-exit", "1"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert done.returncode == 0, done.stderr
+    whole = json.loads((ref / "run.summary.json").read_text())
+    watched_summary = json.loads((state / "summary.json").read_text())
+    assert whole["hars"], "the reference run should find HARs"
+    for key in ("hars", "events", "by_status", "positions", "messages"):
+        assert watched_summary[key] == whole[key], key
+    assert (state / "positions.csv").read_bytes() == (ref / "run.positions.csv").read_bytes()
+    doc = json.loads((state / "state.json").read_text())
+    assert doc["finished"] and doc["runs"] == 3
+    assert doc["inputs"] == [{"path": str(growing), "bytes_read": len(data), "done": True}]
+    assert [p.suffix for p in state.glob("*.rrd")] == [".rrd"]  # one, named by its start
+    assert not list(state.glob("*.partial"))
+
+
+def test_a_state_of_another_config_is_refused_in_one_line(office, tmp_path, capsys):
+    bag, _ = office
+    state = tmp_path / "state"
+    assert main(["watch", str(bag), "--state", str(state), "--idle-exit", "0.5", "--quiet"]) == 0
+    capsys.readouterr()
+    cfg = tmp_path / "c.toml"
+    cfg.write_text("recluster_every = 10\n")
+    code = main(["watch", str(bag), "--state", str(state), "--config", str(cfg), "--quiet"])
+    err = capsys.readouterr().err.strip()
+    assert code == 1 and len(err.splitlines()) == 1 and "made with another config" in err
+    (state / "state.json").write_text("{not json")
+    assert main(["watch", str(bag), "--state", str(state), "--quiet"]) == 1
+    assert "not a harstream watch state" in capsys.readouterr().err
+    assert main(["watch", str(tmp_path / "nowhere"), "--state", str(state)]) == 1
+    assert "no such file or folder to watch" in capsys.readouterr().err
+
+
+def test_sigterm_ends_the_watch_and_writes_everything(office, tmp_path):
+    bag, _ = office
+    watched, state = tmp_path / "watched", tmp_path / "state"
+    watched.mkdir()
+    (watched / "office.bag").write_bytes(bag.read_bytes())
+    proc = subprocess.Popen(
+        [*WATCH, str(watched), "--state", str(state), "--quiet"],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    try:
+        assert _wait_for(lambda: _runs(state) == 1), "the watch never checkpointed"
+        proc.send_signal(signal.SIGTERM)
+        out, err = proc.communicate(timeout=120)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 0, err
+    assert "recording: " in out
+    assert json.loads((state / "state.json").read_text())["finished"]
+    for name in ("hars.geojson", "positions.csv", "summary.json"):
+        assert (state / name).stat().st_size > 0
+    assert len(list(state.glob("*.rrd"))) == 1
+
+
+def test_half_life_makes_old_presence_fade(office, tmp_path, capsys):
+    from harstream.cli.common import duration
+
+    assert [duration(t) for t in ("90", "90s", "30m", "12h", "7d", "2w")] == [
+        90.0,
+        90.0,
+        1800.0,
+        43200.0,
+        604800.0,
+        1209600.0,
+    ]
+    for bad in ("0", "-5m", "soon", "nan", "infs"):
+        with pytest.raises(Exception, match="not a duration"):
+            duration(bad)
+    bag, ref = office
+    out = tmp_path / "decay.rrd"
+    assert main(["run", str(bag), "--out", str(out), "--half-life", "20s", "--quiet"]) == 0
+    decayed = json.loads(out.with_name("decay.summary.json").read_text())
+    whole = json.loads((ref / "run.summary.json").read_text())
+    assert decayed["params"]["half_life_s"] == 20.0 and whole["params"]["half_life_s"] is None
+    # 75 s of bag time at a 20-s half-life: what was learnt early counts for little
+    assert decayed["totals"]["dwell_person_s"] < 0.6 * whole["totals"]["dwell_person_s"]
+    with pytest.raises(SystemExit) as usage:
+        main(["run", str(bag), "--half-life", "soon"])
+    assert usage.value.code == 2 and "not a duration" in capsys.readouterr().err
