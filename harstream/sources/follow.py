@@ -67,25 +67,33 @@ def ros1_index_pos(path: Path) -> int:
     return 0
 
 
+class _TooShort(OSError):
+    """A file too short yet to tell what it is."""
+
+
 class Followed:
     """One file being followed: what it has given so far and whether it is done."""
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, refused: bool = False) -> None:
         self.path = path
         self.types: dict[str, str] = {}
         self.counts: dict[str, int] = {}
         self.lost: list[str] = []
-        self.done = False
+        self.done = refused  # refused: listed among the inputs, never read
         self.size = -1
         self._whole: Any = None  # a rosbags-read file (ROS2 folder, .db3): read at once
         self._encodings: dict[str, str] = {}
-        if path.is_dir() or path.suffix == ".db3":
+        if refused or path.is_dir() or path.suffix == ".db3":
             self.kind = "whole"
             self.dec = _Decoder(False)
             self.scan: ros1.Ros1Scan | mcap_raw.McapScan | None = None
         else:
             with path.open("rb") as fh:
                 head = fh.read(16)
+            if len(head) < len(ros1.MAGIC):
+                raise _TooShort(path)
+            if not head.startswith((ros1.MAGIC[:12], mcap_raw.MAGIC)):
+                raise SourceError(f"{path}: not a ROS1 bag or MCAP file")
             self.kind = "ros1" if head.startswith(ros1.MAGIC[:12]) else "mcap"
             self.dec = _Decoder(self.kind == "ros1")
             self.scan = ros1.Ros1Scan(path) if self.kind == "ros1" else mcap_raw.McapScan(path)
@@ -213,8 +221,14 @@ class Follower:
             if p.resolve() not in taken:
                 try:
                     f = Followed(p)
+                except _TooShort:
+                    return None  # just created: its kind is known once its first bytes are
                 except OSError:
                     continue  # vanished or unreadable for now: looked at again later
+                except SourceError as err:
+                    self.files.append(Followed(p, refused=True))
+                    warnings.warn(f"{err}; skipped", stacklevel=3)
+                    continue
                 self.files.append(f)
                 return f
         return None
@@ -227,7 +241,12 @@ class Follower:
             f = self._current()
             if f is not None:
                 later = len(discover(self.paths)) > len(self.files)
-                got = f.poll(later)
+                try:
+                    got = f.poll(later)
+                except SourceError as err:  # not a recording, or gone: the watch goes on
+                    f.done = True
+                    warnings.warn(f"{err}; skipped", stacklevel=2)
+                    continue
                 self._lost(f)
                 if got:
                     self._add(got)

@@ -92,3 +92,29 @@ def test_the_stream_ends_when_asked(recordings, tmp_path):
     assert follow.prime()
     n = sum(1 for _ in follow.messages())
     assert 0 < n < len(_whole(recordings["bag"]))  # stopped part-way, without idle-exit
+
+
+def test_a_file_that_is_no_recording_is_skipped_and_the_watch_goes_on(recordings, tmp_path):
+    (tmp_path / "a.bag").write_bytes(b"this is not a bag, whatever its name says")
+    shutil.copy(recordings["bag"], tmp_path / "b.bag")
+    (tmp_path / "c.mcap").write_bytes(b"\x89MC")  # just created: too short to tell yet
+    follow = Follower([tmp_path], poll_s=0.05, idle_exit_s=0.3)
+    with pytest.warns(UserWarning, match="a.bag: not a ROS1 bag or MCAP file; skipped"):
+        assert follow.prime()
+        got = sorted((m.t_ns, m.topic) for m in follow.messages())
+    assert got == _whole(recordings["bag"])
+    assert [f.path.name for f in follow.files] == ["a.bag", "b.bag"]  # c.mcap never grew
+
+
+def test_a_ros2_bag_folder_is_read_once_its_metadata_is_written(recordings, tmp_path):
+    ros2 = recordings["mcap"].parent
+    watched = tmp_path / "watched"
+    watched.mkdir()
+    shutil.copytree(ros2, watched / "run1")
+    (watched / "run1" / "metadata.yaml").rename(tmp_path / "metadata.yaml")  # still recording
+    assert discover([watched]) == []  # a folder without metadata.yaml is not a bag (yet)
+    (tmp_path / "metadata.yaml").rename(watched / "run1" / "metadata.yaml")
+    follow = Follower([watched], poll_s=0.05, idle_exit_s=0.3)
+    assert follow.prime()
+    got = sorted((m.t_ns, m.topic) for m in follow.messages())
+    assert got == _whole(ros2)
