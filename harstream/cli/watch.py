@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from harstream.cli.common import duration, non_negative, positive
-from harstream.errors import SourceError
+from harstream.errors import ParameterError, SourceError
 
 NS = 1_000_000_000
 
@@ -44,6 +44,21 @@ def register(sub: Any) -> None:
         type=duration,
         metavar="DURATION",
         help="what was learnt counts half after this much bag time (12h, 7d; default: never)",
+    )
+    live = p.add_mutually_exclusive_group()
+    live.add_argument(
+        "--connect",
+        metavar="URL",
+        help="stream into a running viewer too (rerun+http://HOST:PORT/proxy; a viewer "
+        "started with rerun --port PORT listens there)",
+    )
+    live.add_argument(
+        "--serve",
+        type=int,
+        nargs="?",
+        const=9876,
+        metavar="PORT",
+        help="serve the stream on 127.0.0.1:PORT (9876) for viewers to connect to",
     )
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(run=run, topic=[])
@@ -79,6 +94,29 @@ class WatchProgress:
         )
 
 
+def _live(args: argparse.Namespace) -> list[Any]:
+    """The Rerun sinks the watch streams to besides its file (a line saying where)."""
+    import rerun as rr
+
+    if args.connect:
+        if not args.connect.startswith(("rerun+http://", "rerun+https://", "rerun://")):
+            raise ParameterError(
+                f"--connect {args.connect!r}: give a URL like rerun+http://127.0.0.1:9876/proxy"
+            )
+        sys.stderr.write(f"harstream watch: streaming to the viewer at {args.connect}\n")
+        return [rr.GrpcSink(args.connect)]
+    if args.serve is not None:
+        if not 0 < args.serve < 65536:
+            raise ParameterError(f"--serve {args.serve}: give a port from 1 to 65535")
+        try:
+            server = rr.GrpcServerSink(bind_ip="127.0.0.1", port=args.serve)
+        except (OSError, RuntimeError, ValueError) as err:
+            raise ParameterError(f"--serve {args.serve}: cannot listen there ({err})") from err
+        sys.stderr.write(f"harstream watch: a viewer connects with: rerun --connect {server.uri}\n")
+        return [server]
+    return []
+
+
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand."""
     from harstream.cli.run import config_from, report
@@ -108,14 +146,12 @@ def run(args: argparse.Namespace) -> int:
         "summary": out_dir / "summary.json",
     }
 
+    live = _live(args)
+
     def sink(path: Path, recording_id: str) -> ProgressiveSink:
+        meta = {"method": cfg.method}
         return ProgressiveSink(
-            path,
-            out["hars"],
-            out["summary"],
-            {"method": cfg.method},
-            recording_id,
-            also=state.checkpoint,
+            path, out["hars"], out["summary"], meta, recording_id, state.checkpoint, live
         )
 
     from harstream.cli.run import run_to

@@ -23,6 +23,7 @@ class ProgressiveSink(RerunSink):
         summary: where the state so far goes (JSON).
         meta: the method and parameters the HAR file records.
         also: called after each update with its bag time (the watcher's checkpoint).
+        live: more Rerun sinks (a viewer to stream to, or a server for viewers).
     """
 
     def __init__(
@@ -33,8 +34,9 @@ class ProgressiveSink(RerunSink):
         meta: dict[str, Any],
         recording_id: str = "harstream",
         also: Callable[[int], None] | None = None,
+        live: list[Any] | None = None,
     ) -> None:
-        super().__init__(path, recording_id)
+        super().__init__(path, recording_id, live)
         self.hars_path, self.summary_path, self.meta, self.also = hars, summary, meta, also
         self.events: list[dict[str, Any]] = []
         self.updates = 0

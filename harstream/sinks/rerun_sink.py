@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -53,13 +54,21 @@ PARTIAL = ".partial"  # an .rrd being written: NAME.rrd.partial, renamed at the 
 
 
 def open_recording(
-    path: str | Path, recording_id: str, blueprint: rrb.Blueprint | None = None
+    path: str | Path,
+    recording_id: str,
+    blueprint: rrb.Blueprint | None = None,
+    live: list[Any] | None = None,
 ) -> rr.RecordingStream:
-    """A RecordingStream saving to ``path``, with bag time as its only timeline."""
+    """A RecordingStream saving to ``path``, with bag time as its only timeline; ``live``:
+    more Rerun sinks it streams to as well (``rr.GrpcSink`` to a viewer, or
+    ``rr.GrpcServerSink`` for viewers to connect to)."""
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     rec = rr.RecordingStream("harstream", recording_id=recording_id, send_properties=False)
     rec.set_log_time_enabled(False)
-    rec.save(str(path), default_blueprint=blueprint)
+    if live:
+        rec.set_sinks(rr.FileSink(str(path)), *live, default_blueprint=blueprint)
+    else:
+        rec.save(str(path), default_blueprint=blueprint)
     return rec
 
 
@@ -235,11 +244,12 @@ class RerunSink:
         self,
         path: str | Path,
         recording_id: str = "harstream",
+        live: list[Any] | None = None,
     ) -> None:
         self.path = Path(path)
         self.partial = side_name(self.path, PARTIAL)
         try:
-            self.rec = open_recording(self.partial, recording_id, default_blueprint())
+            self.rec = open_recording(self.partial, recording_id, default_blueprint(), live)
         except (OSError, RuntimeError, ValueError) as err:
             raise SinkError(f"cannot write {path}: {err}") from err
         self.counts: dict[str, int] = {}

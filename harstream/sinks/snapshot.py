@@ -75,7 +75,7 @@ def time_span(path: Path) -> tuple[int, int]:
 def _chosen_views(viewer: Any, names: list[str]) -> list[tuple[str, str]]:
     if not names:
         return []
-    ids = view_ids(viewer.get_blueprint().blueprint)
+    ids = {v.name.lower(): v.view_id for v in viewer.get_state().views}
     missing = [n for n in names if n.strip().lower() not in ids]
     if missing:
         raise SinkError(
@@ -105,17 +105,6 @@ def _free_port() -> int:
 def _viewer_executable() -> str | None:
     here = Path(sys.executable).parent / "rerun"
     return str(here) if here.exists() else shutil.which("rerun")
-
-
-def view_ids(blueprint: dict[str, Any]) -> dict[str, str]:
-    """View name (lower case) -> view id, from the viewer's blueprint of a recording."""
-    out = {}
-    for key, value in blueprint.items():
-        parts = key.strip("/").split("/")
-        view = value.get("ViewBlueprint") if isinstance(value, dict) else None
-        if len(parts) == 2 and parts[0] == "view" and isinstance(view, dict):
-            out[str(view.get("display_name") or view.get("space_origin", "")).lower()] = parts[1]
-    return out
 
 
 def snapshot(

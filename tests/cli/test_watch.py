@@ -173,3 +173,85 @@ def test_half_life_makes_old_presence_fade(office, tmp_path, capsys):
     with pytest.raises(SystemExit) as usage:
         main(["run", str(bag), "--half-life", "soon"])
     assert usage.value.code == 2 and "not a duration" in capsys.readouterr().err
+
+
+def _viewer(port):
+    """A headless viewer listening on ``port``, or a skip saying why there is none."""
+    rx = pytest.importorskip("rerun.experimental")
+    exe = os.path.join(os.path.dirname(sys.executable), "rerun")
+    os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp")
+    try:
+        return rx.ViewerClient.spawn(headless=True, port=port, executable_path=exe)
+    except (RuntimeError, OSError, TimeoutError) as err:
+        pytest.skip(f"no headless viewer here: {err}")
+
+
+def _free_port():
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _shown(viewer, end_ns):
+    recs = viewer.get_state().recordings
+    return any(r.timelines and r.timelines[0].end == end_ns for r in recs)
+
+
+def test_a_live_watch_shows_in_a_viewer_it_connects_to_or_that_connects_to_it(office, tmp_path):
+    bag, ref = office
+    end = json.loads((ref / "run.summary.json").read_text())["end_ns"]
+    port = _free_port()
+    viewer = _viewer(port)
+    try:  # --connect: into a viewer started with rerun --port P
+        url = f"rerun+http://127.0.0.1:{port}/proxy"
+        done = subprocess.run(
+            [
+                *WATCH,
+                str(bag),
+                "--state",
+                str(tmp_path / "a"),
+                "--idle-exit",
+                "1",
+                "--quiet",
+                "--connect",
+                url,
+            ],
+            capture_output=True,
+            text=True,
+            timeout=300,
+            check=False,
+        )
+        assert done.returncode == 0, done.stderr
+        assert _wait_for(lambda: _shown(viewer, end), 60), viewer.get_state().recordings
+    finally:
+        viewer.quit()
+    serve = _free_port()  # --serve: a viewer connects to the watch (127.0.0.1 only)
+    proc = subprocess.Popen(
+        [
+            *WATCH,
+            str(bag),
+            "--state",
+            str(tmp_path / "b"),
+            "--idle-exit",
+            "20",
+            "--quiet",
+            "--serve",
+            str(serve),
+        ],
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+    )
+    viewer = _viewer(_free_port())
+    try:
+        assert _wait_for(lambda: _runs(tmp_path / "b") == 1), "the watch never checkpointed"
+        viewer.open(f"rerun+http://127.0.0.1:{serve}/proxy")
+        assert _wait_for(lambda: _shown(viewer, end), 60), viewer.get_state().recordings
+    finally:
+        viewer.quit()
+        proc.terminate()
+        _, err = proc.communicate(timeout=120)
+    assert proc.returncode == 0, err
+    assert f"rerun --connect rerun+http://127.0.0.1:{serve}/proxy" in err

@@ -14,7 +14,7 @@ from harstream.engine.regions import RegionParams, find_regions
 from harstream.errors import ParameterError
 from harstream.sim.positions import simulate_positions
 from harstream.sinks.rerun_sink import write_regions_rrd
-from harstream.sinks.snapshot import moment_name, parse_moment, time_span, view_ids
+from harstream.sinks.snapshot import moment_name, parse_moment, time_span
 
 
 def test_moments_are_seconds_minutes_and_seconds_or_the_end():
@@ -24,16 +24,6 @@ def test_moments_are_seconds_minutes_and_seconds_or_the_end():
         with pytest.raises(ParameterError, match="seconds from the start, M:SS or end"):
             parse_moment(bad)
     assert moment_name("1:35") == "1m35" and moment_name("end") == "end"
-
-
-def test_view_names_come_from_the_viewers_blueprint():
-    bp = {
-        "/view/1b": {"ViewBlueprint": {"display_name": "map (top-down)", "space_origin": "world"}},
-        "/view/1b/ViewContents": {"ViewContents": {"query": "$origin/**"}},
-        "/view/2c": {"ViewBlueprint": {"space_origin": "camera"}},
-        "/container/3d": {"ContainerBlueprint": {"contents": ["view/1b"]}},
-    }
-    assert view_ids(bp) == {"map (top-down)": "1b", "camera": "2c"}
 
 
 def test_bad_input_is_one_line(tmp_path, capsys):
