@@ -31,20 +31,18 @@ from harstream.engine.store import KEPT_CODE, SOURCE_NAMES, STATUS_CODE, Positio
 from harstream.engine.thesis import ThesisStream
 from harstream.errors import SourceError
 from harstream.geometry.occupancy import OccupancyMap
-from harstream.geometry.placement import Placement, apply2
+from harstream.geometry.placement import Placement
 from harstream.geometry.raster import Heatmap
 from harstream.geometry.tf import TfBuffer, frame
 from harstream.observation import FloatArray, IntArray, Observations
 from harstream.perception.given import place_given
+from harstream.perception.laser_stage import LaserStage, Periods
 from harstream.perception.people import CameraPeople, LaserPeople, jpeg
 from harstream.preprocess.reject import preprocess
-from harstream.presence.coverage import View, camera_view, scan_view
+from harstream.presence.coverage import camera_view
 from harstream.presence.model import PresenceModel, PresenceResult
-from harstream.presence.params import MAX_PERIOD_S
 from harstream.sources import convert
 from harstream.sources.recording import Message, Recording, TopicInfo
-from harstream.tracking.laser import track_scans
-from harstream.tracking.people import PeopleTracker
 
 NS = 1_000_000_000
 PAIR_NS = 60_000_000  # an RGB and a depth frame this close in stamp are one frame
@@ -52,7 +50,6 @@ TICK_NS = 2 * NS  # process the queue at most this often (bag time): batches of 
 ROBOT_NS = 200_000_000  # robot pose samples for the sink: 5 per second of bag time
 ROBOT_GAP_NS = 60 * 1_000_000_000  # more bag time than this between samples: start afresh
 MAX_IDLE_RECLUSTERS = 1000  # empty re-clusterings run in a row before a jump is skipped
-VIEW_NS = 200_000_000  # a laser's coverage is taken from one scan per 0.2 s of bag time
 
 
 class MessageSource(Protocol):
@@ -179,16 +176,22 @@ class Engine:
         self._rgb: deque[tuple[int, Any]] = deque(maxlen=16)
         self._depth: deque[tuple[int, Any]] = deque(maxlen=16)
         self._info: dict[str, convert.Intrinsics] = {}
-        self._last_stamp: dict[str, int] = {}
-        self._next_view: dict[str, int] = {}
+        self._period = Periods()  # seconds each message stands for, per sensor
         self._frames_seen = 0
         self._images_seen = 0
-        self._scans_seen = 0
         self._next_robot: int | None = None
-        self._next_scan_log = -(1 << 62)
-        self._scan_log_gap = int(NS / config.scan_log_hz) if config.scan_log_hz > 0 else 1 << 62
         self._laser = LaserPeople(config.leg_model, config.leg_threshold, config.lone_legs)
-        self._people = PeopleTracker()
+        gap = int(NS / config.scan_log_hz) if config.scan_log_hz > 0 else 1 << 62
+        self._laser_stage = LaserStage(
+            self._laser,
+            tracked=isinstance(self.model, PresenceModel),
+            scan_every=config.scan_every,
+            reach=config.presence.reach,
+            views=self.model.wants_views,
+            log_gap_ns=gap if sink is not None else None,
+            periods=self._period,
+            lone_legs=config.lone_legs,
+        )
         self._camera: CameraPeople | None = None
         self._last_recluster_t = 0
         self._last_recluster_n = 0
@@ -346,13 +349,6 @@ class Engine:
         if given:
             self._on_given(given)
 
-    def _period(self, key: str, t_ns: int) -> float:
-        """Seconds a message of ``key`` stands for: the time since the last one (at most
-        MAX_PERIOD_S; the first one stands for none)."""
-        last = self._last_stamp.get(key)
-        self._last_stamp[key] = t_ns
-        return 0.0 if last is None else min(max(t_ns - last, 0) / NS, MAX_PERIOD_S)
-
     def _add(
         self,
         source: str,
@@ -399,79 +395,18 @@ class Engine:
     # -- perception -------------------------------------------------------------------------
 
     def _on_scans(self, msgs: list[Any]) -> None:
-        """A batch of scans: people per scan (laser frame) and each scan's view, placed in the
-        world by TF."""
-        scans = []
-        for msg in msgs:
-            self._scans_seen += 1
-            if (self._scans_seen - 1) % self.cfg.scan_every == 0:
-                scans.append(convert.laser_scan(msg))
-        if not scans:
+        """A batch of scans: the laser stage's people, views and scans to draw, routed."""
+        got = self._laser_stage(msgs, self.place)
+        if got is None:
             return
-        self.stats.scans += len(scans)
-        presence = isinstance(self.model, PresenceModel)
-        placed = [self.place.transform(s.frame, s.t_ns) for s in scans]
-        found: list[Any] = (
-            track_scans(
-                self._people,
-                self._laser.legs(scans),
-                [s.t_ns for s in scans],
-                placed,
-                self.cfg.lone_legs,
-            )
-            if presence
-            else self._laser(scans)
-        )
-        ts, xys, scs, reasons, secs, ids = [], [], [], [], [], []
-        log_t, log_pts = [], []
-        views: list[View] = []
-        view_s, view_t = [], []
-        reach = self.cfg.presence.reach
-        for legs, s, tr in zip(found, scans, placed, strict=True):
-            people, pscore = legs[0], legs[1]
-            period = self._period("scan:" + s.frame, s.t_ns)
-            if tr is not None and self.sink is not None and s.t_ns >= self._next_scan_log:
-                self._next_scan_log = s.t_ns + self._scan_log_gap
-                log_t.append(s.t_ns)
-                log_pts.append(apply2(tr, s.points[np.isfinite(s.ranges)]))
-            if (
-                tr is not None
-                and self.model.wants_views
-                and s.t_ns >= self._next_view.get(s.frame, s.t_ns)
-            ):  # what a laser looked at, every VIEW_NS: consecutive scans agree
-                self._next_view[s.frame] = s.t_ns + VIEW_NS
-                seconds = self._period("view:" + s.frame, s.t_ns)
-                if seconds > 0:
-                    views.append(scan_view(tr, s, reach))
-                    view_s.append(seconds)
-                    view_t.append(s.t_ns)
-            if len(people) == 0:
-                continue
-            ts.append(np.full(len(people), s.t_ns, np.int64))
-            scs.append(pscore)
-            secs.append(np.full(len(people), period))
-            if presence:
-                ids.append(legs[2])
-            if tr is None:
-                xys.append(np.full((len(people), 2), np.nan))
-                reasons.append(np.full(len(people), STATUS_CODE["no_tf"], np.int8))
-            else:
-                xys.append(apply2(tr, people))
-                reasons.append(np.full(len(people), -1, np.int8))
-        if views:
-            self.model.observe(views, np.array(view_s), np.array(view_t, np.int64))
-        if ts:
-            self._add(
-                "laser",
-                np.concatenate(ts),
-                np.concatenate(xys),
-                np.concatenate(scs),
-                np.concatenate(reasons),
-                np.concatenate(secs),
-                known=np.concatenate(ids) if ids else None,
-            )
-        if self.sink and log_t:
-            self.sink.scans(np.array(log_t, np.int64), log_pts)
+        self.stats.scans += got.n_scans
+        if got.views:
+            self.model.observe(got.views, np.array(got.view_s), np.array(got.view_t, np.int64))
+        if len(got.t_ns):
+            reason = np.where(got.unplaced, STATUS_CODE["no_tf"], -1).astype(np.int8)
+            self._add("laser", got.t_ns, got.xy, got.score, reason, got.seconds, known=got.track)
+        if self.sink and got.drawn_t:
+            self.sink.scans(np.array(got.drawn_t, np.int64), got.drawn)
 
     def _sample_robot(self, until: int) -> None:
         """Robot poses from TF every ROBOT_NS of bag time up to ``until``, to the sink."""
