@@ -247,13 +247,17 @@ def run_to(
         raise
     # Ctrl-C included: the engine stops, and what it had is the run's output. Nothing is
     # renamed into place until every output is written (a full disk changes none of them).
+    out["rrd"] = sink.path  # a watch in segments: its last one
     try:
         with together():
             sink.close(complete=False)
             put_in_place(sink.partial, out["rrd"], keep=True)
             write_hars(out["hars"], result.regions.hars, meta_of(result.regions))
             write_positions(out["positions"], result.regions)
-            write_atomic(out["summary"], json_text(summary_json(result, out, recordings, said)))
+            doc = summary_json(result, out, recordings, said)
+            if getattr(sink, "segments", None):
+                doc["outputs"]["rrd_segments"] = [str(x) for x in [*sink.segments, sink.path]]
+            write_atomic(out["summary"], json_text(doc))
     except HarstreamError as err:
         raise type(err)(f"{err}; no output was replaced (the run so far: {sink.partial})") from err
     return result, sink

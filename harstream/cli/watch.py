@@ -9,8 +9,6 @@ import time
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from harstream.cli.common import duration, non_negative, positive
 from harstream.errors import ParameterError, SourceError
 
@@ -59,6 +57,12 @@ def register(sub: Any) -> None:
         const=9876,
         metavar="PORT",
         help="serve the stream on 127.0.0.1:PORT (9876) for viewers to connect to",
+    )
+    p.add_argument(
+        "--segment",
+        type=duration,
+        metavar="DURATION",
+        help="write the .rrd in segments of this much bag time (1h, 1d), one file each",
     )
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(run=run, topic=[])
@@ -120,7 +124,7 @@ def _live(args: argparse.Namespace) -> list[Any]:
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand."""
     from harstream.cli.run import config_from, report
-    from harstream.sinks.progressive import ProgressiveSink
+    from harstream.sinks.progressive import ProgressiveSink, segment_name
     from harstream.sinks.watch_state import WatchState
     from harstream.sources.follow import Follower, check_paths
 
@@ -138,9 +142,8 @@ def run(args: argparse.Namespace) -> int:
         raise SourceError("no recording arrived" + ("" if stop() else f" in {args.idle_exit:g} s"))
     out_dir: Path = args.out_dir or args.state
     start = int(follower.start_ns or 0)
-    stamp = str(np.datetime64(start, "ns").astype("datetime64[s]")).replace(":", "-")
     out = {
-        "rrd": out_dir / f"{stamp}Z.rrd",
+        "rrd": out_dir / f"{segment_name(start)}.rrd",
         "hars": out_dir / "hars.geojson",
         "positions": out_dir / "positions.csv",
         "summary": out_dir / "summary.json",
@@ -148,10 +151,12 @@ def run(args: argparse.Namespace) -> int:
 
     live = _live(args)
 
+    segment = None if args.segment is None else (start, round(args.segment * NS))
+
     def sink(path: Path, recording_id: str) -> ProgressiveSink:
         meta = {"method": cfg.method}
         return ProgressiveSink(
-            path, out["hars"], out["summary"], meta, recording_id, state.checkpoint, live
+            path, out["hars"], out["summary"], meta, recording_id, state.checkpoint, live, segment
         )
 
     from harstream.cli.run import run_to

@@ -1,6 +1,8 @@
-"""A Rerun sink that also leaves the HARs so far on disk at every re-clustering, for a run that
-does not end by itself (``harstream watch``): ``hars.geojson`` and ``summary.json`` rewritten
-atomically, so a reader always finds a whole file of the latest state."""
+"""A Rerun sink for a run that does not end by itself (``harstream watch``): the HARs so far
+left on disk at every re-clustering (``hars.geojson`` and ``summary.json`` rewritten atomically,
+so a reader always finds a whole file of the latest state), and the ``.rrd`` written in
+segments of bag time, each a file of its own (``<UTC start>Z.rrd``, its map, legend and
+blueprint in it). A segment ends at the first re-clustering at or after its end."""
 
 from __future__ import annotations
 
@@ -8,10 +10,17 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from harstream.engine.stream import Clustering
 from harstream.sinks.files import json_text, write_atomic
 from harstream.sinks.geojson import write_hars
 from harstream.sinks.rerun_sink import RerunSink
+
+
+def segment_name(t_ns: int) -> str:
+    """``2026-01-05T09-00-00Z``: a segment's start in UTC, as a file name."""
+    return str(np.datetime64(int(t_ns), "ns").astype("datetime64[s]")).replace(":", "-") + "Z"
 
 
 class ProgressiveSink(RerunSink):
@@ -24,6 +33,7 @@ class ProgressiveSink(RerunSink):
         meta: the method and parameters the HAR file records.
         also: called after each update with its bag time (the watcher's checkpoint).
         live: more Rerun sinks (a viewer to stream to, or a server for viewers).
+        segment: (start, length) in ns of bag time: a file per segment (None: one file).
     """
 
     def __init__(
@@ -35,14 +45,59 @@ class ProgressiveSink(RerunSink):
         recording_id: str = "harstream",
         also: Callable[[int], None] | None = None,
         live: list[Any] | None = None,
+        segment: tuple[int, int] | None = None,
     ) -> None:
         super().__init__(path, recording_id, live)
         self.hars_path, self.summary_path, self.meta, self.also = hars, summary, meta, also
         self.events: list[dict[str, Any]] = []
         self.updates = 0
+        self.segments: list[Path] = []  # finished segment files
+        self._segment = segment  # (start ns, length ns) of the segments, or None: one file
+        self._next: int | None = None  # the start of the segment to open at the next call
+        self._end = None if segment is None else segment[0] + segment[1]
+
+    def _roll(self) -> None:
+        """Finish this segment and open the next, when a re-clustering has ended it."""
+        if self._next is None:
+            return
+        start, self._next = self._next, None
+        self._close_file(complete=True)
+        self.segments.append(self.path)
+        name = segment_name(start)
+        self._open(self.path.with_name(f"{name}.rrd"), f"harstream-{name}")
+
+    def map(self, t_ns: int, occupancy: Any) -> None:
+        self._roll()
+        super().map(t_ns, occupancy)
+
+    def image(self, t_ns: int, jpeg: bytes) -> None:
+        self._roll()
+        super().image(t_ns, jpeg)
+
+    def boxes(self, t_ns: int, boxes: Any) -> None:
+        self._roll()
+        super().boxes(t_ns, boxes)
+
+    def scans(self, t_ns: Any, points: Any) -> None:
+        self._roll()
+        super().scans(t_ns, points)
+
+    def robot(self, t_ns: Any, poses: Any) -> None:
+        self._roll()
+        super().robot(t_ns, poses)
+
+    def positions(self, t_ns: Any, xy: Any, status: Any) -> None:
+        self._roll()
+        super().positions(t_ns, xy, status)
 
     def regions(self, t_ns: int, c: Clustering) -> None:
+        self._roll()
         super().regions(t_ns, c)
+        if self._segment is not None and self._end is not None and t_ns >= self._end:
+            length = self._segment[1]
+            while self._end <= t_ns:  # a gap in bag time skips the empty segments
+                start, self._end = self._end, self._end + length
+            self._next = start
         from harstream.cli.run import har_json
 
         self.updates += 1

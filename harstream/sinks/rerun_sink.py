@@ -9,6 +9,7 @@ input gives the same file content. Bulk rows (positions, scans, robot samples) g
 from __future__ import annotations
 
 import math
+import warnings
 from pathlib import Path
 from typing import Any
 
@@ -54,21 +55,13 @@ PARTIAL = ".partial"  # an .rrd being written: NAME.rrd.partial, renamed at the 
 
 
 def open_recording(
-    path: str | Path,
-    recording_id: str,
-    blueprint: rrb.Blueprint | None = None,
-    live: list[Any] | None = None,
+    path: str | Path, recording_id: str, blueprint: rrb.Blueprint | None = None
 ) -> rr.RecordingStream:
-    """A RecordingStream saving to ``path``, with bag time as its only timeline; ``live``:
-    more Rerun sinks it streams to as well (``rr.GrpcSink`` to a viewer, or
-    ``rr.GrpcServerSink`` for viewers to connect to)."""
+    """A RecordingStream saving to ``path``, with bag time as its only timeline."""
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     rec = rr.RecordingStream("harstream", recording_id=recording_id, send_properties=False)
     rec.set_log_time_enabled(False)
-    if live:
-        rec.set_sinks(rr.FileSink(str(path)), *live, default_blueprint=blueprint)
-    else:
-        rec.save(str(path), default_blueprint=blueprint)
+    rec.save(str(path), default_blueprint=blueprint)
     return rec
 
 
@@ -238,6 +231,8 @@ class RerunSink:
     Args:
         path: the ``.rrd`` to write.
         recording_id: fixed id (same input -> same file content).
+        live: Rerun sinks to stream to as well, as a recording of their own
+            (``rr.GrpcSink`` to a viewer, ``rr.GrpcServerSink`` for viewers to connect to).
     """
 
     def __init__(
@@ -246,34 +241,34 @@ class RerunSink:
         recording_id: str = "harstream",
         live: list[Any] | None = None,
     ) -> None:
-        self.path = Path(path)
-        self.partial = side_name(self.path, PARTIAL)
-        try:
-            self.rec = open_recording(self.partial, recording_id, default_blueprint(), live)
-        except (OSError, RuntimeError, ValueError) as err:
-            raise SinkError(f"cannot write {path}: {err}") from err
         self.counts: dict[str, int] = {}
         self._extent: tuple[float, float, float, float] | None = None  # the map's
         self._seen = np.array([np.inf, np.inf, -np.inf, -np.inf])  # robot and positions
-        log_status_context(self.rec)
-        self.rec.log(
-            E.SCAN, rr.Points3D.from_fields(colors=[SCAN_COLOR], radii=[SCAN_PT]), static=True
-        )
-        self.rec.log(
-            E.ROBOT_PATH,
-            rr.Points3D.from_fields(colors=[ROBOT_COLOR], radii=[PATH_PT]),
-            static=True,
-        )
-        self.rec.log(
-            E.ROBOT, rr.Arrows3D.from_fields(colors=[ROBOT_COLOR], radii=[ARROW_PT]), static=True
-        )
-        self.rec.log(E.BOXES, rr.Boxes2D.from_fields(colors=[(255, 60, 60)]), static=True)
-        for path_, name in (
-            (E.METRIC_RATE, "positions per second (bag time)"),
-            (E.METRIC_KEPT, "share of valid positions kept (thesis) or dwelling (presence)"),
-            (E.METRIC_HARS, "number of HARs"),
-        ):
-            self.rec.log(path_, rr.SeriesLines(names=name), static=True)
+        self._map: Any = None  # the last map's GridMap, for every new file
+        self._live: rr.RecordingStream | None = None
+        if live:  # a stream of its own: files may come and go (segments), it goes on
+            self._live = rr.RecordingStream(
+                "harstream", recording_id=recording_id, send_properties=False
+            )
+            self._live.set_log_time_enabled(False)
+            self._live.set_sinks(*live, default_blueprint=default_blueprint())
+            _log_statics(self._live)
+        self._open(Path(path), recording_id)
+
+    def _open(self, path: Path, recording_id: str) -> None:
+        """Start writing the file ``path`` (as ``NAME.rrd.partial``), its statics first."""
+        self.path = path
+        self.partial = side_name(path, PARTIAL)
+        camera = "image" in self.counts or not self.counts  # unknown yet: room for one
+        blueprint = default_blueprint(self.extent(), camera)
+        try:
+            self._file = open_recording(self.partial, recording_id, blueprint)
+        except (OSError, RuntimeError, ValueError) as err:
+            raise SinkError(f"cannot write {path}: {err}") from err
+        _log_statics(self._file)
+        if self._map is not None:
+            self._file.log(E.MAP, self._map, static=True)
+        self.rec: Any = self._file if self._live is None else _Tee(self._file, self._live)
 
     def _count(self, what: str, n: int = 1) -> None:
         self.counts[what] = self.counts.get(what, 0) + n
@@ -287,11 +282,8 @@ class RerunSink:
         ys = [oy + r * (s * u + c * v) for u in (0, w) for v in (0, h)]
         self._extent = (min(xs), min(ys), max(xs), max(ys))  # for the top-down view
         cells = np.ascontiguousarray(occupancy.data).view(np.uint8)
-        self.rec.log(
-            E.MAP,
-            grid_map(cells, r, (ox, oy, -0.01), yaw, rr.components.Colormap.RvizMap),
-            static=True,
-        )
+        self._map = grid_map(cells, r, (ox, oy, -0.01), yaw, rr.components.Colormap.RvizMap)
+        self.rec.log(E.MAP, self._map, static=True)
         self._count("map")
 
     def image(self, t_ns: int, jpeg: bytes) -> None:
@@ -405,16 +397,58 @@ class RerunSink:
         """Flush and close the file, written as ``NAME.rrd.partial``; ``complete`` (a run that
         ended, or was interrupted and wrote what it had) renames it to ``NAME.rrd``, else it
         stays ``.partial`` beside the earlier ``NAME.rrd``, which is left as it was."""
+        self._close_file(complete)
+        if self._live is not None:
+            try:
+                self._live.send_blueprint(default_blueprint(self.extent(), "image" in self.counts))
+                self._live.flush()
+                self._live.disconnect()
+            except (OSError, RuntimeError) as err:  # a viewer gone is no reason to fail
+                warnings.warn(f"the live stream ended badly: {err}", stacklevel=2)
+
+    def _close_file(self, complete: bool) -> None:
         try:  # the blueprint again, now that the map and the sensors are known
-            self.rec.send_blueprint(default_blueprint(self.extent(), "image" in self.counts))
-            self.rec.flush()
-            self.rec.disconnect()
+            self._file.send_blueprint(default_blueprint(self.extent(), "image" in self.counts))
+            self._file.flush()
+            self._file.disconnect()
         except (OSError, RuntimeError) as err:
             raise SinkError(
                 f"cannot write {self.partial}: {err}{free_space(self.partial)}"
             ) from err
         if complete:
             put_in_place(self.partial, self.path)
+
+
+class _Tee:
+    """Two recording streams as one: what is logged goes to both (a file and a live one)."""
+
+    def __init__(self, *recs: rr.RecordingStream) -> None:
+        self.recs = recs
+
+    def __getattr__(self, name: str) -> Any:
+        def each(*args: Any, **kwargs: Any) -> None:
+            for r in self.recs:
+                getattr(r, name)(*args, **kwargs)
+
+        return each
+
+
+def _log_statics(rec: rr.RecordingStream) -> None:
+    """What every file starts with: the status legend and the styles of scans, robot, boxes
+    and metric series."""
+    log_status_context(rec)
+    rec.log(E.SCAN, rr.Points3D.from_fields(colors=[SCAN_COLOR], radii=[SCAN_PT]), static=True)
+    rec.log(
+        E.ROBOT_PATH, rr.Points3D.from_fields(colors=[ROBOT_COLOR], radii=[PATH_PT]), static=True
+    )
+    rec.log(E.ROBOT, rr.Arrows3D.from_fields(colors=[ROBOT_COLOR], radii=[ARROW_PT]), static=True)
+    rec.log(E.BOXES, rr.Boxes2D.from_fields(colors=[(255, 60, 60)]), static=True)
+    for path_, name in (
+        (E.METRIC_RATE, "positions per second (bag time)"),
+        (E.METRIC_KEPT, "share of valid positions kept (thesis) or dwelling (presence)"),
+        (E.METRIC_HARS, "number of HARs"),
+    ):
+        rec.log(path_, rr.SeriesLines(names=name), static=True)
 
 
 def write_regions_rrd(

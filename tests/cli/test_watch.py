@@ -255,3 +255,33 @@ def test_a_live_watch_shows_in_a_viewer_it_connects_to_or_that_connects_to_it(of
         _, err = proc.communicate(timeout=120)
     assert proc.returncode == 0, err
     assert f"rerun --connect rerun+http://127.0.0.1:{serve}/proxy" in err
+
+
+def test_segments_are_files_of_their_own_that_together_hold_the_run(office, tmp_path):
+    from tests.engine.test_stream import read_rrd
+
+    bag, ref = office
+    state = tmp_path / "state"
+    args = [str(bag), "--state", str(state), "--idle-exit", "0.5", "--segment", "30s", "--quiet"]
+    assert main(["watch", *args]) == 0
+    names = sorted(p.name for p in state.glob("*.rrd"))
+    assert names == [
+        "2026-01-05T09-00-00Z.rrd",
+        "2026-01-05T09-00-30Z.rrd",
+        "2026-01-05T09-01-00Z.rrd",
+    ]
+    summary = json.loads((state / "summary.json").read_text())
+    assert [os.path.basename(p) for p in summary["outputs"]["rrd_segments"]] == names
+    whole = read_rrd(ref / "run.rrd")
+    parts = [read_rrd(state / n) for n in names]
+    start = summary["start_ns"]
+    for k, part in enumerate(parts):  # each: its own map and status legend, its own time
+        assert part["static"]["/world/map"] == 1 and part["static"]["/world/positions"] == 1
+        times = [  # positions go to the segment of the update that decided them: not here
+            t for e, ts in part["times"].items() if not e.startswith("/world/positions") for t in ts
+        ]
+        lo, hi = start + k * 30 * 10**9, start + (k + 1) * 30 * 10**9
+        assert min(times) >= lo - 10**9  # a scan waits up to its latency for TF
+        assert max(times) <= hi + 30 * 10**9  # up to the update that ended the segment
+    for entity in ("/world/positions/dwell", "/world/hars", "/camera/image", "/world/scan"):
+        assert sum(p["rows"][entity] for p in parts) == whole["rows"][entity], entity

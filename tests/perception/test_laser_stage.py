@@ -3,7 +3,7 @@ and the scans it draws."""
 
 from __future__ import annotations
 
-import numpy as np
+import pytest
 from rosbags.typesys import Stores, get_typestore
 
 from harstream.geometry.placement import Placement
@@ -35,7 +35,8 @@ def test_every_nth_scan_views_per_interval_and_drawn_scans(tmp_path):
     msgs = [scan(store, T0 + k * 50_000_000, k) for k in range(40)]  # 20 Hz, 2 s
     place = Placement(TfBuffer())  # no TF: the laser frame is the world (with a warning)
     stage, _ = _stage(scan_every=2, log_gap_ns=500_000_000)
-    got = stage(msgs[:20], place)
+    with pytest.warns(UserWarning, match="no TF in the recording"):
+        got = stage(msgs[:20], place)
     again = stage(msgs[20:], place)
     assert got is not None and again is not None
     assert got.n_scans == 10 and again.n_scans == 10  # every 2nd of 20, across batches
