@@ -13,7 +13,8 @@ result is checked against harstream's (same kept set and cluster labels).
 
     python benchmarks/run.py [--full] [--timeout S]
 
-``--full`` also runs the baselines where they take minutes (kdtree on Edinburgh, exact at 1e5).
+``--full`` also runs the baselines where they take minutes (kdtree on Edinburgh, exact at 1e5)
+and the 24-hour patrol (benchmarks/patrol.py); ``--only SECTION`` runs one section.
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from engine import bench_engine
 from evidence import bench_evidence
+from patrol import bench_patrol
 
 ROOT = Path(__file__).resolve().parents[1]
 SHARED = ROOT.parent / "shared" / "data" / "positions"
@@ -166,7 +168,7 @@ def main() -> None:
     parser.add_argument("--child", nargs=3, help=argparse.SUPPRESS)
     parser.add_argument(
         "--only",
-        choices=("data", "recordings", "perception", "engine", "evidence"),
+        choices=("data", "recordings", "perception", "engine", "evidence", "patrol"),
         help="run one section",
     )
     parser.add_argument("--no-memory", action="store_true", help="engine: skip the 60-min run")
@@ -186,7 +188,9 @@ def main() -> None:
         tmp = Path(os.environ.get("TMPDIR", "/tmp")) / "harstream-bench-engine"
         tmp.mkdir(parents=True, exist_ok=True)
         bench_engine(tmp, SHARED.parent / "laser", with_memory=not args.no_memory)
-        bench_evidence(tmp / "evidence")
+        return
+    if args.only == "patrol":
+        bench_patrol(Path(os.environ.get("TMPDIR", "/tmp")) / "harstream-bench-patrol")
         return
     if args.only == "evidence":
         bench_evidence(Path(os.environ.get("TMPDIR", "/tmp")) / "harstream-bench-evidence")
@@ -230,6 +234,9 @@ def main() -> None:
         bench_recordings(tmp)
         bench_perception()
         bench_engine(tmp, SHARED.parent / "laser", with_memory=not args.no_memory)
+        bench_evidence(tmp / "evidence")
+        if args.full:  # about 30 minutes: a 24-hour patrol simulated and run
+            bench_patrol(tmp / "patrol")
 
 
 def bench_sigma() -> None:

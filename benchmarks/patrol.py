@@ -1,0 +1,117 @@
+"""Long-running monitoring (issue 13): a 24-hour simulated patrol of the office (people_msgs
+positions, TF, a map), run with the defaults into an ``.rrd`` in a child process. Per hour of
+bag time: the child's resident memory at the end of the hour and the mean wall time of a
+re-clustering (the region model's update). The goal: memory flat after the first hour (at most
+10 % growth from hour 2 to the last) and re-clustering time flat.
+
+    python benchmarks/patrol.py [--hours 24] [--tmp DIR]
+
+The recording is simulated once and kept in DIR (24 h: about 14 minutes, 240 MB).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+NS = 1_000_000_000
+
+
+def _rss_mb() -> float:
+    with open("/proc/self/statm") as f:
+        pages = int(f.read().split()[1])
+    import os
+
+    return pages * os.sysconf("SC_PAGE_SIZE") / 1e6
+
+
+def child(bag: Path, rrd: Path) -> None:
+    """Run the patrol; print one JSON line per re-clustering: bag hour, update ms, RSS MB."""
+    from harstream.engine.config import RunConfig
+    from harstream.engine.stream import Engine
+    from harstream.sinks.rerun_sink import RerunSink
+
+    sink = RerunSink(rrd, recording_id="patrol")
+    engine = Engine(RunConfig(), sink)
+    update = engine.model.update
+    start: list[int] = []
+
+    def timed(t_ns: int, final: bool = False):  # type: ignore[no-untyped-def]
+        t0 = time.perf_counter()
+        out = update(t_ns, final)
+        ms = (time.perf_counter() - t0) * 1e3
+        if not start:
+            start.append(t_ns)
+        hour = (t_ns - start[0]) / (3600 * NS)
+        print(json.dumps({"hour": hour, "ms": ms, "rss": _rss_mb()}), flush=True)
+        return out
+
+    engine.model.update = timed  # type: ignore[method-assign]
+    result = engine.run([bag])
+    sink.close()
+    print(json.dumps({"done": True, "positions": len(result.regions.obs)}), flush=True)
+
+
+def bench_patrol(tmp: Path, hours: int = 24) -> None:
+    """Print the per-hour curve and the two ratios."""
+    tmp.mkdir(parents=True, exist_ok=True)
+    bag = tmp / f"patrol{hours}h.bag"
+    print()
+    print(f"Monitoring: a {hours}-hour simulated patrol (people positions, TF, map), defaults")
+    if not bag.exists():
+        t0 = time.perf_counter()
+        cmd = [sys.executable, "-m", "harstream", "simulate", str(bag), "--duration"]
+        cmd += [str(hours * 3600), "--sensors", "people", "--seed", "3"]
+        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
+        print(f"  (simulated in {time.perf_counter() - t0:.0f} s)")
+    t0 = time.perf_counter()
+    proc = subprocess.run(
+        [sys.executable, __file__, "--child", str(bag), str(tmp / "patrol.rrd")],
+        capture_output=True,
+        text=True,
+        check=False,
+    )
+    rows = [json.loads(line) for line in proc.stdout.splitlines() if line.startswith("{")]
+    updates = [r for r in rows if "hour" in r]
+    if proc.returncode != 0 or not updates:
+        print(f"  failed: {proc.stderr.strip().splitlines()[-1:]}")
+        return
+    by_hour: dict[int, list[dict[str, float]]] = {}
+    for r in updates:
+        by_hour.setdefault(min(int(r["hour"]), hours - 1), []).append(r)
+    print(f"  run: {time.perf_counter() - t0:.0f} s, {rows[-1].get('positions', 0):,} positions")
+    print(f"  {'hour':>4} {'RSS MB':>8} {'update ms':>10} {'updates':>8}")
+    rss, ms = {}, {}
+    for h, rs in sorted(by_hour.items()):
+        rss[h] = rs[-1]["rss"]
+        ms[h] = sum(r["ms"] for r in rs) / len(rs)
+        print(f"  {h + 1:>4} {rss[h]:>8.0f} {ms[h]:>10.1f} {len(rs):>8}")
+    last = max(rss)
+    if last >= 1 and 1 in rss:
+        growth = rss[last] / rss[1] - 1
+        verdict = "meets" if growth <= 0.10 else "misses"
+        print(
+            f"  memory from hour 2 to {last + 1}: {growth:+.1%} ({verdict} the 10 % goal); "
+            f"update time hour {last + 1} / hour 2: {ms[last] / ms[1]:.2f}x"
+        )
+
+
+def main() -> None:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--hours", type=int, default=24)
+    p.add_argument("--tmp", type=Path, default=Path("/tmp/harstream-bench-patrol"))
+    p.add_argument("--child", nargs=2, type=Path, help=argparse.SUPPRESS)
+    args = p.parse_args()
+    if args.child:
+        child(*args.child)
+        return
+    bench_patrol(args.tmp, args.hours)
+
+
+if __name__ == "__main__":
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+    main()
