@@ -156,7 +156,15 @@ def run(args: argparse.Namespace) -> int:
     def sink(path: Path, recording_id: str) -> ProgressiveSink:
         meta = {"method": cfg.method}
         return ProgressiveSink(
-            path, out["hars"], out["summary"], meta, recording_id, state.checkpoint, live, segment
+            path,
+            out["hars"],
+            out["summary"],
+            meta,
+            recording_id,
+            state.checkpoint,
+            live,
+            segment,
+            state.reached(),
         )
 
     from harstream.cli.run import run_to

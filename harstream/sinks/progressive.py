@@ -34,6 +34,8 @@ class ProgressiveSink(RerunSink):
         also: called after each update with its bag time (the watcher's checkpoint).
         live: more Rerun sinks (a viewer to stream to, or a server for viewers).
         segment: (start, length) in ns of bag time: a file per segment (None: one file).
+        replay_until: bag time a resumed watch had reached: the updates before it rebuild
+            the state and leave the files on disk as they are (no step back in time).
     """
 
     def __init__(
@@ -46,12 +48,14 @@ class ProgressiveSink(RerunSink):
         also: Callable[[int], None] | None = None,
         live: list[Any] | None = None,
         segment: tuple[int, int] | None = None,
+        replay_until: int | None = None,
     ) -> None:
         super().__init__(path, recording_id, live)
         self.hars_path, self.summary_path, self.meta, self.also = hars, summary, meta, also
         self.events: list[dict[str, Any]] = []
         self.updates = 0
         self.segments: list[Path] = []  # finished segment files
+        self.replay_until = replay_until
         self._segment = segment  # (start ns, length ns) of the segments, or None: one file
         self._next: int | None = None  # the start of the segment to open at the next call
         self._end = None if segment is None else segment[0] + segment[1]
@@ -104,6 +108,8 @@ class ProgressiveSink(RerunSink):
         self.events += [
             {"t_ns": e.t_ns, "kind": e.kind, "har": e.har_id, "other": e.other} for e in c.events
         ]
+        if self.replay_until is not None and t_ns < self.replay_until:
+            return  # replaying what a resumed watch had done: its files stay as they are
         write_hars(self.hars_path, c.hars, {**self.meta, "bag_time_ns": t_ns})
         write_atomic(
             self.summary_path,

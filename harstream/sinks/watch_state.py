@@ -83,6 +83,11 @@ class WatchState:
             + ", then following"
         )
 
+    def reached(self) -> int | None:
+        """The bag time the previous watch on this folder had reached (None: a fresh one)."""
+        t = None if self.previous is None else self.previous.get("bag_time_ns")
+        return int(t) if isinstance(t, int) else None
+
     def checkpoint(self, t_ns: int, finished: bool = False) -> None:
         """Write ``state.json`` (atomically) as of bag time ``t_ns``."""
         self.folder.mkdir(parents=True, exist_ok=True)

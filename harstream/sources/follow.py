@@ -108,7 +108,7 @@ class Followed:
 
     def poll(self, later_exists: bool) -> list[tuple[int, str, bytes]]:
         """New complete messages (t, topic, raw); sets ``done`` when the file is finished."""
-        size, grew = self._size(), False
+        size = self._size()
         grew, self.size = size != self.size, size
         if self.kind == "whole":
             ready = (self.path / "metadata.yaml").exists() if self.path.is_dir() else not grew

@@ -45,14 +45,19 @@ def _runs(state):
 
 
 def test_killed_between_parts_and_restarted_it_ends_as_one_run(office, tmp_path):
-    bag, ref = office
+    bag, _ = office
     data = bag.read_bytes()
     watched, state = tmp_path / "watched", tmp_path / "state"
     watched.mkdir()
     growing = watched / "office.bag"
     cuts = [int(0.4 * len(data)), int(0.75 * len(data)), len(data)]
     growing.write_bytes(data[: cuts[0]])
-    args = [str(watched), "--state", str(state), "--quiet", "--poll", "0.1"]
+    cfg = tmp_path / "often.toml"  # updates (and checkpoints) every 5 s of bag time
+    cfg.write_text("recluster_every = 5\n")
+    out = tmp_path / "ref" / "run.rrd"
+    assert main(["run", str(bag), "--out", str(out), "--config", str(cfg), "--quiet"]) == 0
+    ref = out.parent
+    args = [str(watched), "--state", str(state), "--quiet", "--poll", "0.1", "--config", str(cfg)]
     done = subprocess.run(
         [*WATCH, *args, "--idle-exit", "1"],
         capture_output=True,
