@@ -1,12 +1,14 @@
 """Long-running monitoring (issue 13): a 24-hour simulated patrol of the office (people_msgs
-positions, TF, a map), run with the defaults into an ``.rrd`` in a child process. Per hour of
+positions, TF, a map), written as 24 one-hour bags one after the other (each hour its own
+simulation, seed 100 + hour, starting where the last ended), run with the defaults into an
+``.rrd`` in a child process. Per hour of
 bag time: the child's resident memory at the end of the hour and the mean wall time of a
 re-clustering (the region model's update). The goal: memory flat after the first hour (at most
 10 % growth from hour 2 to the last) and re-clustering time flat.
 
     python benchmarks/patrol.py [--hours 24] [--tmp DIR]
 
-The recording is simulated once and kept in DIR (24 h: about 14 minutes, 240 MB).
+The bags are simulated once (two at a time) and kept in DIR (24 h: about 240 MB).
 """
 
 from __future__ import annotations
@@ -29,7 +31,18 @@ def _rss_mb() -> float:
     return pages * os.sysconf("SC_PAGE_SIZE") / 1e6
 
 
-def child(bag: Path, rrd: Path) -> None:
+def simulate_hour(hour: int, out: Path) -> None:
+    """Hour ``hour`` of the patrol: an hour of its own, starting where the last one ended."""
+    from harstream.sim.recording import START_NS, simulate_recording
+
+    tmp = out.with_name(out.name + ".tmp")
+    simulate_recording(
+        tmp, "bag", 3600.0, 100 + hour, sensors=("people",), start_ns=START_NS + hour * 3600 * NS
+    )
+    tmp.rename(out)
+
+
+def child(rrd: Path, bags: list[Path]) -> None:
     """Run the patrol; print one JSON line per re-clustering: bag hour, update ms, RSS MB."""
     from harstream.engine.config import RunConfig
     from harstream.engine.stream import Engine
@@ -51,7 +64,7 @@ def child(bag: Path, rrd: Path) -> None:
         return out
 
     engine.model.update = timed  # type: ignore[method-assign]
-    result = engine.run([bag])
+    result = engine.run(bags)
     sink.close()
     print(json.dumps({"done": True, "positions": len(result.regions.obs)}), flush=True)
 
@@ -59,18 +72,25 @@ def child(bag: Path, rrd: Path) -> None:
 def bench_patrol(tmp: Path, hours: int = 24) -> None:
     """Print the per-hour curve and the two ratios."""
     tmp.mkdir(parents=True, exist_ok=True)
-    bag = tmp / f"patrol{hours}h.bag"
     print()
     print(f"Monitoring: a {hours}-hour simulated patrol (people positions, TF, map), defaults")
-    if not bag.exists():
+    bags = [tmp / f"patrol-{h:02d}.bag" for h in range(hours)]
+    todo = [h for h, b in enumerate(bags) if not b.exists()]
+    if todo:
         t0 = time.perf_counter()
-        cmd = [sys.executable, "-m", "harstream", "simulate", str(bag), "--duration"]
-        cmd += [str(hours * 3600), "--sensors", "people", "--seed", "3"]
-        subprocess.run(cmd, check=True, stdout=subprocess.DEVNULL)
-        print(f"  (simulated in {time.perf_counter() - t0:.0f} s)")
+        running: list[subprocess.Popen[bytes]] = []
+        for h in todo:
+            if len(running) == 2:
+                running.pop(0).wait()
+            running.append(
+                subprocess.Popen([sys.executable, __file__, "--hour", str(h), str(bags[h])])
+            )
+        for r in running:
+            r.wait()
+        print(f"  (simulated {len(todo)} hours in {time.perf_counter() - t0:.0f} s)")
     t0 = time.perf_counter()
     proc = subprocess.run(
-        [sys.executable, __file__, "--child", str(bag), str(tmp / "patrol.rrd")],
+        [sys.executable, __file__, "--child", str(tmp / "patrol.rrd"), *map(str, bags)],
         capture_output=True,
         text=True,
         check=False,
@@ -104,10 +124,14 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--hours", type=int, default=24)
     p.add_argument("--tmp", type=Path, default=Path("/tmp/harstream-bench-patrol"))
-    p.add_argument("--child", nargs=2, type=Path, help=argparse.SUPPRESS)
+    p.add_argument("--child", nargs="+", type=Path, help=argparse.SUPPRESS)
+    p.add_argument("--hour", nargs=2, help=argparse.SUPPRESS)
     args = p.parse_args()
     if args.child:
-        child(*args.child)
+        child(args.child[0], args.child[1:])
+        return
+    if args.hour:
+        simulate_hour(int(args.hour[0]), Path(args.hour[1]))
         return
     bench_patrol(args.tmp, args.hours)
 

@@ -161,13 +161,15 @@ def simulate_recording(
     layout: str = "office",
     sensors: tuple[str, ...] = ("laser", "camera"),
     traffic: str | None = None,
+    start_ns: int = START_NS,
 ) -> Simulated:
     """Write a simulated recording to ``out`` (a file for ``bag``, a ROS2 bag folder for
     ``mcap`` and ``db3``) and its truth beside it.
 
     ``layout``: the fixed office or a random floor; ``sensors``: some of laser (LaserScan),
     camera (RGB + depth + CameraInfo) and people (people_msgs positions as a leg tracker would
-    publish them, in base_link, 10 Hz)."""
+    publish them, in base_link, 10 Hz); ``start_ns``: the bag time it starts at (default
+    2026-01-05 09:00 UTC; later hours of a patrol written bag after bag start later)."""
     import cv2
 
     if fmt not in FORMATS:
@@ -213,8 +215,8 @@ def simulate_recording(
         start = rng.uniform(0.1, 0.9) * duration_s
         bursts.append(
             {
-                "start_ns": START_NS + int(start * 1e9),
-                "end_ns": START_NS + int((start + rng.uniform(8, 20)) * 1e9),
+                "start_ns": start_ns + int(start * 1e9),
+                "end_ns": start_ns + int((start + rng.uniform(8, 20)) * 1e9),
                 "dx": float(rng.uniform(-0.6, 0.6)),
                 "dy": float(rng.uniform(-0.6, 0.6)),
                 "dyaw": float(rng.uniform(-0.14, 0.14)),
@@ -232,7 +234,7 @@ def simulate_recording(
     frames: list[dict[str, Any]] = []
     scanned: list[list[Any]] = []  # per scan: its stamp and the people its beams fell on
     try:
-        t0 = START_NS
+        t0 = start_ns
         writer.write(
             TOPICS["map"],
             "nav_msgs/msg/OccupancyGrid",
@@ -253,7 +255,7 @@ def simulate_recording(
             ),
         )
         for k in range(n):
-            t = START_NS + int(world.t_ns[k])
+            t = start_ns + int(world.t_ns[k])
             ox, oy, oth = odom[k]
             v = math.hypot(*(odom[k, :2] - odom[k - 1, :2])) / DT if k else 0.0
             w = (odom[k, 2] - odom[k - 1, 2]) / DT if k else 0.0
@@ -388,7 +390,7 @@ def simulate_recording(
         "format": "harstream.sim-truth/1",
         "seed": seed,
         "duration_s": duration_s,
-        "start_ns": START_NS,
+        "start_ns": start_ns,
         "recording": str(out),
         "topics": {
             role: topic
@@ -414,7 +416,7 @@ def simulate_recording(
                 "kind": p.kind,
                 "track": [
                     [
-                        START_NS + int(world.t_ns[k]),
+                        start_ns + int(world.t_ns[k]),
                         round(float(p.xy[k, 0]), 3),
                         round(float(p.xy[k, 1]), 3),
                         int(p.state[k]),
@@ -426,7 +428,7 @@ def simulate_recording(
             for p in world.people
         ],
         "robot": [
-            [START_NS + int(world.t_ns[k]), *(round(float(v), 4) for v in world.robot[k])]
+            [start_ns + int(world.t_ns[k]), *(round(float(v), 4) for v in world.robot[k])]
             for k in range(0, n, stride)
         ],
         "laser_people": {

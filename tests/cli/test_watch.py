@@ -37,6 +37,14 @@ def _wait_for(pred, timeout=120.0):
     return False
 
 
+def _watch_to_the_end(args):
+    """A watch in a child process, until 1 s without new data; it must end well."""
+    done = subprocess.run(
+        [*WATCH, *args, "--idle-exit", "1"], capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 0, done.stderr
+
+
 def _runs(state):
     try:
         return json.loads((state / "state.json").read_text())["runs"]
@@ -58,14 +66,7 @@ def test_killed_between_parts_and_restarted_it_ends_as_one_run(office, tmp_path)
     assert main(["run", str(bag), "--out", str(out), "--config", str(cfg), "--quiet"]) == 0
     ref = out.parent
     args = [str(watched), "--state", str(state), "--quiet", "--poll", "0.1", "--config", str(cfg)]
-    done = subprocess.run(
-        [*WATCH, *args, "--idle-exit", "1"],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
-    assert done.returncode == 0, done.stderr
+    _watch_to_the_end(args)
     assert _runs(state) == 1
     with growing.open("ab") as fh:
         fh.write(data[cuts[0] : cuts[1]])
@@ -89,14 +90,7 @@ def test_killed_between_parts_and_restarted_it_ends_as_one_run(office, tmp_path)
     assert json.loads((state / "hars.geojson").read_text())["type"] == "FeatureCollection"
     with growing.open("ab") as fh:
         fh.write(data[cuts[1] :])
-    done = subprocess.run(
-        [*WATCH, *args, "--idle-exit", "1"],
-        capture_output=True,
-        text=True,
-        timeout=300,
-        check=False,
-    )
-    assert done.returncode == 0, done.stderr
+    _watch_to_the_end(args)
     whole = json.loads((ref / "run.summary.json").read_text())
     watched_summary = json.loads((state / "summary.json").read_text())
     assert whole["hars"], "the reference run should find HARs"
