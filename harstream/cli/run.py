@@ -26,6 +26,7 @@ from harstream.cli.regions import meta_of, presence_params
 from harstream.engine.config import DETECTORS, KEYS, RunConfig, build_config, read_toml
 from harstream.errors import HarstreamError, ParameterError
 from harstream.presence.model import PresenceResult
+from harstream.sinks.geojson import har_json
 
 NS = 1_000_000_000
 
@@ -351,23 +352,6 @@ def _size_of(path: Path) -> int:
             return sum(f.stat().st_size for f in path.rglob("*") if f.is_file())
         return path.stat().st_size
     return 0
-
-
-def har_json(h: Any) -> dict[str, Any]:
-    """One HAR for the summary (the presence method's evidence included)."""
-    out = {
-        "id": h.id,
-        "centroid": [round(float(v), 4) for v in h.centroid],
-        "area_m2": round(h.area_m2, 4),
-        "n_positions": h.n_positions,
-        "first_seen_ns": h.first_seen_ns,
-        "last_seen_ns": h.last_seen_ns,
-    }
-    for key in ("dwell_s", "observed_s", "rate", "rate_low"):
-        v = float(getattr(h, key))
-        if np.isfinite(v):
-            out[key] = round(v, 4)
-    return out
 
 
 def report(result: Any, out: dict[str, Path], counts: dict[str, int], where: bool = True) -> str:

@@ -16,23 +16,23 @@ from __future__ import annotations
 import time
 import warnings
 from collections import deque
-from collections.abc import Callable, Iterable, Iterator
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterable
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from harstream.clustering.hars import Har, HarEvent, RegionUpdate
+from harstream.clustering.hars import HarEvent, RegionUpdate
 from harstream.engine.config import RunConfig
+from harstream.engine.contracts import Clustering, MessageSource, RunResult, RunStats, Sink
 from harstream.engine.regions import RegionsResult
 from harstream.engine.store import KEPT_CODE, SOURCE_NAMES, STATUS_CODE, PositionStore, status_codes
 from harstream.engine.thesis import ThesisStream
 from harstream.errors import SourceError
 from harstream.geometry.occupancy import OccupancyMap
 from harstream.geometry.placement import Placement
-from harstream.geometry.raster import Heatmap
 from harstream.geometry.tf import TfBuffer, frame
 from harstream.observation import FloatArray, IntArray, Observations
 from harstream.perception.given import place_given
@@ -50,85 +50,6 @@ TICK_NS = 2 * NS  # process the queue at most this often (bag time): batches of 
 ROBOT_NS = 200_000_000  # robot pose samples for the sink: 5 per second of bag time
 ROBOT_GAP_NS = 60 * 1_000_000_000  # more bag time than this between samples: start afresh
 MAX_IDLE_RECLUSTERS = 1000  # empty re-clusterings run in a row before a jump is skipped
-
-
-class MessageSource(Protocol):
-    """Where messages come from: :class:`Recording` (finished files) or
-    :class:`harstream.sources.follow.Follower` (files being written; its times grow)."""
-
-    @property
-    def topics(self) -> list[TopicInfo]: ...
-
-    @property
-    def start_ns(self) -> int | None: ...
-
-    @property
-    def end_ns(self) -> int: ...
-
-    def messages(self, topics: Iterable[str] | None = None) -> Iterator[Message]: ...
-
-
-class Sink(Protocol):
-    """Where a run's evidence goes (the Rerun recording implements it)."""
-
-    def map(self, t_ns: int, occupancy: OccupancyMap) -> None: ...
-
-    def image(self, t_ns: int, jpeg: bytes) -> None: ...
-
-    def boxes(self, t_ns: int, boxes: FloatArray) -> None: ...
-
-    def scans(self, t_ns: IntArray, points: list[FloatArray]) -> None: ...
-
-    def robot(self, t_ns: IntArray, poses: FloatArray) -> None: ...
-
-    def positions(self, t_ns: IntArray, xy: FloatArray, status: npt.NDArray[np.int8]) -> None: ...
-
-    def regions(self, t_ns: int, clustering: Clustering) -> None: ...
-
-    def close(self) -> None: ...
-
-
-@dataclass(frozen=True)
-class Clustering:
-    """One re-clustering: the HARs, what changed, and the counts and heatmaps behind them."""
-
-    t_ns: int
-    hars: list[Har]
-    events: list[HarEvent]
-    n_positions: int
-    n_valid: int
-    n_kept: int
-    heatmaps: dict[str, Heatmap]
-    positions_per_s: float
-    method: str = "presence"
-
-
-@dataclass
-class RunStats:
-    """Counters of a run (messages per role, frames and scans processed, wall time)."""
-
-    messages: dict[str, int] = field(default_factory=dict)
-    frames: int = 0
-    scans: int = 0
-    detections: dict[str, int] = field(default_factory=dict)
-    reclusterings: int = 0
-    seconds: float = 0.0
-    interrupted: bool = False
-    world_frame: str = ""
-    leg_model: str = ""
-
-
-@dataclass(frozen=True)
-class RunResult:
-    """The final state: every position with its status (a RegionsResult for the thesis method,
-    a PresenceResult for presence), the run's counters, every HAR event and the time span."""
-
-    regions: RegionsResult | PresenceResult
-    events: list[HarEvent]
-    stats: RunStats
-    start_ns: int
-    end_ns: int
-    topics: dict[str, list[str]]
 
 
 @dataclass

@@ -113,3 +113,20 @@ def read_regions(
                 ring = ring[:-1]
             regions.append((name, ring[:, :2]))
     return regions
+
+
+def har_json(h: Har) -> dict[str, Any]:
+    """One HAR for the summary (the presence method's evidence included)."""
+    out = {
+        "id": h.id,
+        "centroid": [round(float(v), 4) for v in h.centroid],
+        "area_m2": round(h.area_m2, 4),
+        "n_positions": h.n_positions,
+        "first_seen_ns": h.first_seen_ns,
+        "last_seen_ns": h.last_seen_ns,
+    }
+    for key in ("dwell_s", "observed_s", "rate", "rate_low"):
+        v = float(getattr(h, key))
+        if np.isfinite(v):
+            out[key] = round(v, 4)
+    return out

@@ -12,9 +12,9 @@ from typing import Any
 
 import numpy as np
 
-from harstream.engine.stream import Clustering
+from harstream.engine.contracts import Clustering
 from harstream.sinks.files import json_text, write_atomic
-from harstream.sinks.geojson import write_hars
+from harstream.sinks.geojson import har_json, write_hars
 from harstream.sinks.rerun_sink import RerunSink
 
 
@@ -102,8 +102,6 @@ class ProgressiveSink(RerunSink):
             while self._end <= t_ns:  # a gap in bag time skips the empty segments
                 start, self._end = self._end, self._end + length
             self._next = start
-        from harstream.cli.run import har_json
-
         self.updates += 1
         self.events += [
             {"t_ns": e.t_ns, "kind": e.kind, "har": e.har_id, "other": e.other} for e in c.events

@@ -19,9 +19,9 @@ import rerun as rr
 import rerun.blueprint as rrb
 
 from harstream.clustering.hars import Har
+from harstream.engine.contracts import Clustering
 from harstream.engine.regions import RegionsResult
 from harstream.engine.store import STATUS_CODE, STATUS_NAMES
-from harstream.engine.stream import Clustering
 from harstream.errors import SinkError
 from harstream.geometry.occupancy import OccupancyMap
 from harstream.observation import FloatArray, IntArray
