@@ -1,12 +1,12 @@
 """Long-running monitoring (issue 13): a 24-hour simulated patrol of the office (people_msgs
 positions, TF, a map), written as 24 one-hour bags one after the other (each hour its own
-simulation, seed 100 + hour, starting where the last ended), run with the defaults into an
-``.rrd`` in a child process. Per hour of
-bag time: the child's resident memory at the end of the hour and the mean wall time of a
+simulation, seed 100 + hour, starting where the last ended), followed with the defaults by
+``harstream watch`` (or read by ``harstream run``, ``--mode run``) in a child process. Per hour
+of bag time: the child's resident memory at the end of the hour and the mean wall time of a
 re-clustering (the region model's update). The goal: memory flat after the first hour (at most
 10 % growth from hour 2 to the last) and re-clustering time flat.
 
-    python benchmarks/patrol.py [--hours 24] [--tmp DIR]
+    python benchmarks/patrol.py [--hours 24] [--tmp DIR] [--mode watch|run]
 
 The bags are simulated once (two at a time) and kept in DIR (24 h: about 240 MB).
 """
@@ -42,38 +42,51 @@ def simulate_hour(hour: int, out: Path) -> None:
     tmp.rename(out)
 
 
-def child(rrd: Path, bags: list[Path]) -> None:
-    """Run the patrol; print one JSON line per re-clustering: bag hour, update ms, RSS MB."""
-    from harstream.engine.config import RunConfig
-    from harstream.engine.stream import Engine
-    from harstream.sinks.rerun_sink import RerunSink
+def child(mode: str, out: Path, bags: list[Path]) -> None:
+    """Run the patrol (``harstream watch`` of the bags, or ``harstream run`` of them all);
+    print one JSON line per re-clustering: bag hour, update ms, RSS MB."""
+    import contextlib
+    import io
+    import shutil
 
-    sink = RerunSink(rrd, recording_id="patrol")
-    engine = Engine(RunConfig(), sink)
-    update = engine.model.update
+    from harstream.cli import main
+    from harstream.presence.model import PresenceModel
+
+    update = PresenceModel.update
     start: list[int] = []
+    real = sys.stdout  # the command's own report goes elsewhere
 
-    def timed(t_ns: int, final: bool = False):  # type: ignore[no-untyped-def]
+    def timed(self, t_ns: int, final: bool = False):  # type: ignore[no-untyped-def]
         t0 = time.perf_counter()
-        out = update(t_ns, final)
+        result = update(self, t_ns, final)
         ms = (time.perf_counter() - t0) * 1e3
         if not start:
             start.append(t_ns)
         hour = (t_ns - start[0]) / (3600 * NS)
-        print(json.dumps({"hour": hour, "ms": ms, "rss": _rss_mb()}), flush=True)
-        return out
+        print(json.dumps({"hour": hour, "ms": ms, "rss": _rss_mb()}), file=real, flush=True)
+        return result
 
-    engine.model.update = timed  # type: ignore[method-assign]
-    result = engine.run(bags)
-    sink.close()
-    print(json.dumps({"done": True, "positions": len(result.regions.obs)}), flush=True)
+    PresenceModel.update = timed  # type: ignore[method-assign]
+    shutil.rmtree(out, ignore_errors=True)
+    if mode == "watch":
+        args = ["watch", *map(str, bags), "--state", str(out), "--idle-exit", "0", "--quiet"]
+    else:
+        args = ["run", *map(str, bags), "--out", str(out / "patrol.rrd"), "--quiet"]
+    text = io.StringIO()
+    with contextlib.redirect_stdout(text):
+        code = main(args)
+    summary = json.loads(next(out.glob("*summary.json")).read_text())
+    print(json.dumps({"done": code == 0, "positions": summary["positions"]}), flush=True)
 
 
-def bench_patrol(tmp: Path, hours: int = 24) -> None:
+def bench_patrol(tmp: Path, hours: int = 24, mode: str = "watch") -> None:
     """Print the per-hour curve and the two ratios."""
     tmp.mkdir(parents=True, exist_ok=True)
     print()
-    print(f"Monitoring: a {hours}-hour simulated patrol (people positions, TF, map), defaults")
+    print(
+        f"Monitoring: a {hours}-hour simulated patrol (people positions, TF, map), defaults, "
+        f"harstream {mode} of the {hours} bags"
+    )
     bags = [tmp / f"patrol-{h:02d}.bag" for h in range(hours)]
     todo = [h for h, b in enumerate(bags) if not b.exists()]
     if todo:
@@ -90,7 +103,7 @@ def bench_patrol(tmp: Path, hours: int = 24) -> None:
         print(f"  (simulated {len(todo)} hours in {time.perf_counter() - t0:.0f} s)")
     t0 = time.perf_counter()
     proc = subprocess.run(
-        [sys.executable, __file__, "--child", str(tmp / "patrol.rrd"), *map(str, bags)],
+        [sys.executable, __file__, "--child", mode, str(tmp / f"out-{mode}"), *map(str, bags)],
         capture_output=True,
         text=True,
         check=False,
@@ -124,16 +137,22 @@ def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--hours", type=int, default=24)
     p.add_argument("--tmp", type=Path, default=Path("/tmp/harstream-bench-patrol"))
-    p.add_argument("--child", nargs="+", type=Path, help=argparse.SUPPRESS)
+    p.add_argument(
+        "--mode",
+        choices=("watch", "run"),
+        default="watch",
+        help="harstream watch of the bags (monitoring, the default) or harstream run of them",
+    )
+    p.add_argument("--child", nargs="+", help=argparse.SUPPRESS)
     p.add_argument("--hour", nargs=2, help=argparse.SUPPRESS)
     args = p.parse_args()
     if args.child:
-        child(args.child[0], args.child[1:])
+        child(args.child[0], Path(args.child[1]), [Path(b) for b in args.child[2:]])
         return
     if args.hour:
         simulate_hour(int(args.hour[0]), Path(args.hour[1]))
         return
-    bench_patrol(args.tmp, args.hours)
+    bench_patrol(args.tmp, args.hours, args.mode)
 
 
 if __name__ == "__main__":

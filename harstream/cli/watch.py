@@ -25,7 +25,8 @@ def register(sub: Any) -> None:
         "name order, each followed as it grows. The HARs so far are rewritten to "
         "OUT/hars.geojson and OUT/summary.json at every re-clustering; at the end (after "
         "--idle-exit seconds without new data, or on SIGINT/SIGTERM) everything is written "
-        "as harstream run writes it, the .rrd named by the UTC start of the data. --state "
+        "as harstream run writes it, the .rrd as a file per hour of bag time, each named by "
+        "its UTC start. --state "
         "DIR keeps where the watch stands; started again on it after a crash, the watch "
         "resumes (by reading its inputs again) and ends with the same HARs as one pass.",
     )
@@ -60,12 +61,20 @@ def register(sub: Any) -> None:
     )
     p.add_argument(
         "--segment",
-        type=duration,
+        type=_segment,
+        default=3600.0,
         metavar="DURATION",
-        help="write the .rrd in segments of this much bag time (1h, 1d), one file each",
+        help="write the .rrd in segments of this much bag time, one file each (default 1h: "
+        "a file a viewer opens whole, and memory that does not grow with the watch; "
+        "'none': one file)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress lines")
     p.set_defaults(run=run, topic=[])
+
+
+def _segment(text: str) -> float | None:
+    """--segment: a duration, or none (one file)."""
+    return None if text.strip().lower() in ("none", "0") else duration(text)
 
 
 class _Stop:

@@ -1,11 +1,15 @@
-"""Every position a run has seen, as growable columns (amortised O(1) append)."""
+"""Every position a run has seen, as growable columns (amortised O(1) append), the old ones
+on disk for long runs."""
 
 from __future__ import annotations
+
+import tempfile
+from typing import Any, BinaryIO
 
 import numpy as np
 import numpy.typing as npt
 
-from harstream.observation import IntArray, Observations
+from harstream.observation import FloatArray, IntArray, Observations
 from harstream.preprocess.reject import KEPT, REASONS
 
 SOURCE_NAMES = ("camera", "laser", "positions")
@@ -18,18 +22,37 @@ FILTERED_CODE = 1
 STATUS_CODE = {name: k for k, name in enumerate(STATUS_NAMES)}
 UNDECIDED = -1
 _COLUMNS = ("t_ns", "xy", "robot_xy", "score", "source", "status", "decision", "track")
+_SPILL = np.dtype(
+    [
+        ("t_ns", "<i8"),
+        ("xy", "<f8", (2,)),
+        ("robot_xy", "<f8", (2,)),
+        ("score", "<f8"),
+        ("source", "i1"),
+        ("status", "i1"),
+        ("decision", "i1"),
+        ("track", "<i8"),
+    ]
+)
 
 
 class PositionStore:
     """Columns of every position: t_ns, xy, robot_xy, score, source code, pre-processing status
     code, the region model's decision (a status code, or UNDECIDED) and track id (-1: none).
 
-    Memory is 59 bytes per position (the positions table and the thesis method's DBSCAN need
-    them; the presence method's own state is its grids).
+    Memory is 59 bytes per position. With ``spill`` (the presence method, whose decisions are
+    final once made), rows that are decided and were sent to the sink go to an unnamed
+    temporary file once more than ``keep`` rows are in memory, so that a watch of weeks holds
+    a bounded number of rows; :meth:`observations`, :meth:`names` and :meth:`tracks` read
+    them back at the end. Row numbers are the run's own everywhere (spilled rows included).
     """
 
-    def __init__(self, capacity: int = 4096) -> None:
-        self.n = 0
+    def __init__(self, capacity: int = 4096, spill: bool = False, keep: int = 65536) -> None:
+        self.n = 0  # rows so far; rows [base, n) are in memory, [0, base) spilled
+        self.base = 0
+        self.keep = keep
+        self.spill = spill
+        self._file: BinaryIO | None = None  # opened at the first spill, gone at close()
         self.t_ns = np.empty(capacity, np.int64)
         self.xy = np.empty((capacity, 2))
         self.robot_xy = np.empty((capacity, 2))
@@ -47,7 +70,7 @@ class PositionStore:
         for name in _COLUMNS:
             old = getattr(self, name)
             arr = np.empty((new, *old.shape[1:]), old.dtype)
-            arr[: self.n] = old[: self.n]
+            arr[: self.n - self.base] = old[: self.n - self.base]
             setattr(self, name, arr)
 
     def append(
@@ -60,8 +83,9 @@ class PositionStore:
         k = len(obs)
         if k == 0:
             return
-        self._grow(self.n + k)
-        s = slice(self.n, self.n + k)
+        at = self.n - self.base
+        self._grow(at + k)
+        s = slice(at, at + k)
         self.t_ns[s], self.xy[s], self.robot_xy[s] = obs.t_ns, obs.xy, obs.robot_xy
         self.score[s], self.source[s], self.status[s] = obs.score, source, status
         self.decision[s], self.track[s] = UNDECIDED, -1
@@ -71,42 +95,92 @@ class PositionStore:
         self, rows: IntArray, status: npt.NDArray[np.str_], track: IntArray | None = None
     ) -> None:
         """The region model's decision for these rows (status names), and their tracks."""
-        self.decision[rows] = [STATUS_CODE[str(v)] for v in status.tolist()]
+        local = np.asarray(rows, np.int64) - self.base
+        if len(local) and local.min() < 0:
+            raise AssertionError("a decision for a row already spilled")  # a bug, not input
+        self.decision[local] = [STATUS_CODE[str(v)] for v in status.tolist()]
         if track is not None:
-            self.track[rows] = track
+            self.track[local] = track
+
+    def _local(self, rows: slice) -> slice:
+        start, stop, _ = rows.indices(self.n)
+        if start < self.base:
+            raise AssertionError("rows already spilled")
+        return slice(start - self.base, stop - self.base)
 
     def codes(self, rows: slice) -> npt.NDArray[np.int8]:
-        """Status codes as of now: the decision where there is one, else pre-processing's."""
-        d, st = self.decision[rows], self.status[rows]
+        """Status codes as of now: the decision where there is one, else pre-processing's
+        (rows in memory)."""
+        s = self._local(rows)
+        d, st = self.decision[s], self.status[s]
         return np.where(d != UNDECIDED, d, st).astype(np.int8)
 
-    def names(self) -> npt.NDArray[np.str_]:
-        """(n,) status names as of now."""
-        return np.asarray(STATUS_NAMES)[self.codes(slice(0, self.n))].astype("<U12")
+    def rows(self, rows: slice) -> tuple[IntArray, FloatArray, npt.NDArray[np.int8]]:
+        """(t_ns, xy, status codes) of rows in memory: what the sink draws."""
+        s = self._local(rows)
+        return self.t_ns[s], self.xy[s], self.codes(rows)
 
     def decided_upto(self, start: int) -> int:
         """The first row at or after ``start`` whose valid position is still undecided (n if
         none): rows before it have their final status for now."""
-        s = slice(start, self.n)
+        s = self._local(slice(start, self.n))
         open_ = (self.status[s] == KEPT_CODE) & (self.decision[s] == UNDECIDED)
         hit = np.flatnonzero(open_)
         return start + int(hit[0]) if len(hit) else self.n
 
+    def spill_upto(self, k: int) -> None:
+        """Rows before ``k`` (decided, and sent to the sink) may leave memory: they do, in
+        one block, once more than ``2 * keep`` rows are in memory."""
+        if not self.spill or k - self.base <= 0 or self.n - self.base <= 2 * self.keep:
+            return
+        if self._file is None:  # lives as long as the store: no with-block fits
+            self._file = tempfile.TemporaryFile(prefix="harstream-")  # noqa: SIM115
+        m = k - self.base
+        block = np.empty(m, _SPILL)
+        for name in _COLUMNS:
+            block[name] = getattr(self, name)[:m]
+        self._file.seek(0, 2)
+        self._file.write(block.tobytes())
+        rest = self.n - k
+        for name in _COLUMNS:
+            col = getattr(self, name)
+            col[:rest] = col[m : m + rest]
+        self.base = k
+
+    def _all(self, name: str) -> npt.NDArray[Any]:
+        """A column over every row, spilled ones read back (a copy)."""
+        here = getattr(self, name)[: self.n - self.base]
+        if self.base == 0:
+            return np.array(here)
+        if self._file is None:
+            raise AssertionError("the spilled rows were closed")
+        self._file.seek(0)
+        spilled = np.frombuffer(self._file.read(self.base * _SPILL.itemsize), _SPILL)[name]
+        return np.concatenate([spilled, here])
+
+    def names(self) -> npt.NDArray[np.str_]:
+        """(n,) status names as of now."""
+        d, st = self._all("decision"), self._all("status")
+        codes = np.where(d != UNDECIDED, d, st).astype(np.int8)
+        return np.asarray(STATUS_NAMES)[codes].astype("<U12")
+
+    def tracks(self) -> IntArray:
+        """(n,) track ids (-1: none)."""
+        return self._all("track")
+
     def observations(self) -> Observations:
         """Everything so far as Observations (copies)."""
-        n = self.n
-        names = np.asarray(SOURCE_NAMES)[self.source[:n]]
+        names = np.asarray(SOURCE_NAMES)[self._all("source")]
         return Observations(
-            self.t_ns[:n].copy(),
-            self.xy[:n].copy(),
-            names,
-            self.robot_xy[:n].copy(),
-            self.score[:n].copy(),
+            self._all("t_ns"), self._all("xy"), names, self._all("robot_xy"), self._all("score")
         )
 
-    def valid(self) -> IntArray:
-        """Indices of the positions that passed pre-processing."""
-        return np.flatnonzero(self.status[: self.n] == KEPT_CODE)
+    def close(self) -> None:
+        """Forget the spilled rows (the temporary file goes); no more spilling."""
+        self.spill = False
+        if self._file is not None:
+            self._file.close()
+            self._file = None
 
 
 def status_codes(status: npt.NDArray[np.str_]) -> npt.NDArray[np.int8]:

@@ -80,7 +80,6 @@ class Engine:
         self.progress = progress
         self.tf = TfBuffer()
         self.place = Placement(self.tf)
-        self.store = PositionStore()
         self.stats = RunStats()
         self.events: list[HarEvent] = []
         heat = config.heatmap and sink is not None
@@ -89,6 +88,8 @@ class Engine:
             if config.method == "thesis"
             else PresenceModel(config.presence, heat)
         )
+        # the presence method decides each position once: decided rows may go to disk
+        self.store = PositionStore(spill=isinstance(self.model, PresenceModel))
         self.occupancy: OccupancyMap | None = (
             OccupancyMap.from_yaml(config.map_file) if config.map_file else None
         )
@@ -221,7 +222,9 @@ class Engine:
             self.progress(end_t, start, max(end, rec.end_ns), self.store.n)
         self.stats.seconds = time.perf_counter() - wall
         end = max(end, rec.end_ns)
-        return RunResult(self._result(), self.events, self.stats, start, end, self.topics)
+        result = self._result()
+        self.store.close()
+        return RunResult(result, self.events, self.stats, start, end, self.topics)
 
     def _on_message(self, m: Message, role: str) -> None:
         self.stats.messages[role] = self.stats.messages.get(role, 0) + 1
@@ -423,12 +426,13 @@ class Engine:
         self.events += up.events
         self.stats.reclusterings += 1
         if self.sink is None:
+            store.spill_upto(store.decided_upto(store.base))
             return
         n = store.n
         k = store.decided_upto(self._logged)
-        s = slice(self._logged, k)
-        self.sink.positions(store.t_ns[s], store.xy[s], store.codes(s))
+        self.sink.positions(*store.rows(slice(self._logged, k)))
         self._logged = k
+        store.spill_upto(k)
         span = (t_ns - self._last_recluster_t) / NS if self._last_recluster_t else 0.0
         rate = (n - self._last_recluster_n) / span if span > 0 else 0.0
         self._last_recluster_t, self._last_recluster_n = t_ns, n
@@ -446,7 +450,7 @@ class Engine:
         if isinstance(self.model, ThesisStream):
             out: RegionsResult | PresenceResult = self.model.result(obs, status)
         else:
-            out = self.model.result(obs, status, self.store.track[: self.store.n].copy())
+            out = self.model.result(obs, status, self.store.tracks())
         out.seconds = {"run": self.stats.seconds}
         return out
 

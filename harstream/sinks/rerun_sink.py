@@ -246,6 +246,8 @@ class RerunSink:
         self._seen = np.array([np.inf, np.inf, -np.inf, -np.inf])  # robot and positions
         self._map: Any = None  # the last map's GridMap, for every new file
         self._live: rr.RecordingStream | None = None
+        self._robot: list[tuple[IntArray, FloatArray]] = []  # samples not sent yet
+        self._robot_n = 0
         if live:  # a stream of its own: files may come and go (segments), it goes on
             self._live = rr.RecordingStream(
                 "harstream", recording_id=recording_id, send_properties=False
@@ -319,9 +321,22 @@ class RerunSink:
         self._count("scan", len(points))
 
     def robot(self, t_ns: IntArray, poses: FloatArray) -> None:
-        """Robot (x, y, yaw) samples: heading arrow and path."""
-        p, t = poses, t_ns
-        self._see(p[:, :2])
+        """Robot (x, y, yaw) samples: heading arrow and path. They are sent in blocks (at
+        each re-clustering, or every BLOCK samples): every send is a chunk, and the file's
+        footer keeps a few kilobytes per chunk in memory until the file is closed."""
+        self._see(poses[:, :2])
+        self._robot.append((np.asarray(t_ns, np.int64), np.asarray(poses, np.float64)))
+        self._robot_n += len(t_ns)
+        self._count("robot", len(t_ns))
+        if self._robot_n >= BLOCK:
+            self._send_robot()
+
+    def _send_robot(self) -> None:
+        if not self._robot:
+            return
+        t = np.concatenate([a for a, _ in self._robot])
+        p = np.concatenate([b for _, b in self._robot])
+        self._robot, self._robot_n = [], 0
         origin = np.column_stack([p[:, :2], np.zeros(len(p))])
         vec = np.column_stack(
             [ARROW_M * np.cos(p[:, 2]), ARROW_M * np.sin(p[:, 2]), np.zeros(len(p))]
@@ -337,7 +352,6 @@ class RerunSink:
             indexes=[_time(t)],
             columns=rr.Points3D.columns(positions=origin).partition(ones),
         )
-        self._count("robot", len(t))
 
     def positions(self, t_ns: IntArray, xy: FloatArray, status: npt.NDArray[np.int8]) -> None:
         """Positions with the status they had at the re-clustering that followed them."""
@@ -347,6 +361,7 @@ class RerunSink:
 
     def regions(self, t_ns: int, c: Clustering) -> None:
         """A re-clustering: outlines, table, heatmap, events and metrics at bag time ``t_ns``."""
+        self._send_robot()
         log_hars(self.rec, c.hars, t_ns, self.extent())
         for name, h in c.heatmaps.items():
             u8 = (np.clip(h.values / h.top, 0.0, 1.0) * 255).astype(np.uint8)
@@ -408,6 +423,7 @@ class RerunSink:
 
     def _close_file(self, complete: bool) -> None:
         try:  # the blueprint again, now that the map and the sensors are known
+            self._send_robot()
             self._file.send_blueprint(default_blueprint(self.extent(), "image" in self.counts))
             self._file.flush()
             self._file.disconnect()

@@ -32,6 +32,8 @@ class Source(Protocol):
 
     def decoder(self, topic: str) -> Callable[[bytes], Any]: ...
 
+    def suspend(self) -> None: ...
+
     def close(self) -> None: ...
 
 
@@ -55,7 +57,8 @@ class RosbagsSource:
     """An indexed ROS1 bag, a ROS2 bag directory or a .db3 file, read with rosbags."""
 
     def __init__(self, path: Path, reader: Any, is_ros1: bool) -> None:
-        self.path, self.reader, self.is_ros1 = path, reader, is_ros1
+        self.path, self.is_ros1 = path, is_ros1
+        self.reader: Any = reader
         self.lost: list[str] = []
         self.dec = _Decoder(is_ros1)
         self.topics: dict[str, tuple[str, int]] = {}
@@ -78,9 +81,11 @@ class RosbagsSource:
         before 1970) are skipped and counted. A chunk that fails to decompress or parse
         mid-read does not end it: the rest of the file is read record by record (damaged
         chunks skipped), from the time reached on."""
-        conns = [c for t in topics for c in self.conns.get(t, [])]
-        if not conns:
+        if not any(self.conns.get(t) for t in topics):
             return
+        if self.reader is None:
+            self._reopen()
+        conns = [c for t in topics for c in self.conns.get(t, [])]
         last, at_last, absurd = -1, Counter[str](), 0
         try:
             for c, t, data in self.reader.messages(connections=conns):
@@ -108,6 +113,31 @@ class RosbagsSource:
         if absurd:
             self.lost.append(f"{absurd:,} messages with a time before 1970 or after 2262, skipped")
 
+    def suspend(self) -> None:
+        """Close the file and forget its index (a ROS1 bag's takes ~100 bytes a message);
+        :meth:`raw` opens it again. Several files read one after the other then hold one
+        index at a time, not all of them."""
+        if self.reader is not None:
+            self.reader.close()
+            self.reader = None
+
+    def _reopen(self) -> None:
+        if self.is_ros1:
+            from rosbags.rosbag1 import Reader as Reader1
+
+            reader: Any = Reader1(self.path)
+        else:
+            from rosbags.rosbag2 import Reader as Reader2
+
+            reader = Reader2(self.path)
+        try:
+            reader.open()
+        except Exception as err:
+            raise SourceError(f"{self.path}: cannot open it again ({err})") from err
+        self.reader, self.conns = reader, {}
+        for c in reader.connections:
+            self.conns.setdefault(c.topic, []).append(c)
+
     def _rescue(self) -> ScanSource | None:
         """The file read record by record: a ROS1 bag, or a ROS2 bag's only MCAP file."""
         if self.is_ros1:
@@ -121,7 +151,7 @@ class RosbagsSource:
         return _bind(self.dec.store, self.types[topic], self.is_ros1)
 
     def close(self) -> None:
-        self.reader.close()
+        self.suspend()
 
 
 class ScanSource:
@@ -184,6 +214,9 @@ class ScanSource:
 
     def decoder(self, topic: str) -> Callable[[bytes], Any]:
         return _bind(self.dec.store, self.types[topic], self.encodings.get(topic) == "ros1")
+
+    def suspend(self) -> None:
+        """Nothing to forget: a scan holds no index."""
 
     def close(self) -> None:
         pass

@@ -81,11 +81,12 @@ class Followed:
         self.lost: list[str] = []
         self.done = refused  # refused: listed among the inputs, never read
         self.size = -1
+        self.bytes_read = 0  # what release() leaves of the scan's offset
         self._whole: Any = None  # a rosbags-read file (ROS2 folder, .db3): read at once
         self._encodings: dict[str, str] = {}
         if refused or path.is_dir() or path.suffix == ".db3":
             self.kind = "whole"
-            self.dec = _Decoder(False)
+            self.dec: _Decoder | None = _Decoder(False)
             self.scan: ros1.Ros1Scan | mcap_raw.McapScan | None = None
         else:
             with path.open("rb") as fh:
@@ -142,7 +143,7 @@ class Followed:
             ch = _channel_of(self.scan, cid)
             if ch is None:
                 continue
-            if ch.topic not in self.types:
+            if ch.topic not in self.types and self.dec is not None:
                 msgtype = normalise_type(ch.schema_name)
                 self.types[ch.topic] = msgtype
                 self._encodings[ch.topic] = ch.message_encoding
@@ -165,12 +166,19 @@ class Followed:
         self.done = True
         return out
 
+    def release(self) -> None:
+        """Forget the scan and the typestore of a file done and given out (a few MB each:
+        a watch of weeks takes up thousands of files); its topics and counts stay."""
+        if self.scan is not None:
+            self.bytes_read = self.scan.offset
+        self.scan, self._whole, self.dec = None, None, None
+
     def decoder(self, topic: str) -> Callable[[bytes], Any] | None:
         """The deserialiser of a topic, or None when its type is unknown."""
         if self._whole is not None:
             return self._whole.decoder(topic)  # type: ignore[no-any-return]
         msgtype = self.types[topic]
-        if not knows(self.dec.store, msgtype):
+        if self.dec is None or not knows(self.dec.store, msgtype):
             return None
         return _bind(self.dec.store, msgtype, self._encodings.get(topic) == "ros1")
 
@@ -284,7 +292,9 @@ class Follower:
         return [
             {
                 "path": str(f.path),
-                "bytes_read": f.scan.offset if f.scan is not None else max(f.size, 0),
+                "bytes_read": (
+                    f.scan.offset if f.scan is not None else f.bytes_read or max(f.size, 0)
+                ),
                 "done": f.done,
             }
             for f in self.files
@@ -301,6 +311,10 @@ class Follower:
         while self._queue or self._fill():
             batch, self._queue = self._queue, []
             k, f = len(self.files) - 1, self.files[-1]  # a batch comes from one file
+            if any(key[0] != k for key in decoders):  # a new file: the earlier ones are done
+                decoders = {}
+                for earlier in self.files[:k]:
+                    earlier.release()
             for t, topic, raw in batch:
                 if self.stop():
                     return

@@ -80,12 +80,36 @@ class Message(NamedTuple):
     msg: Any
 
 
-def _tagged(
-    k: int, items: Iterator[tuple[int, str, bytes]]
+def _merge(
+    streams: list[tuple[int, Iterator[tuple[int, str, bytes]]]],
+    starts: list[int],
+    sources: list[Source],
 ) -> Iterator[tuple[int, int, str, bytes]]:
-    """(t, source index, topic, raw): what the time merge sorts on, ties broken by file."""
-    for t, topic, raw in items:
+    """(t, source index, topic, raw) of every stream in time order, ties broken by file. A
+    stream is first read when the merge reaches its file's first message time, and its file
+    suspended (its index forgotten) once it has ended: files recorded one after the other
+    hold one index in memory at a time."""
+    waiting = sorted(zip(starts, (k for k, _ in streams), (it for _, it in streams), strict=True))
+    heap: list[tuple[int, int, str, bytes, Iterator[tuple[int, str, bytes]]]] = []
+    w = 0
+
+    def pull(k: int, it: Iterator[tuple[int, str, bytes]]) -> None:
+        item = next(it, None)
+        if item is None:
+            sources[k].suspend()
+        else:
+            heapq.heappush(heap, (item[0], k, item[1], item[2], it))
+
+    while heap or w < len(waiting):
+        while w < len(waiting) and (not heap or waiting[w][0] <= heap[0][0]):
+            _, k, it = waiting[w]
+            w += 1
+            pull(k, it)
+        if not heap:
+            continue
+        t, k, topic, raw, it = heapq.heappop(heap)
         yield t, k, topic, raw
+        pull(k, it)
 
 
 class Recording:
@@ -112,6 +136,8 @@ class Recording:
         try:
             for p in self.paths:
                 self._sources.append(open_source(p))
+                if len(self.paths) > 1:  # files are opened again when the merge reaches them
+                    self._sources[-1].suspend()
         except BaseException:
             self.close()
             raise
@@ -218,8 +244,8 @@ class Recording:
                     continue
                 yield Message(topic, t, msgtype, msg)
         else:
-            tagged = [_tagged(k, items) for k, items in streams]
-            for t, k, topic, raw in heapq.merge(*tagged, key=lambda x: (x[0], x[1])):
+            starts = [self._sources[k].start_ns for k, _ in streams]
+            for t, k, topic, raw in _merge(streams, starts, self._sources):
                 decode, msgtype = decoders[k, topic]
                 try:
                     msg = decode(raw)

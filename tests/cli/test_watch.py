@@ -284,3 +284,14 @@ def test_segments_are_files_of_their_own_that_together_hold_the_run(office, tmp_
         assert max(times) <= hi + 30 * 10**9  # up to the update that ended the segment
     for entity in ("/world/positions/dwell", "/world/hars", "/camera/image", "/world/scan"):
         assert sum(p["rows"][entity] for p in parts) == whole["rows"][entity], entity
+
+
+def test_a_watch_writes_hour_files_by_default_and_one_file_when_asked():
+    """A watch runs for weeks: by default its .rrd is a file per hour of bag time (a viewer
+    opens each whole, and the footer Rerun keeps in memory per file stays small)."""
+    from harstream.cli import build_parser
+
+    p = build_parser()
+    assert p.parse_args(["watch", "x", "--state", "s"]).segment == 3600.0
+    assert p.parse_args(["watch", "x", "--state", "s", "--segment", "none"]).segment is None
+    assert p.parse_args(["watch", "x", "--state", "s", "--segment", "1d"]).segment == 86400.0

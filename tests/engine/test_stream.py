@@ -428,3 +428,31 @@ def test_map_to_odom_at_one_hertz_loses_nothing(tmp_path):
     out, _ = run_cli(tmp_path, path, *DONE_WHEN)
     s = json.loads(out["summary"].read_text())
     assert "no_tf" not in s["by_status"] and s["positions"] > 100
+
+
+@pytest.mark.parametrize("with_sink", [False, True])
+def test_positions_spilled_to_disk_give_the_same_run(tmp_path, with_sink):
+    """A long run keeps only the recent positions in memory (the rest in a temporary file):
+    the same statuses, tracks, rates, clusters and HARs as keeping them all."""
+    from harstream.engine.store import PositionStore
+
+    sim = simulate_recording(tmp_path / "o.bag", "bag", 40.0, 3, sensors=("people",))
+    cfg = RunConfig(recluster_every=5.0)
+    runs = []
+    for keep in (None, 16):
+        sink = RerunSink(tmp_path / f"{keep}.rrd") if with_sink else None
+        eng = Engine(cfg, sink)
+        if keep is not None:
+            eng.store = PositionStore(spill=True, keep=keep)
+        r = eng.run([sim.path]).regions
+        if sink is not None:
+            sink.close()
+        runs.append((eng.store.base, r))
+    (base0, a), (base1, b) = runs
+    assert base0 == 0 < base1  # the small store did spill
+    assert len(a.obs) == len(b.obs) > 100
+    np.testing.assert_array_equal(a.obs.t_ns, b.obs.t_ns)
+    np.testing.assert_array_equal(a.obs.xy, b.obs.xy)
+    for name in ("status", "track", "rate", "cluster"):
+        np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
+    assert [h.cells.tolist() for h in a.hars] == [h.cells.tolist() for h in b.hars]

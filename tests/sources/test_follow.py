@@ -78,6 +78,9 @@ def test_a_folder_is_read_file_after_file_in_name_order(recordings, tmp_path):
     assert sorted(got[:n_bag]) == _whole(recordings["bag"])  # the first file whole, first
     assert sorted(got[n_bag:]) == _whole(recordings["mcap"])
     assert all(i["done"] for i in follow.inputs())
+    first = follow.files[0]  # done and given out: its scan and typestore let go (a watch
+    assert first.scan is None and first.dec is None  # of weeks takes up thousands of files)
+    assert follow.inputs()[0]["bytes_read"] == recordings["bag"].stat().st_size
 
 
 def test_the_stream_ends_when_asked(recordings, tmp_path):

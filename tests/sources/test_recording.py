@@ -406,3 +406,38 @@ def test_damaged_records_in_an_mcap_chunk_are_skipped_and_counted(tmp_path):
     assert scan.damaged == 1
     list(scan.finish())
     assert any("1 damaged records" in line for line in scan.lost)
+
+
+def test_files_one_after_the_other_are_open_one_at_a_time(tmp_path):
+    """Recorded one after the other, bags are read in turn: each file's index is in memory
+    only while the merge is inside its time span (the 24-hour patrol held 24 bag indexes,
+    1.1 GB, before), and the stream is the time merge of the files, ties by file order."""
+    from harstream.sim.recording import START_NS, simulate_recording
+
+    ns = 1_000_000_000
+    paths = [
+        simulate_recording(
+            tmp_path / f"h{h}.bag",
+            "bag",
+            4.0,
+            10 + h,
+            sensors=("people",),
+            start_ns=START_NS + h * 4 * ns,
+        ).path
+        for h in range(3)
+    ]
+    alone = []
+    for k, p in enumerate(paths):
+        with Recording([p]) as one:
+            alone += [(m.t_ns, k, m.topic) for m in one.messages()]
+    with Recording(paths) as rec:
+        sources = rec._sources
+        assert all(s.reader is None for s in sources)  # opened for their topics and spans only
+        merged, most_open = [], 0
+        for m in rec.messages():
+            merged.append((m.t_ns, m.topic))
+            most_open = max(most_open, sum(s.reader is not None for s in sources))
+        assert all(s.reader is None for s in sources)  # each let go at its end
+    assert most_open == 1
+    assert merged == [(t, topic) for t, _, topic in sorted(alone, key=lambda x: x[:2])]
+    assert len(merged) == sum(t.count for t in rec.topics)
