@@ -26,6 +26,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -38,6 +39,7 @@ from harstream.observation import FloatArray, IntArray
 _MAX_CELL = (1 << 31) - 1
 _RESCALE_AT = 64.0  # rescale stored moments once the decay factor reaches 2**64
 _FORMAT = "harstream.grid-density/1"
+_PARAMS = ("tol", "half_life_ns", "order", "prune_weight")  # besides sigma
 
 
 @dataclass(frozen=True)
@@ -431,15 +433,13 @@ class GridDensity:
                 f"{(other.sigma, other.order, other.half_life_ns)}"
             )
 
+    def _params(self) -> dict[str, Any]:
+        """What the constructor was given (copy, save and load pass it on)."""
+        return {k: getattr(self, k) for k in _PARAMS}
+
     def copy(self) -> GridDensity:
         """An independent copy of this state."""
-        out = GridDensity(
-            self.sigma,
-            tol=self.tol,
-            half_life_ns=self.half_life_ns,
-            order=self.order,
-            prune_weight=self.prune_weight,
-        )
+        out = GridDensity(self.sigma, **self._params())
         n = self._size
         out._index = dict(self._index)
         out._moments = self._moments[:n].copy()
@@ -453,38 +453,17 @@ class GridDensity:
     def save(self, path: str | Path) -> None:
         """Write the state to an ``.npz`` file (no pickles)."""
         n = self._size
-        meta = {
-            "sigma": self.sigma,
-            "tol": self.tol,
-            "half_life_ns": self.half_life_ns,
-            "order": self.order,
-            "prune_weight": self.prune_weight,
-            "count": self.count,
-            "t_ref": self._t_ref,
-            "t_last": self._t_last,
-            "dropped": self._dropped,
-        }
-        save_state(
-            path,
-            _FORMAT,
-            meta,
-            cells=self._cells[:n],
-            moments=self._moments[:n],
-            weight=self._weight[:n],
-        )
+        meta = {"sigma": self.sigma, **self._params(), "count": self.count}
+        meta.update(t_ref=self._t_ref, t_last=self._t_last, dropped=self._dropped)
+        cells, moments, weight = self._cells[:n], self._moments[:n], self._weight[:n]
+        save_state(path, _FORMAT, meta, cells=cells, moments=moments, weight=weight)
 
     @classmethod
     def load(cls, path: str | Path) -> GridDensity:
         """Read a state written by :meth:`save`."""
         names = ("cells", "moments", "weight")
         meta, (cells, moments, weight) = load_state(path, _FORMAT, "density state", names)
-        out = cls(
-            meta["sigma"],
-            tol=meta["tol"],
-            half_life_ns=meta["half_life_ns"],
-            order=meta["order"],
-            prune_weight=meta["prune_weight"],
-        )
+        out = cls(meta["sigma"], **{k: meta[k] for k in _PARAMS})
         if moments.shape[1:] != (out.order, out.order) or len(cells) != len(weight):
             raise DensityError(f"{path}: inconsistent density state arrays")
         out._cells, out._moments, out._weight = cells.astype(np.int64), moments, weight

@@ -108,17 +108,10 @@ class PositionStore:
             raise AssertionError("rows already spilled")
         return slice(start - self.base, stop - self.base)
 
-    def codes(self, rows: slice) -> npt.NDArray[np.int8]:
-        """Status codes as of now: the decision where there is one, else pre-processing's
-        (rows in memory)."""
-        s = self._local(rows)
-        d, st = self.decision[s], self.status[s]
-        return np.where(d != UNDECIDED, d, st).astype(np.int8)
-
     def rows(self, rows: slice) -> tuple[IntArray, FloatArray, npt.NDArray[np.int8]]:
         """(t_ns, xy, status codes) of rows in memory: what the sink draws."""
         s = self._local(rows)
-        return self.t_ns[s], self.xy[s], self.codes(rows)
+        return self.t_ns[s], self.xy[s], _status_of(self.decision[s], self.status[s])
 
     def decided_upto(self, start: int) -> int:
         """The first row at or after ``start`` whose valid position is still undecided (n if
@@ -147,33 +140,31 @@ class PositionStore:
             col[:rest] = col[m : m + rest]
         self.base = k
 
-    def _all(self, name: str) -> npt.NDArray[Any]:
-        """A column over every row, spilled ones read back (a copy)."""
-        here = getattr(self, name)[: self.n - self.base]
+    def _all(self, *names: str) -> list[npt.NDArray[Any]]:
+        """Columns over every row, the spilled ones read back in one pass (copies)."""
+        m = self.n - self.base
+        here = [np.array(getattr(self, name)[:m]) for name in names]
         if self.base == 0:
-            return np.array(here)
+            return here
         if self._file is None:
             raise AssertionError("the spilled rows were closed")
         self._file.seek(0)
-        spilled = np.frombuffer(self._file.read(self.base * _SPILL.itemsize), _SPILL)[name]
-        return np.concatenate([spilled, here])
+        spilled = np.frombuffer(self._file.read(self.base * _SPILL.itemsize), _SPILL)
+        return [np.concatenate([spilled[n], h]) for n, h in zip(names, here, strict=True)]
 
     def names(self) -> npt.NDArray[np.str_]:
         """(n,) status names as of now."""
-        d, st = self._all("decision"), self._all("status")
-        codes = np.where(d != UNDECIDED, d, st).astype(np.int8)
+        codes = _status_of(*self._all("decision", "status"))
         return np.asarray(STATUS_NAMES)[codes].astype("<U12")
 
     def tracks(self) -> IntArray:
         """(n,) track ids (-1: none)."""
-        return self._all("track")
+        return self._all("track")[0]
 
     def observations(self) -> Observations:
         """Everything so far as Observations (copies)."""
-        names = np.asarray(SOURCE_NAMES)[self._all("source")]
-        return Observations(
-            self._all("t_ns"), self._all("xy"), names, self._all("robot_xy"), self._all("score")
-        )
+        t, xy, src, robot, score = self._all("t_ns", "xy", "source", "robot_xy", "score")
+        return Observations(t, xy, np.asarray(SOURCE_NAMES)[src], robot, score)
 
     def close(self) -> None:
         """Forget the spilled rows (the temporary file goes); no more spilling."""
@@ -181,6 +172,13 @@ class PositionStore:
         if self._file is not None:
             self._file.close()
             self._file = None
+
+
+def _status_of(
+    decision: npt.NDArray[np.int8], status: npt.NDArray[np.int8]
+) -> npt.NDArray[np.int8]:
+    """The decision where there is one, else pre-processing's status."""
+    return np.where(decision != UNDECIDED, decision, status).astype(np.int8)
 
 
 def status_codes(status: npt.NDArray[np.str_]) -> npt.NDArray[np.int8]:

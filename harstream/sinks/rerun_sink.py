@@ -247,7 +247,6 @@ class RerunSink:
         self._map: Any = None  # the last map's GridMap, for every new file
         self._live: rr.RecordingStream | None = None
         self._robot: list[tuple[IntArray, FloatArray]] = []  # samples not sent yet
-        self._robot_n = 0
         if live:  # a stream of its own: files may come and go (segments), it goes on
             self._live = rr.RecordingStream(
                 "harstream", recording_id=recording_id, send_properties=False
@@ -326,9 +325,8 @@ class RerunSink:
         footer keeps a few kilobytes per chunk in memory until the file is closed."""
         self._see(poses[:, :2])
         self._robot.append((np.asarray(t_ns, np.int64), np.asarray(poses, np.float64)))
-        self._robot_n += len(t_ns)
         self._count("robot", len(t_ns))
-        if self._robot_n >= BLOCK:
+        if sum(len(t) for t, _ in self._robot) >= BLOCK:
             self._send_robot()
 
     def _send_robot(self) -> None:
@@ -336,7 +334,7 @@ class RerunSink:
             return
         t = np.concatenate([a for a, _ in self._robot])
         p = np.concatenate([b for _, b in self._robot])
-        self._robot, self._robot_n = [], 0
+        self._robot = []
         origin = np.column_stack([p[:, :2], np.zeros(len(p))])
         vec = np.column_stack(
             [ARROW_M * np.cos(p[:, 2]), ARROW_M * np.sin(p[:, 2]), np.zeros(len(p))]

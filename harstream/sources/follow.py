@@ -81,7 +81,7 @@ class Followed:
         self.lost: list[str] = []
         self.done = refused  # refused: listed among the inputs, never read
         self.size = -1
-        self.bytes_read = 0  # what release() leaves of the scan's offset
+        self._read_at_release = 0  # the scan's offset when release() let it go
         self._whole: Any = None  # a rosbags-read file (ROS2 folder, .db3): read at once
         self._encodings: dict[str, str] = {}
         if refused or path.is_dir() or path.suffix == ".db3":
@@ -169,9 +169,15 @@ class Followed:
     def release(self) -> None:
         """Forget the scan and the typestore of a file done and given out (a few MB each:
         a watch of weeks takes up thousands of files); its topics and counts stay."""
-        if self.scan is not None:
-            self.bytes_read = self.scan.offset
+        self._read_at_release = self.bytes_read
         self.scan, self._whole, self.dec = None, None, None
+
+    @property
+    def bytes_read(self) -> int:
+        """How far the file was read (a file read whole: its size)."""
+        if self.scan is not None:
+            return self.scan.offset
+        return max(self.size, 0) if self.kind == "whole" else self._read_at_release
 
     def decoder(self, topic: str) -> Callable[[bytes], Any] | None:
         """The deserialiser of a topic, or None when its type is unknown."""
@@ -292,9 +298,7 @@ class Follower:
         return [
             {
                 "path": str(f.path),
-                "bytes_read": (
-                    f.scan.offset if f.scan is not None else f.bytes_read or max(f.size, 0)
-                ),
+                "bytes_read": f.bytes_read,
                 "done": f.done,
             }
             for f in self.files
@@ -307,12 +311,13 @@ class Follower:
     def messages(self, topics: Iterable[str] | None = None) -> Iterator[Message]:
         """Decoded messages of the given topics (default: all) as they arrive, file by file."""
         wanted = None if topics is None else set(topics)
-        decoders: dict[tuple[int, str], tuple[Callable[[bytes], Any], str] | None] = {}
+        decoders: dict[str, tuple[Callable[[bytes], Any], str] | None] = {}  # the file's
+        k_of = -1  # which file the decoders are of
         while self._queue or self._fill():
             batch, self._queue = self._queue, []
             k, f = len(self.files) - 1, self.files[-1]  # a batch comes from one file
-            if any(key[0] != k for key in decoders):  # a new file: the earlier ones are done
-                decoders = {}
+            if k != k_of:  # a new file: the earlier ones are done and given out
+                decoders, k_of = {}, k
                 for earlier in self.files[:k]:
                     earlier.release()
             for t, topic, raw in batch:
@@ -320,15 +325,15 @@ class Follower:
                     return
                 if wanted is not None and topic not in wanted:
                     continue
-                if (k, topic) not in decoders:
+                if topic not in decoders:
                     d = f.decoder(topic)
-                    decoders[k, topic] = None if d is None else (d, f.types[topic])
+                    decoders[topic] = None if d is None else (d, f.types[topic])
                     if d is None:
                         warnings.warn(
                             f"{topic}: unknown message type {f.types[topic]}; topic skipped",
                             stacklevel=2,
                         )
-                entry = decoders[k, topic]
+                entry = decoders[topic]
                 if entry is None:
                     continue
                 try:
