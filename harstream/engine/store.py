@@ -47,7 +47,7 @@ class PositionStore:
     them back at the end. Row numbers are the run's own everywhere (spilled rows included).
     """
 
-    def __init__(self, capacity: int = 4096, spill: bool = False, keep: int = 65536) -> None:
+    def __init__(self, capacity: int = 4096, spill: bool = False, keep: int = 8192) -> None:
         self.n = 0  # rows so far; rows [base, n) are in memory, [0, base) spilled
         self.base = 0
         self.keep = keep

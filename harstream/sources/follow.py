@@ -12,6 +12,7 @@ changing. The stream ends when ``stop()`` says so or after ``idle_exit_s`` witho
 
 from __future__ import annotations
 
+import itertools
 import struct
 import time
 import warnings
@@ -67,6 +68,10 @@ def ros1_index_pos(path: Path) -> int:
     return 0
 
 
+BATCH = 20_000  # messages a poll gives out at most: a bag read after it was written is not
+# held whole in memory (a one-hour patrol bag was ~100 MB of small objects at once)
+
+
 class _TooShort(OSError):
     """A file too short yet to tell what it is."""
 
@@ -82,6 +87,7 @@ class Followed:
         self.done = refused  # refused: listed among the inputs, never read
         self.size = -1
         self._read_at_release = 0  # the scan's offset when release() let it go
+        self._reading: Iterator[tuple[int, int, bytes]] | None = None  # a read_new under way
         self._whole: Any = None  # a rosbags-read file (ROS2 folder, .db3): read at once
         self._encodings: dict[str, str] = {}
         if refused or path.is_dir() or path.suffix == ".db3":
@@ -115,7 +121,13 @@ class Followed:
             ready = (self.path / "metadata.yaml").exists() if self.path.is_dir() else not grew
             return self._read_whole() if ready else []
         assert self.scan is not None
-        out = self._take(self.scan.read_new())
+        if self._reading is None:
+            self._reading = self.scan.read_new()
+        items = list(itertools.islice(self._reading, BATCH))
+        out = self._take(iter(items))
+        if len(items) == BATCH:
+            return out  # more is there: a finished file is given out a batch at a time
+        self._reading = None  # read to where the file ends now
         if isinstance(self.scan, mcap_raw.McapScan):
             complete = self.scan.ended
         else:
@@ -132,7 +144,9 @@ class Followed:
         if self.done or self.scan is None:
             return []
         self.done = True
-        out = self._take(self.scan.finish())
+        out = self._take(self._reading) if self._reading is not None else []
+        self._reading = None
+        out += self._take(self.scan.finish())
         self.lost = list(self.scan.lost)
         return out
 
@@ -170,7 +184,7 @@ class Followed:
         """Forget the scan and the typestore of a file done and given out (a few MB each:
         a watch of weeks takes up thousands of files); its topics and counts stay."""
         self._read_at_release = self.bytes_read
-        self.scan, self._whole, self.dec = None, None, None
+        self.scan, self._whole, self.dec, self._reading = None, None, None, None
 
     @property
     def bytes_read(self) -> int:

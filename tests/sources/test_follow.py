@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 
 from harstream.sim.recording import simulate_recording
+from harstream.sources import follow
 from harstream.sources.follow import Followed, Follower, discover, ros1_index_pos
 from harstream.sources.recording import Recording
 
@@ -27,8 +28,14 @@ def _whole(path):
         return sorted((m.t_ns, m.topic) for m in rec.messages())
 
 
+@pytest.mark.parametrize("batch", [None, 7])
 @pytest.mark.parametrize("fmt", ["bag", "mcap"])
-def test_a_file_growing_in_random_parts_gives_every_message_once(recordings, fmt, tmp_path):
+def test_a_file_growing_in_random_parts_gives_every_message_once(
+    recordings, fmt, batch, tmp_path, monkeypatch
+):
+    """Also when a poll gives out at most ``batch`` messages (a chunk read in parts)."""
+    if batch is not None:
+        monkeypatch.setattr(follow, "BATCH", batch)
     data = recordings[fmt].read_bytes()
     rng = np.random.default_rng(7)
     cuts = [*sorted(rng.choice(np.arange(1, len(data)), 6, replace=False).tolist()), len(data)]
@@ -42,9 +49,12 @@ def test_a_file_growing_in_random_parts_gives_every_message_once(recordings, fmt
             fh.write(data[a:b])
         if f is None and b >= 16:
             f = Followed(growing)
-        if f is not None:
-            got += [(t, topic) for t, topic, _ in f.poll(later_exists=False)]
+        while f is not None:  # poll until this part is given out
+            new = [(t, topic) for t, topic, _ in f.poll(later_exists=False)]
+            got += new
             done_before_end |= f.done and b < len(data)
+            if not new or f.done:
+                break
     assert f is not None and f.done and not done_before_end  # done once complete, not before
     assert sorted(got) == _whole(recordings[fmt])
 
