@@ -222,9 +222,11 @@ def run_to(
     progress: Any,
     sink_cls: Any,
     source: Any = None,
+    watch: Any = None,
 ) -> tuple[Any, Any]:
     """Run the engine into a Rerun sink and write the other outputs (also on an early stop);
-    ``source``: a message source to read instead of the recordings (``harstream watch``)."""
+    ``source``: a message source to read instead of the recordings, ``watch``: its state
+    folder, which checkpoints the pass and may hold one to go on from (``harstream watch``)."""
     from harstream.engine.stream import Engine
     from harstream.sinks.files import check_target, json_text, put_in_place, together, write_atomic
     from harstream.sinks.geojson import write_hars
@@ -236,8 +238,15 @@ def run_to(
     sink = sink_cls(out["rrd"], recording_id=f"harstream-{stem}")
     try:
         with recorded_warnings() as said:
-            engine = Engine(cfg, sink, progress)
-            result = engine.run(recordings) if source is None else engine.run_source(source)
+            if watch is None:
+                engine = Engine(cfg, sink, progress)
+            else:
+                engine = Engine(cfg, sink, progress, watch.checkpoint, watch.positions_path)
+            if source is None:
+                result = engine.run(recordings)
+            else:
+                resume = None if watch is None else watch.engine_state(engine)
+                result = engine.run_source(source, resume)
         if source is not None:
             recordings = [f.path for f in source.files]
     except HarstreamError as err:  # the run so far stays readable, beside the earlier .rrd

@@ -27,8 +27,9 @@ def register(sub: Any) -> None:
         "--idle-exit seconds without new data, or on SIGINT/SIGTERM) everything is written "
         "as harstream run writes it, the .rrd as a file per hour of bag time, each named by "
         "its UTC start. --state "
-        "DIR keeps where the watch stands; started again on it after a crash, the watch "
-        "resumes (by reading its inputs again) and ends with the same HARs as one pass.",
+        "DIR keeps where the watch stands (a snapshot of it every few seconds); started again "
+        "on it after a crash, the watch goes on from there (the recordings done are not read "
+        "again) and ends with the same HARs as one pass.",
     )
     p.add_argument("paths", nargs="+", type=Path, metavar="PATH")
     p.add_argument("--state", type=Path, required=True, metavar="DIR")
@@ -141,18 +142,25 @@ def run(args: argparse.Namespace) -> int:
     check_paths(args.paths)
     stop = _Stop()
     follower = Follower(args.paths, args.poll, args.idle_exit, stop)
-    state = WatchState(args.state, cfg, follower.inputs)
+    state = WatchState(args.state, cfg, follower)
     note = state.resumed()
     if note:
         sys.stderr.write(f"harstream watch: {note}\n")
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, stop.ask)
-    if not follower.prime():
+    resumed = state.sink_state() if state.head is not None else None
+    if state.head is None and not follower.prime():
         raise SourceError("no recording arrived" + ("" if stop() else f" in {args.idle_exit:g} s"))
     out_dir: Path = args.out_dir or args.state
     start = int(follower.start_ns or 0)
+    first = segment_name(start)
+    kept: list[Path] = []
+    if resumed is not None:
+        assert state.head is not None
+        first = ProgressiveSink.resume_name(resumed, int(state.head["t_ns"]))
+        kept = keep_partials(out_dir, first)
     out = {
-        "rrd": out_dir / f"{segment_name(start)}.rrd",
+        "rrd": out_dir / f"{first}.rrd",
         "hars": out_dir / "hars.geojson",
         "positions": out_dir / "positions.csv",
         "summary": out_dir / "summary.json",
@@ -164,21 +172,31 @@ def run(args: argparse.Namespace) -> int:
 
     def sink(path: Path, recording_id: str) -> ProgressiveSink:
         meta = {"method": cfg.method}
-        return ProgressiveSink(
-            path,
-            out["hars"],
-            out["summary"],
-            meta,
-            recording_id,
-            state.checkpoint,
-            live,
-            segment,
-            state.reached(),
+        made = ProgressiveSink(
+            path, out["hars"], out["summary"], meta, recording_id, live, segment, state.reached()
         )
+        if resumed is not None:
+            made.resume(resumed)
+            made.segments = sorted({*made.segments, *kept} - {path})
+        return made
 
     from harstream.cli.run import run_to
 
-    result, made = run_to([], cfg, out, WatchProgress(args.quiet), sink, source=follower)
-    state.checkpoint(result.end_ns, finished=True)
+    result, made = run_to([], cfg, out, WatchProgress(args.quiet), sink, follower, state)
+    state.write(result.end_ns, finished=True)
     print(report(result, out, made.counts))
     return 0
+
+
+def keep_partials(out_dir: Path, first: str) -> list[Path]:
+    """The segment files a killed watch left unfinished (``NAME.rrd.partial``): kept as
+    ``NAME.rrd`` with what they hold, but for the one the resumed watch writes again."""
+    from harstream.sinks.files import put_in_place
+
+    kept = []
+    for partial in sorted(out_dir.glob("*.rrd.partial")):
+        target = partial.with_name(partial.name.removesuffix(".partial"))
+        if target.name != f"{first}.rrd":
+            put_in_place(partial, target)
+            kept.append(target)
+    return kept

@@ -4,11 +4,13 @@ on disk for long runs."""
 from __future__ import annotations
 
 import tempfile
+from pathlib import Path
 from typing import Any, BinaryIO
 
 import numpy as np
 import numpy.typing as npt
 
+from harstream.errors import SourceError
 from harstream.observation import FloatArray, IntArray, Observations
 from harstream.preprocess.reject import KEPT, REASONS
 
@@ -41,17 +43,26 @@ class PositionStore:
     code, the region model's decision (a status code, or UNDECIDED) and track id (-1: none).
 
     Memory is 59 bytes per position. With ``spill`` (the presence method, whose decisions are
-    final once made), rows that are decided and were sent to the sink go to an unnamed
-    temporary file once more than ``keep`` rows are in memory, so that a watch of weeks holds
-    a bounded number of rows; :meth:`observations`, :meth:`names` and :meth:`tracks` read
-    them back at the end. Row numbers are the run's own everywhere (spilled rows included).
+    final once made), rows that are decided and were sent to the sink go to a file once more
+    than ``keep`` rows are in memory, so that a watch of weeks holds a bounded number of rows;
+    :meth:`observations`, :meth:`names` and :meth:`tracks` read them back at the end. Row
+    numbers are the run's own everywhere (spilled rows included). The file is ``path`` (a
+    watch's state folder: a saved state of the store names how many of its rows are its own,
+    and reading the state back cuts off the rows spilled after it), else an unnamed temporary.
     """
 
-    def __init__(self, capacity: int = 4096, spill: bool = False, keep: int = 8192) -> None:
+    def __init__(
+        self,
+        capacity: int = 4096,
+        spill: bool = False,
+        keep: int = 8192,
+        path: Path | None = None,
+    ) -> None:
         self.n = 0  # rows so far; rows [base, n) are in memory, [0, base) spilled
         self.base = 0
         self.keep = keep
         self.spill = spill
+        self.path = path
         self._file: BinaryIO | None = None  # opened at the first spill, gone at close()
         self.t_ns = np.empty(capacity, np.int64)
         self.xy = np.empty((capacity, 2))
@@ -127,7 +138,11 @@ class PositionStore:
         if not self.spill or k - self.base <= 0 or self.n - self.base <= 2 * self.keep:
             return
         if self._file is None:  # lives as long as the store: no with-block fits
-            self._file = tempfile.TemporaryFile(prefix="harstream-")  # noqa: SIM115
+            self._file = (
+                tempfile.TemporaryFile(prefix="harstream-")  # noqa: SIM115
+                if self.path is None
+                else self.path.open("w+b")
+            )
         m = k - self.base
         block = np.empty(m, _SPILL)
         for name in _COLUMNS:
@@ -166,8 +181,35 @@ class PositionStore:
         t, xy, src, robot, score = self._all("t_ns", "xy", "source", "robot_xy", "score")
         return Observations(t, xy, np.asarray(SOURCE_NAMES)[src], robot, score)
 
+    def __getstate__(self) -> dict[str, Any]:
+        """The rows in memory and how many are in the file (see the class)."""
+        if self.base and self.path is None:
+            raise AssertionError("a store spilled to a temporary file cannot be saved")
+        if self._file is not None:
+            self._file.flush()
+        m = self.n - self.base
+        state = {k: v for k, v in self.__dict__.items() if k != "_file"}
+        state.update({name: getattr(self, name)[:m].copy() for name in _COLUMNS})
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._file = None
+        if self.base:
+            assert self.path is not None
+            try:
+                self._file = self.path.open("r+b")
+                size = self._file.seek(0, 2)
+                self._file.truncate(self.base * _SPILL.itemsize)
+            except OSError as err:
+                raise SourceError(f"{self.path}: cannot read the positions saved ({err})") from err
+            if size < self.base * _SPILL.itemsize:
+                raise SourceError(f"{self.path}: shorter than the positions saved in the state")
+        self._grow(max(4096, self.n - self.base))
+
     def close(self) -> None:
-        """Forget the spilled rows (the temporary file goes); no more spilling."""
+        """Forget the spilled rows (a temporary file goes, a named one stays); no more
+        spilling."""
         self.spill = False
         if self._file is not None:
             self._file.close()

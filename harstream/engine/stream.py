@@ -67,17 +67,29 @@ class Engine:
         config: what to run.
         sink: where the evidence goes (None: nowhere, only the result).
         progress: called with (bag time ns, start ns, end ns, positions so far) now and then.
+        checkpoint: called with the engine after the re-clusterings of the pass (and once,
+            with True, at the end of its messages, before the last one): a moment
+            :meth:`state` may be saved; a pass given it again (``run_source(source,
+            resume=state)``, the source giving the messages after it) goes on from there
+            exactly as the pass would have.
+        spill_to: the file the positions decided go to beyond memory (default: a temporary
+            one; a saved state needs a named one).
     """
+
+    EXTERNAL = ("cfg", "sink", "progress", "checkpoint")  # live, not part of the state
 
     def __init__(
         self,
         config: RunConfig,
         sink: Sink | None = None,
         progress: Callable[[int, int, int, int], None] | None = None,
+        checkpoint: Callable[[Engine, bool], None] | None = None,
+        spill_to: Path | None = None,
     ) -> None:
         self.cfg = config
         self.sink = sink
         self.progress = progress
+        self.checkpoint = checkpoint
         self.tf = TfBuffer()
         self.place = Placement(self.tf)
         self.stats = RunStats()
@@ -89,7 +101,7 @@ class Engine:
             else PresenceModel(config.presence, heat)
         )
         # the presence method decides each position once: decided rows may go to disk
-        self.store = PositionStore(spill=isinstance(self.model, PresenceModel))
+        self.store = PositionStore(spill=isinstance(self.model, PresenceModel), path=spill_to)
         self.occupancy: OccupancyMap | None = (
             OccupancyMap.from_yaml(config.map_file) if config.map_file else None
         )
@@ -115,6 +127,9 @@ class Engine:
             lone_legs=config.lone_legs,
         )
         self._camera: CameraPeople | None = None
+        # where the pass stands (bag time ns): its start, the message last read, the next
+        # processing of the queue and the next re-clustering
+        self._start = self._now = self._next_drain = self._next_cluster = 0
         self._last_recluster_t = 0
         self._last_recluster_n = 0
         self.topics: dict[str, list[str]] = {}
@@ -167,48 +182,45 @@ class Engine:
         with Recording(paths) as rec:
             return self.run_source(rec)
 
-    def run_source(self, rec: MessageSource) -> RunResult:
+    def run_source(self, rec: MessageSource, resume: dict[str, Any] | None = None) -> RunResult:
         """Stream a source of messages (finished recordings, or ones being written) to its
-        end and return the final state."""
+        end and return the final state; ``resume``: a :meth:`state` saved at a checkpoint,
+        the source giving the messages after it."""
         wall = time.perf_counter()
-        self.topics = self._plan(rec.topics)
+        if resume is None:
+            self._begin(rec)
+        else:
+            self.__dict__.update(resume)
         role_of = {t: role for role, ts in self.topics.items() for t in ts}
-        if not any(r in self.topics for r in ("camera", "depth", "scan", "positions")):
-            raise SourceError(
-                f"nothing to detect people in: no {'/'.join(self.cfg.sources)} topic "
-                "(see harstream info)"
-            )
-        if "camera" in self.topics or "depth" in self.topics:
-            detector = self._image_detector()
-            if detector == "depth" and "depth" not in self.topics:
-                raise SourceError("the depth detector needs a depth image topic")
-            self._camera = CameraPeople(detector, self.cfg.model)
-        start, end = int(rec.start_ns or 0), rec.end_ns
+        start, end = self._start, rec.end_ns
         every = int(self.cfg.recluster_every * NS)
         latency = int(self.cfg.latency * NS)
-        next_cluster = start + every
-        self._last_recluster_t = start
-        self._next_robot = start
-        next_drain = start + TICK_NS
-        now = start
         try:
             for m in rec.messages(set(role_of)):
-                now = m.t_ns
+                self._now = now = m.t_ns
                 self._on_message(m, role_of[m.topic])
-                if now >= next_drain:
+                if now >= self._next_drain:
                     self._drain(now - latency)
-                    next_drain = now + TICK_NS
+                    self._next_drain = now + TICK_NS
                     if self.progress:
                         self.progress(now, start, max(end, rec.end_ns), self.store.n)
-                while now >= next_cluster + latency:
-                    self._drain(next_cluster)
-                    self._recluster(next_cluster)
-                    next_cluster += every
-                    idle = (now - latency - next_cluster) // every
+                if now < self._next_cluster + latency:
+                    continue
+                while now >= self._next_cluster + latency:
+                    self._drain(self._next_cluster)
+                    self._recluster(self._next_cluster)
+                    self._next_cluster += every
+                    idle = (now - latency - self._next_cluster) // every
                     if idle > MAX_IDLE_RECLUSTERS:  # a jump in bag time: no message in
-                        next_cluster += idle * every  # between, nothing to re-cluster
+                        self._next_cluster += idle * every  # between, nothing to re-cluster
+                if self.checkpoint:
+                    self.checkpoint(self, False)
         except KeyboardInterrupt:
             self.stats.interrupted = True
+        else:
+            if self.checkpoint:  # every message read: a watch started again goes on from here
+                self.checkpoint(self, True)
+        now = self._now
         # the last messages wait for no newer TF: the newest transforms serve for them
         self.tf.tolerance_ns = max(self.tf.tolerance_ns, latency)
         self._drain(None)
@@ -225,6 +237,39 @@ class Engine:
         result = self._result()
         self.store.close()
         return RunResult(result, self.events, self.stats, start, end, self.topics)
+
+    def _begin(self, rec: MessageSource) -> None:
+        """The plan of a new pass: the topics it reads and its first bag time."""
+        self.topics = self._plan(rec.topics)
+        if not any(r in self.topics for r in ("camera", "depth", "scan", "positions")):
+            raise SourceError(
+                f"nothing to detect people in: no {'/'.join(self.cfg.sources)} topic "
+                "(see harstream info)"
+            )
+        if "camera" in self.topics or "depth" in self.topics:
+            detector = self._image_detector()
+            if detector == "depth" and "depth" not in self.topics:
+                raise SourceError("the depth detector needs a depth image topic")
+            self._camera = CameraPeople(detector, self.cfg.model)
+        self._start = self._now = start = int(rec.start_ns or 0)
+        self._next_cluster = start + int(self.cfg.recluster_every * NS)
+        self._last_recluster_t = start
+        self._next_robot = start
+        self._next_drain = start + TICK_NS
+
+    @property
+    def bag_time(self) -> int:
+        """The bag time (ns) of the message last read."""
+        return self._now
+
+    def state(self) -> dict[str, Any]:
+        """What the pass has learnt and where it stands, as data to save (see
+        :mod:`harstream.engine.checkpoint`; the live parts are :meth:`externals`)."""
+        return {k: v for k, v in self.__dict__.items() if k not in self.EXTERNAL}
+
+    def externals(self) -> dict[str, Any]:
+        """The live parts a saved state refers to and is given again on reading."""
+        return {k: getattr(self, k) for k in self.EXTERNAL}
 
     def _on_message(self, m: Message, role: str) -> None:
         self.stats.messages[role] = self.stats.messages.get(role, 0) + 1

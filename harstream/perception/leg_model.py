@@ -58,6 +58,7 @@ class LegClassifier:
     def __init__(self, path: str | Path | None = None, threads: int = 2) -> None:
         import onnxruntime as ort
 
+        self._made_with = (None if path is None else str(path), threads)
         self.path = model_path(path)
         self.name = str(path) if path is not None and str(path) in SHIPPED else str(self.path)
         opts = ort.SessionOptions()
@@ -72,6 +73,13 @@ class LegClassifier:
         self.input = self.session.get_inputs()[0].name
         outputs = [o.name for o in self.session.get_outputs()]
         self.output = next((o for o in outputs if "prob" in o), outputs[-1])
+
+    def __getstate__(self) -> dict[str, Any]:
+        """A run's saved state holds what the model was made from, not its session."""
+        return {"made_with": self._made_with}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__init__(*state["made_with"])  # type: ignore[misc]
 
     def scores(self, features: npt.NDArray[np.float32]) -> FloatArray:
         """(S,) probability that each segment is a leg."""

@@ -100,6 +100,10 @@ class CameraPeople:
         self.detector, self.model = detector, model
         self._image: Any = None
 
+    def __getstate__(self) -> dict[str, Any]:
+        """A run's saved state holds the detector's name, not its model (made again)."""
+        return {"detector": self.detector, "model": self.model, "_image": None}
+
     def boxes(
         self,
         rgb_msg: Any | None,

@@ -85,13 +85,13 @@ def put_in_place(tmp: Path, target: Path, keep: bool = False, now: bool = False)
         raise SinkError(f"cannot write {target}: {err.strerror or err}") from err
 
 
-def write_atomic(path: str | Path, text: str) -> None:
+def write_atomic(path: str | Path, text: str | bytes) -> None:
     """Write ``text`` to a temporary name beside ``path``, then rename it into place."""
     target = Path(path)
     tmp = side_name(target, ".tmp")
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
-        with open(tmp, "w") as f:
+        with open(tmp, "wb" if isinstance(text, bytes) else "w") as f:
             f.write(text)
             f.flush()
             os.fsync(f.fileno())

@@ -6,7 +6,6 @@ blueprint in it). A segment ends at the first re-clustering at or after its end.
 
 from __future__ import annotations
 
-from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -31,7 +30,6 @@ class ProgressiveSink(RerunSink):
         hars: where the HARs so far go (GeoJSON).
         summary: where the state so far goes (JSON).
         meta: the method and parameters the HAR file records.
-        also: called after each update with its bag time (the watcher's checkpoint).
         live: more Rerun sinks (a viewer to stream to, or a server for viewers).
         segment: (start, length) in ns of bag time: a file per segment (None: one file).
         replay_until: bag time a resumed watch had reached: the updates before it rebuild
@@ -45,13 +43,12 @@ class ProgressiveSink(RerunSink):
         summary: Path,
         meta: dict[str, Any],
         recording_id: str = "harstream",
-        also: Callable[[int], None] | None = None,
         live: list[Any] | None = None,
         segment: tuple[int, int] | None = None,
         replay_until: int | None = None,
     ) -> None:
         super().__init__(path, recording_id, live)
-        self.hars_path, self.summary_path, self.meta, self.also = hars, summary, meta, also
+        self.hars_path, self.summary_path, self.meta = hars, summary, meta
         self.events: list[dict[str, Any]] = []
         self.updates = 0
         self.segments: list[Path] = []  # finished segment files
@@ -59,6 +56,31 @@ class ProgressiveSink(RerunSink):
         self._segment = segment  # (start ns, length ns) of the segments, or None: one file
         self._next: int | None = None  # the start of the segment to open at the next call
         self._end = None if segment is None else segment[0] + segment[1]
+
+    def state(self) -> dict[str, Any]:
+        """The sink's place at a checkpoint: the segments written, the one being written,
+        the next, and the events so far."""
+        return {
+            **super().state(),
+            "events": list(self.events),
+            "updates": self.updates,
+            "segments": [str(p) for p in self.segments],
+            "next": self._next,
+            "end": self._end,
+        }
+
+    @staticmethod
+    def resume_name(state: dict[str, Any], t_ns: int) -> str:
+        """The file a resumed watch writes first: the segment due next, else one named by
+        the bag time it resumes at (its segment's start is in the file the crash left)."""
+        return segment_name(t_ns if state["next"] is None else int(state["next"]))
+
+    def resume(self, state: dict[str, Any]) -> None:
+        """Go on from a saved :meth:`state` (the file opened: :meth:`resume_name`)."""
+        super().resume(state)
+        self.events, self.updates = list(state["events"]), int(state["updates"])
+        self.segments = [Path(p) for p in state["segments"]]
+        self._next, self._end = None, state["end"]
 
     def _roll(self) -> None:
         """Finish this segment and open the next, when a re-clustering has ended it."""
@@ -123,5 +145,3 @@ class ProgressiveSink(RerunSink):
                 }
             ),
         )
-        if self.also is not None:
-            self.also(t_ns)

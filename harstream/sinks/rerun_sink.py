@@ -225,6 +225,9 @@ def grid_map(
     )
 
 
+LIVE_FLUSH_S = 10.0  # seconds the end of a live stream waits for its viewer
+
+
 class RerunSink:
     """The streaming engine's evidence as an ``.rrd`` (see :class:`harstream.engine.stream.Sink`).
 
@@ -245,6 +248,7 @@ class RerunSink:
         self._extent: tuple[float, float, float, float] | None = None  # the map's
         self._seen = np.array([np.inf, np.inf, -np.inf, -np.inf])  # robot and positions
         self._map: Any = None  # the last map's GridMap, for every new file
+        self._occupancy: OccupancyMap | None = None  # and the map it was made of
         self._live: rr.RecordingStream | None = None
         self._robot: list[tuple[IntArray, FloatArray]] = []  # samples not sent yet
         if live:  # a stream of its own: files may come and go (segments), it goes on
@@ -284,8 +288,25 @@ class RerunSink:
         self._extent = (min(xs), min(ys), max(xs), max(ys))  # for the top-down view
         cells = np.ascontiguousarray(occupancy.data).view(np.uint8)
         self._map = grid_map(cells, r, (ox, oy, -0.01), yaw, rr.components.Colormap.RvizMap)
+        self._occupancy = occupancy
         self.rec.log(E.MAP, self._map, static=True)
         self._count("map")
+
+    def state(self) -> dict[str, Any]:
+        """What a pass saved at a checkpoint keeps of the sink (data; see :meth:`resume`)."""
+        return {
+            "counts": dict(self.counts),
+            "seen": self._seen.copy(),
+            "occupancy": self._occupancy,
+            "robot": list(self._robot),
+        }
+
+    def resume(self, state: dict[str, Any]) -> None:
+        """Go on from a saved :meth:`state` in the file now open (the map logged in it)."""
+        if state["occupancy"] is not None:
+            self.map(0, state["occupancy"])
+        self.counts, self._seen = dict(state["counts"]), np.array(state["seen"])
+        self._robot = list(state["robot"])
 
     def image(self, t_ns: int, jpeg: bytes) -> None:
         """One camera frame as JPEG."""
@@ -414,7 +435,7 @@ class RerunSink:
         if self._live is not None:
             try:
                 self._live.send_blueprint(default_blueprint(self.extent(), "image" in self.counts))
-                self._live.flush()
+                self._live.flush(timeout_sec=LIVE_FLUSH_S)  # a viewer gone: not forever
                 self._live.disconnect()
             except (OSError, RuntimeError) as err:  # a viewer gone is no reason to fail
                 warnings.warn(f"the live stream ended badly: {err}", stacklevel=2)

@@ -1,12 +1,17 @@
-"""A watcher's state folder: ``state.json``, rewritten atomically at every re-clustering and at
-the end — the harstream version and config that made it, each input and how far it was read,
-and the bag time reached.
+"""A watcher's state folder: ``state.json`` — the harstream version and config that made it,
+each input and how far it was read, and the bag time reached — and ``snapshot.npz``, the whole
+state of the pass (its grids, trackers, HAR tracker, the sink's and the inputs' place; written
+as data by :mod:`harstream.engine.checkpoint`), both rewritten atomically at the
+re-clusterings (a snapshot at most every ``SNAPSHOT_S`` seconds of wall time) and at the end
+of the messages; ``positions.bin`` holds the positions decided (the state names how many rows
+are its own).
 
 A watcher started on a folder made by another version or another config refuses it (one line).
-Started on its own folder after a crash, it resumes by replaying: the inputs are read again
-from their start (the outputs rebuilt from nothing on the way), so the HARs, their ids and
-events come out exactly as from one uninterrupted pass — no message counted twice or lost.
-Replay costs the reading time of the history; snapshots of the grids will make it bounded.
+Started on its own folder after a crash, it goes on from the snapshot: the files done are not
+read again, the one being read is read on past the messages the pass had taken, and the HARs,
+their ids and events come out exactly as from one uninterrupted pass — no message counted
+twice or lost. With no snapshot yet (a crash in the first seconds) it replays the inputs from
+their start.
 """
 
 from __future__ import annotations
@@ -14,16 +19,23 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-from collections.abc import Callable
+import math
+import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from harstream import __version__
+from harstream.engine import checkpoint
 from harstream.engine.config import RunConfig
 from harstream.errors import ParameterError, SinkError
 from harstream.sinks.files import json_text, write_atomic
 
 NAME = "state.json"
+SNAPSHOT = "snapshot.npz"
+POSITIONS = "positions.bin"
+SNAPSHOT_S = 5.0  # wall seconds between snapshots at most (a crash loses less than this)
 
 
 def config_digest(cfg: RunConfig) -> str:
@@ -38,43 +50,77 @@ class WatchState:
     Args:
         folder: the ``--state`` folder (created if missing).
         cfg: the run's config.
-        inputs: called at each checkpoint: each input's path, bytes read and whether done.
+        follower: the watch's inputs (their place: ``inputs()`` for ``state.json``,
+            ``state()`` / ``resume()`` for the snapshot).
     """
 
-    def __init__(
-        self, folder: Path, cfg: RunConfig, inputs: Callable[[], list[dict[str, Any]]]
-    ) -> None:
-        self.folder, self.path, self.inputs = folder, folder / NAME, inputs
+    def __init__(self, folder: Path, cfg: RunConfig, follower: Any) -> None:
+        self.folder, self.path, self.follower = folder, folder / NAME, follower
+        self.snapshot_path = folder / SNAPSHOT
+        self.positions_path = folder / POSITIONS
         self.digest = config_digest(cfg)
         self.previous: dict[str, Any] | None = None
+        self.head: dict[str, Any] | None = None  # the snapshot's, once read
+        self._engine_bytes: bytes | None = None
+        self._last = -math.inf  # wall time of the last snapshot
         if folder.exists() and not folder.is_dir():
             raise SinkError(f"--state {folder}: exists and is not a folder")
         if self.path.exists():
-            self.previous = self._read()
+            self.previous = self._check(self._read_json(), "")
+            if self.snapshot_path.exists():
+                self._read_snapshot()
         self.runs = 1 + int(self.previous["runs"]) if self.previous else 1
 
-    def _read(self) -> dict[str, Any]:
+    def _read_json(self) -> dict[str, Any]:
         try:
             doc = json.loads(self.path.read_text())
+            if not isinstance(doc, dict):
+                raise ValueError("not an object")
+            return doc
+        except (OSError, ValueError) as err:
+            raise ParameterError(f"--state {self.folder}: not a harstream watch state") from err
+
+    def _check(self, doc: dict[str, Any], what: str) -> dict[str, Any]:
+        try:
             version, digest = doc["harstream"], doc["config"]
-        except (OSError, ValueError, KeyError, TypeError) as err:
+        except (KeyError, TypeError) as err:
             raise ParameterError(f"--state {self.folder}: not a harstream watch state") from err
         if version != __version__:
             raise ParameterError(
-                f"--state {self.folder} was written by harstream {version}, this is "
+                f"--state {self.folder}{what} was written by harstream {version}, this is "
                 f"{__version__}: give a new --state folder"
             )
         if digest != self.digest:
             raise ParameterError(
-                f"--state {self.folder} was made with another config (digest {digest}, now "
-                f"{self.digest}): run with the same options or give a new --state folder"
+                f"--state {self.folder}{what} was made with another config (digest {digest}, "
+                f"now {self.digest}): run with the same options or give a new --state folder"
             )
-        return doc  # type: ignore[no-any-return]
+        return doc
+
+    def _read_snapshot(self) -> None:
+        try:
+            doc = checkpoint.loads(self.snapshot_path.read_bytes())
+            head, engine = doc["head"], doc["engine"]
+        except (OSError, KeyError, TypeError, checkpoint.CheckpointError) as err:
+            raise ParameterError(
+                f"--state {self.folder}: {SNAPSHOT} is not a harstream snapshot ({err}); "
+                "give a new --state folder"
+            ) from err
+        self.head = self._check(head, f" ({SNAPSHOT})")
+        self._engine_bytes = engine
+        self.follower.resume(head["inputs"])
 
     def resumed(self) -> str | None:
-        """What resuming replays, for the user (None: a fresh start)."""
+        """What resuming does, for the user (None: a fresh start)."""
         if self.previous is None:
             return None
+        if self.head is not None:
+            done = sum(1 for f in self.head["inputs"]["files"] if f["done"])
+            at = np.datetime64(int(self.head["t_ns"]), "ns").astype("datetime64[ms]")
+            return (
+                f"resuming {self.folder} from its snapshot at bag time {at} UTC "
+                f"({done} recording(s) done, not read again)"
+            )
         n = len(self.previous.get("inputs", []))
         t = self.previous.get("bag_time_ns")
         return (
@@ -88,7 +134,40 @@ class WatchState:
         t = None if self.previous is None else self.previous.get("bag_time_ns")
         return int(t) if isinstance(t, int) else None
 
-    def checkpoint(self, t_ns: int, finished: bool = False) -> None:
+    def sink_state(self) -> dict[str, Any] | None:
+        """The sink's part of the snapshot (None: no snapshot)."""
+        return None if self.head is None else self.head["sink"]
+
+    def engine_state(self, engine: Any) -> dict[str, Any] | None:
+        """The engine's part of the snapshot, its live parts those of ``engine`` (None: no
+        snapshot)."""
+        if self._engine_bytes is None:
+            return None
+        try:
+            state: dict[str, Any] = checkpoint.loads(self._engine_bytes, engine.externals())
+        except checkpoint.CheckpointError as err:
+            raise ParameterError(f"--state {self.folder}: {SNAPSHOT}: {err}") from err
+        self._engine_bytes = None
+        return state
+
+    def checkpoint(self, engine: Any, at_end: bool = False) -> None:
+        """At a re-clustering (or the end of the messages): ``state.json``, and a snapshot
+        when the last is ``SNAPSHOT_S`` old (always at the end)."""
+        now = time.monotonic()
+        if at_end or now - self._last >= SNAPSHOT_S:
+            self._last = now
+            head = {
+                "harstream": __version__,
+                "config": self.digest,
+                "t_ns": engine.bag_time,
+                "inputs": self.follower.state(),
+                "sink": None if engine.sink is None else engine.sink.state(),
+            }
+            body = checkpoint.dumps(engine.state(), engine.externals())
+            write_atomic(self.snapshot_path, checkpoint.dumps({"head": head, "engine": body}))
+        self.write(engine.bag_time)
+
+    def write(self, t_ns: int, finished: bool = False) -> None:
         """Write ``state.json`` (atomically) as of bag time ``t_ns``."""
         self.folder.mkdir(parents=True, exist_ok=True)
         doc = {
@@ -97,6 +176,6 @@ class WatchState:
             "runs": self.runs,
             "bag_time_ns": t_ns,
             "finished": finished,
-            "inputs": self.inputs(),
+            "inputs": self.follower.inputs(),
         }
         write_atomic(self.path, json_text(doc))

@@ -85,6 +85,10 @@ class Followed:
         self.counts: dict[str, int] = {}
         self.lost: list[str] = []
         self.done = refused  # refused: listed among the inputs, never read
+        self.cut_short = False  # ended with the stream, not complete: may grow on
+        self.taken = 0  # messages read into the follower's queue (in the file's order)
+        self.given = 0  # messages of them given out
+        self.skip = 0  # messages to pass over first: given out before a resume
         self.size = -1
         self._read_at_release = 0  # the scan's offset when release() let it go
         self._reading: Iterator[tuple[int, int, bytes]] | None = None  # a read_new under way
@@ -143,7 +147,7 @@ class Followed:
         """What is left when the stream ends (a cut-off last chunk, recovered)."""
         if self.done or self.scan is None:
             return []
-        self.done = True
+        self.done = self.cut_short = True
         out = self._take(self._reading) if self._reading is not None else []
         self._reading = None
         out += self._take(self.scan.finish())
@@ -163,6 +167,10 @@ class Followed:
                 self._encodings[ch.topic] = ch.message_encoding
                 self.dec.add(msgtype, ch.schema, ch.schema_encoding)
             self.counts[ch.topic] = self.counts.get(ch.topic, 0) + 1
+            self.taken += 1
+            if self.skip:
+                self.skip -= 1
+                continue
             out.append((t, ch.topic, data))
         return out
 
@@ -178,7 +186,36 @@ class Followed:
         finally:
             src.close()
         self.done = True
+        skip, self.skip = self.skip, 0
+        self.taken = len(out)
+        return out[skip:]
+
+    def state(self) -> dict[str, Any]:
+        """What a saved state keeps of the file: where it stands, and its topics when done."""
+        # done: read to its end, and none of it waits in the queue
+        done = self.done and not self.cut_short and self.given == self.taken
+        out: dict[str, Any] = {"path": str(self.path), "given": self.given, "done": done}
+        if done:
+            out.update(kind=self.kind, types=self.types, counts=self.counts)
+            out.update(lost=self.lost, bytes_read=self.bytes_read, encodings=self._encodings)
         return out
+
+    @classmethod
+    def resumed(cls, state: dict[str, Any]) -> Followed:
+        """A file as a saved state left it: done (not read again), or to be read on past
+        the messages it had given out."""
+        path = Path(state["path"])
+        if not state["done"]:
+            f = cls(path)
+            f.given = f.skip = int(state["given"])  # taken again as they are passed over
+            return f
+        f = cls(path, refused=True)
+        f.kind, f.types, f.counts = state["kind"], dict(state["types"]), dict(state["counts"])
+        f.lost, f._encodings = list(state["lost"]), dict(state["encodings"])
+        f.given = f.taken = int(state["given"])
+        f.release()
+        f._read_at_release = int(state["bytes_read"])
+        return f
 
     def release(self) -> None:
         """Forget the scan and the typestore of a file done and given out (a few MB each:
@@ -318,6 +355,20 @@ class Follower:
             for f in self.files
         ]
 
+    def state(self) -> dict[str, Any]:
+        """Where the stream stands: each file's messages given out (for :meth:`resume`)."""
+        files = [f.state() for f in self.files]
+        return {"files": files, "start_ns": self.start_ns, "end_ns": self.end_ns}
+
+    def resume(self, state: dict[str, Any]) -> None:
+        """Go on from a saved :meth:`state`: files done are not read again, the one being
+        read is read on past what it had given out."""
+        try:
+            self.files = [Followed.resumed(f) for f in state["files"]]
+        except OSError as err:
+            raise SourceError(f"cannot go on reading where the watch was: {err}") from err
+        self.start_ns, self.end_ns = state["start_ns"], int(state["end_ns"])
+
     def prime(self) -> bool:
         """Wait for the first messages (their topics plan the run); False: none came."""
         return bool(self._queue) or self._fill()
@@ -337,6 +388,7 @@ class Follower:
             for t, topic, raw in batch:
                 if self.stop():
                     return
+                f.given += 1
                 if wanted is not None and topic not in wanted:
                     continue
                 if topic not in decoders:

@@ -12,9 +12,11 @@ import sys
 import time
 
 import pytest
+from rerun.chunk import RrdReader
 
 from harstream.cli import main
 from harstream.sim.recording import simulate_recording
+from harstream.sinks import entities as E
 
 WATCH = [sys.executable, "-m", "harstream", "watch"]
 
@@ -52,6 +54,14 @@ def _runs(state):
         return 0
 
 
+def _running(state):
+    """The summary is a running watch's (not the last one's at its end)."""
+    try:
+        return json.loads((state / "summary.json").read_text()).get("running", False)
+    except (OSError, ValueError):
+        return False
+
+
 def test_killed_between_parts_and_restarted_it_ends_as_one_run(office, tmp_path):
     bag, _ = office
     data = bag.read_bytes()
@@ -76,8 +86,8 @@ def test_killed_between_parts_and_restarted_it_ends_as_one_run(office, tmp_path)
         stderr=subprocess.PIPE,
         text=True,
     )
-    try:  # killed once it has checkpointed (it replays, then follows the new part)
-        assert _wait_for(lambda: _runs(state) == 2), "the second watch never checkpointed"
+    try:  # killed once it has checkpointed (it goes on from the snapshot: the new part)
+        assert _wait_for(lambda: _runs(state) == 2 and _running(state)), "no checkpoint"
         os.kill(proc.pid, signal.SIGKILL)
         proc.wait(timeout=30)
     finally:
@@ -100,8 +110,13 @@ def test_killed_between_parts_and_restarted_it_ends_as_one_run(office, tmp_path)
     doc = json.loads((state / "state.json").read_text())
     assert doc["finished"] and doc["runs"] == 3
     assert doc["inputs"] == [{"path": str(growing), "bytes_read": len(data), "done": True}]
-    assert [p.suffix for p in state.glob("*.rrd")] == [".rrd"]  # one, named by its start
+    # a file from each watch's start: the first's, then from the bag time each resumed at
+    files = sorted(state.glob("*.rrd"))
+    assert files[0].name == "2026-01-05T09-00-00Z.rrd" and 2 <= len(files) <= 3, files
     assert not list(state.glob("*.partial"))
+    for f in files:  # each readable, the map in each
+        entities = {str(c.entity_path).lstrip("/") for c in RrdReader(f).stream().to_chunks()}
+        assert E.MAP in entities and E.HARS in entities, f
 
 
 def test_a_state_of_another_config_is_refused_in_one_line(office, tmp_path, capsys):
@@ -180,9 +195,15 @@ def _viewer(port):
     exe = os.path.join(os.path.dirname(sys.executable), "rerun")
     os.environ.setdefault("XDG_RUNTIME_DIR", "/tmp")
     try:
-        return rx.ViewerClient.spawn(headless=True, port=port, executable_path=exe)
+        viewer = rx.ViewerClient.spawn(headless=True, port=port, executable_path=exe)
     except (RuntimeError, OSError, TimeoutError) as err:
         pytest.skip(f"no headless viewer here: {err}")
+    time.sleep(2.0)  # a viewer with no adapter to draw with dies at its first frame
+    try:
+        viewer.get_state()
+    except Exception as err:  # whatever the client raises for a viewer gone
+        pytest.skip(f"no headless viewer here (it ended at once: no Vulkan adapter?): {err}")
+    return viewer
 
 
 def _free_port():
@@ -295,3 +316,41 @@ def test_a_watch_writes_hour_files_by_default_and_one_file_when_asked():
     assert p.parse_args(["watch", "x", "--state", "s"]).segment == 3600.0
     assert p.parse_args(["watch", "x", "--state", "s", "--segment", "none"]).segment is None
     assert p.parse_args(["watch", "x", "--state", "s", "--segment", "1d"]).segment == 86400.0
+
+
+def test_a_resumed_watch_goes_on_from_its_snapshot_without_reading_done_files(tmp_path):
+    """Two bags one after the other: the first watched to its end, then overwritten (as a
+    rotation might) before the second arrives; the watch started again does not read it."""
+    from harstream.sim.recording import START_NS
+
+    parts = [
+        simulate_recording(tmp_path / f"{name}.bag", "bag", length, seed, start_ns=start).path
+        for name, length, seed, start in (
+            ("a", 75.0, 2, START_NS),
+            ("b", 30.0, 5, START_NS + 75 * 10**9),
+        )
+    ]
+    cfg = tmp_path / "often.toml"
+    cfg.write_text("recluster_every = 5\n")
+    ref = tmp_path / "ref"
+    run = ["run", *map(str, parts), "--out", str(ref / "run.rrd"), "--config", str(cfg)]
+    assert main([*run, "--quiet"]) == 0
+    watched, state = tmp_path / "watched", tmp_path / "state"
+    watched.mkdir()
+    (watched / "a.bag").write_bytes(parts[0].read_bytes())
+    args = [str(watched), "--state", str(state), "--quiet", "--poll", "0.1", "--config", str(cfg)]
+    _watch_to_the_end(args)
+    assert (state / "snapshot.npz").exists()
+    (watched / "a.bag").write_bytes(b"\0" * parts[0].stat().st_size)  # no longer a bag
+    (watched / "b.bag").write_bytes(parts[1].read_bytes())
+    done = subprocess.run(
+        [*WATCH, *args, "--idle-exit", "1"], capture_output=True, text=True, timeout=300
+    )
+    assert done.returncode == 0, done.stderr
+    assert "from its snapshot" in done.stderr and "1 recording(s) done" in done.stderr
+    whole = json.loads((ref / "run.summary.json").read_text())
+    watched_summary = json.loads((state / "summary.json").read_text())
+    assert whole["hars"], "the reference run should find HARs"
+    for key in ("hars", "events", "by_status", "positions", "messages"):
+        assert watched_summary[key] == whole[key], key
+    assert (state / "positions.csv").read_bytes() == (ref / "run.positions.csv").read_bytes()

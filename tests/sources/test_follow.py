@@ -131,3 +131,33 @@ def test_a_ros2_bag_folder_is_read_once_its_metadata_is_written(recordings, tmp_
     assert follow.prime()
     got = sorted((m.t_ns, m.topic) for m in follow.messages())
     assert got == _whole(ros2)
+
+
+@pytest.mark.parametrize("stop_at", [0.3, 0.7])  # inside the bag; inside the MCAP file
+def test_a_follower_resumed_from_its_state_gives_the_rest_and_reads_no_done_file(
+    recordings, tmp_path, monkeypatch, stop_at
+):
+    monkeypatch.setattr(follow, "BATCH", 50)  # what is read runs ahead of what is given out
+    watched = tmp_path / "watched"
+    watched.mkdir()
+    shutil.copy(recordings["bag"], watched / "a.bag")
+    shutil.copy(recordings["mcap"], watched / "b.mcap")
+    first = Follower([watched], poll_s=0.05, idle_exit_s=0.3)
+    assert first.prime()
+    everything = [(m.t_ns, m.topic, m.msgtype) for m in first.messages()]
+    k = int(stop_at * len(everything))
+    before = Follower([watched], poll_s=0.05, idle_exit_s=0.3)
+    assert before.prime()
+    stream = before.messages()
+    head = [(m.t_ns, m.topic, m.msgtype) for _, m in zip(range(k), stream, strict=False)]
+    state = before.state()
+    assert [f["done"] for f in state["files"]] == ([True, False] if stop_at > 0.5 else [False])
+    if stop_at > 0.5:  # a file done is not read again: it may even be gone
+        (watched / "a.bag").write_bytes(b"rotated away")
+    after = Follower([watched], poll_s=0.05, idle_exit_s=0.3)
+    after.resume(state)
+    rest = [(m.t_ns, m.topic, m.msgtype) for m in after.messages()]
+    assert head + rest == everything
+    assert [f.path.name for f in after.files] == ["a.bag", "b.mcap"]
+    assert after.start_ns == first.start_ns and after.end_ns == first.end_ns
+    assert {t.topic: t.count for t in after.topics} == {t.topic: t.count for t in first.topics}
