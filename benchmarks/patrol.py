@@ -3,8 +3,9 @@ positions, TF, a map), written as 24 one-hour bags one after the other (each hou
 simulation, seed 100 + hour, starting where the last ended), followed with the defaults by
 ``harstream watch`` (or read by ``harstream run``, ``--mode run``) in a child process. Per hour
 of bag time: the child's resident memory at the end of the hour and the mean wall time of a
-re-clustering (the region model's update). The goal: memory flat after the first hour (at most
-10 % growth from hour 2 to the last) and re-clustering time flat.
+re-clustering (the region model's update), and (watch) the snapshots' time and size. The
+goal: memory flat after the first hour (at most 10 % growth from hour 2 to the last) and
+re-clustering time flat.
 
     python benchmarks/patrol.py [--hours 24] [--tmp DIR] [--mode watch|run]
 
@@ -67,6 +68,20 @@ def child(mode: str, out: Path, bags: list[Path]) -> None:
         return result
 
     PresenceModel.update = timed  # type: ignore[method-assign]
+    from harstream.sinks import watch_state
+
+    checkpoint = watch_state.WatchState.checkpoint
+
+    def snapshot(self, engine, at_end=False):  # type: ignore[no-untyped-def]
+        before = self._last
+        t0 = time.perf_counter()
+        checkpoint(self, engine, at_end)
+        if self._last != before:  # a snapshot was written
+            ms = (time.perf_counter() - t0) * 1e3
+            size = self.snapshot_path.stat().st_size
+            print(json.dumps({"snapshot_ms": ms, "bytes": size}), file=real, flush=True)
+
+    watch_state.WatchState.checkpoint = snapshot  # type: ignore[method-assign]
     shutil.rmtree(out, ignore_errors=True)
     if mode == "watch":
         args = ["watch", *map(str, bags), "--state", str(out), "--idle-exit", "0", "--quiet"]
@@ -110,6 +125,7 @@ def bench_patrol(tmp: Path, hours: int = 24, mode: str = "watch") -> None:
     )
     rows = [json.loads(line) for line in proc.stdout.splitlines() if line.startswith("{")]
     updates = [r for r in rows if "hour" in r]
+    snaps = [r for r in rows if "snapshot_ms" in r]
     if proc.returncode != 0 or not updates:
         print(f"  failed: {proc.stderr.strip().splitlines()[-1:]}")
         return
@@ -123,6 +139,13 @@ def bench_patrol(tmp: Path, hours: int = 24, mode: str = "watch") -> None:
         rss[h] = rs[-1]["rss"]
         ms[h] = sum(r["ms"] for r in rs) / len(rs)
         print(f"  {h + 1:>4} {rss[h]:>8.0f} {ms[h]:>10.1f} {len(rs):>8}")
+    if snaps:
+        ms_s = sorted(r["snapshot_ms"] for r in snaps)
+        print(
+            f"  snapshots: {len(snaps)}, {ms_s[len(ms_s) // 2]:.0f} ms median, "
+            f"{ms_s[-1]:.0f} ms at most; {snaps[0]['bytes'] / 1e6:.1f} MB first, "
+            f"{snaps[-1]['bytes'] / 1e6:.1f} MB last"
+        )
     last = max(rss)
     if last >= 1 and 1 in rss:
         growth = rss[last] / rss[1] - 1

@@ -33,19 +33,18 @@ from harstream.engine.thesis import ThesisStream
 from harstream.errors import SourceError
 from harstream.geometry.occupancy import OccupancyMap
 from harstream.geometry.placement import Placement
-from harstream.geometry.tf import TfBuffer, frame
+from harstream.geometry.tf import TfBuffer
 from harstream.observation import FloatArray, IntArray, Observations
+from harstream.perception.camera_stage import CameraStage
 from harstream.perception.given import place_given
 from harstream.perception.laser_stage import LaserStage, Periods
-from harstream.perception.people import CameraPeople, LaserPeople, jpeg
+from harstream.perception.people import LaserPeople, jpeg
 from harstream.preprocess.reject import preprocess
-from harstream.presence.coverage import camera_view
 from harstream.presence.model import PresenceModel, PresenceResult
 from harstream.sources import convert
 from harstream.sources.recording import Message, Recording, TopicInfo
 
 NS = 1_000_000_000
-PAIR_NS = 60_000_000  # an RGB and a depth frame this close in stamp are one frame
 TICK_NS = 2 * NS  # process the queue at most this often (bag time): batches of scans
 ROBOT_NS = 200_000_000  # robot pose samples for the sink: 5 per second of bag time
 ROBOT_GAP_NS = 60 * 1_000_000_000  # more bag time than this between samples: start afresh
@@ -107,11 +106,7 @@ class Engine:
         )
         self._logged = 0  # store rows [0, _logged) went to the sink
         self._pending: deque[_Pending] = deque()
-        self._rgb: deque[tuple[int, Any]] = deque(maxlen=16)
-        self._depth: deque[tuple[int, Any]] = deque(maxlen=16)
-        self._info: dict[str, convert.Intrinsics] = {}
         self._period = Periods()  # seconds each message stands for, per sensor
-        self._frames_seen = 0
         self._images_seen = 0
         self._next_robot: int | None = None
         self._laser = LaserPeople(config.leg_model, config.leg_threshold, config.lone_legs)
@@ -126,7 +121,7 @@ class Engine:
             periods=self._period,
             lone_legs=config.lone_legs,
         )
-        self._camera: CameraPeople | None = None
+        self._camera: CameraStage | None = None
         # where the pass stands (bag time ns): its start, the message last read, the next
         # processing of the queue and the next re-clustering
         self._start = self._now = self._next_drain = self._next_cluster = 0
@@ -250,7 +245,14 @@ class Engine:
             detector = self._image_detector()
             if detector == "depth" and "depth" not in self.topics:
                 raise SourceError("the depth detector needs a depth image topic")
-            self._camera = CameraPeople(detector, self.cfg.model)
+            self._camera = CameraStage(
+                detector,
+                self.cfg.model,
+                self.cfg.camera_every,
+                self.cfg.presence.reach,
+                self.model.wants_views,
+                self._period,
+            )
         self._start = self._now = start = int(rec.start_ns or 0)
         self._next_cluster = start + int(self.cfg.recluster_every * NS)
         self._last_recluster_t = start
@@ -276,17 +278,15 @@ class Engine:
         if role in ("tf", "tf_static"):
             self.tf.add_message(m.msg, static=role == "tf_static")
         elif role == "camera_info":
-            info = convert.camera_info(m.msg)
-            self._info[info.frame] = info
+            if self._camera is not None:
+                self._camera.camera_info(m.msg)
         elif role == "map":
             self.occupancy = convert.occupancy_grid(m.msg)
             if self.sink:
                 self.sink.map(m.t_ns, self.occupancy)
         else:
-            if role == "camera":
-                self._rgb.append((convert.stamp_ns(m.msg.header), m.msg))
-            elif role == "depth":
-                self._depth.append((convert.stamp_ns(m.msg.header), m.msg))
+            if role in ("camera", "depth") and self._camera is not None:
+                self._camera.arrived(role, m.msg)
             self._pending.append(_Pending(m.t_ns, role, m.topic, m.msg))
 
     def _drain(self, until: int | None) -> None:
@@ -303,8 +303,7 @@ class Engine:
         scans = [p.msg for p in batch if p.role == "scan"]
         if scans:
             self._on_scans(scans)
-        depth_first = self._camera is not None and self._camera.detector == "depth"
-        primary = "depth" if depth_first else "camera"
+        primary = "camera" if self._camera is None else self._camera.primary
         for p in batch:
             try:
                 if p.role == "camera":
@@ -399,52 +398,23 @@ class Engine:
             return
         self.sink.image(convert.stamp_ns(msg.header), jpeg(msg))
 
-    def _intrinsics(self, image_frame: str) -> convert.Intrinsics | None:
-        if image_frame in self._info:
-            return self._info[image_frame]
-        if len(self._info) == 1:
-            return next(iter(self._info.values()))
-        return None
-
     def _on_frame(self, msg: Any, role: str) -> None:
-        """One camera frame: detect people, read their depth, place them and the view in the
-        world."""
-        self._frames_seen += 1
-        if (self._frames_seen - 1) % self.cfg.camera_every:
-            return
-        stamp = convert.stamp_ns(msg.header)
-        other = self._rgb if role == "depth" else self._depth
-        partner = _nearest(other, stamp)
-        depth_msg = msg if role == "depth" else partner
-        rgb_msg = msg if role == "camera" else partner
-        image_frame = frame((depth_msg or msg).header.frame_id)
-        info = self._intrinsics(image_frame)
-        if info is None:
-            self.place.warn_once("no-info", "no CameraInfo for the camera: its frames are skipped")
-            return
-        depth = convert.depth_m(depth_msg) if depth_msg is not None else None
+        """One camera frame: the camera stage's people, view and boxes, routed."""
         assert self._camera is not None
-        height = self.place.height(image_frame, stamp)
-        boxes = self._camera.boxes(rgb_msg, depth, info.K, height)
-        self.stats.frames += 1
-        period = self._period("camera", stamp)
-        tr = self.place.transform(image_frame, stamp)
-        if tr is not None and self.model.wants_views and period > 0:
-            width = info.width or int(2 * info.K[0, 2] + 1)
-            view = camera_view(tr, info.K, width, depth, self.cfg.presence.reach)
-            self.model.observe([view], np.array([period]), np.array([stamp]))
-        if self.sink is not None and rgb_msg is not None:
-            self.sink.boxes(convert.stamp_ns(rgb_msg.header), boxes)
-        if len(boxes) == 0:
+        got = self._camera(msg, role, self.place)
+        if got is None:
             return
-        n = len(boxes)
-        xy, no_depth, no_tf = self._camera.place(boxes, depth, info, tr, self.place.warn_once)
-        reason = np.full(n, -1, np.int8)
-        reason[no_depth] = STATUS_CODE["no_depth"]
-        reason[no_tf] = STATUS_CODE["no_tf"]
-        self._add(
-            "camera", np.full(n, stamp, np.int64), xy, boxes[:, 4], reason, np.full(n, period)
-        )
+        self.stats.frames += 1
+        if got.view is not None:
+            self.model.observe([got.view], np.array([got.view_s]), np.array([got.stamp]))
+        if self.sink is not None and got.drawn_at is not None:
+            self.sink.boxes(got.drawn_at, got.boxes)
+        if len(got.t_ns) == 0:
+            return
+        reason = np.full(len(got.t_ns), -1, np.int8)
+        reason[got.no_depth] = STATUS_CODE["no_depth"]
+        reason[got.no_tf] = STATUS_CODE["no_tf"]
+        self._add("camera", got.t_ns, got.xy, got.score, reason, got.seconds)
 
     def _on_given(self, batch: list[_Pending]) -> None:
         """Positions already in the recording; for the presence method, each message also saw
@@ -507,12 +477,3 @@ def _preference(t: TopicInfo) -> tuple[int, str]:
     score += 0 if ("rgb" in name or "color" in name) else 1
     score += 2 if "compresseddepth" in name else 0
     return score, t.topic
-
-
-def _nearest(items: deque[tuple[int, Any]], stamp: int) -> Any | None:
-    best, best_d = None, PAIR_NS + 1
-    for t, msg in items:
-        d = abs(t - stamp)
-        if d < best_d:
-            best, best_d = msg, d
-    return best
