@@ -158,6 +158,10 @@ class Coverage:
         self._discs: dict[tuple[int, int], FloatArray] = {}
         self._discs_map: OccupancyMap | None = None
 
+    def __getstate__(self) -> dict[str, Any]:
+        """A run's saved state holds the grid, not the ray-cast cache (made again as needed)."""
+        return {"grid": self.grid, "_discs": {}, "_discs_map": None}
+
     def add(self, views: list[View], seconds: FloatArray, t_ns: IntArray) -> None:
         """Each view (a polygon, or a list of polygons: their union; map-frame metres) observed
         its cells for its seconds, at its bag time."""

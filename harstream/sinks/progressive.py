@@ -87,10 +87,8 @@ class ProgressiveSink(RerunSink):
         if self._next is None:
             return
         start, self._next = self._next, None
-        self._close_file(complete=True)
         self.segments.append(self.path)
-        name = segment_name(start)
-        self._open(self.path.with_name(f"{name}.rrd"), f"harstream-{name}")
+        self._next_file(self.path.with_name(f"{segment_name(start)}.rrd"))
 
     def map(self, t_ns: int, occupancy: Any) -> None:
         self._roll()

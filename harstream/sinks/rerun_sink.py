@@ -260,6 +260,15 @@ class RerunSink:
             _log_statics(self._live)
         self._open(Path(path), recording_id)
 
+    def _next_file(self, path: Path) -> None:
+        """Go on in the file ``path`` (a segment): the same stream moves to it (rerun 0.41
+        keeps megabytes of every stream made, after it is closed: a stream per hour's file
+        grew a watch by ~3 MB an hour), and the file it leaves is put in place."""
+        done_partial, done = self.partial, self.path
+        self._end_file()
+        self._open(path, "")
+        put_in_place(done_partial, done)
+
     def _open(self, path: Path, recording_id: str) -> None:
         """Start writing the file ``path`` (as ``NAME.rrd.partial``), its statics first."""
         self.path = path
@@ -267,7 +276,10 @@ class RerunSink:
         camera = "image" in self.counts or not self.counts  # unknown yet: room for one
         blueprint = default_blueprint(self.extent(), camera)
         try:
-            self._file = open_recording(self.partial, recording_id, blueprint)
+            if not hasattr(self, "_file"):
+                self._file = open_recording(self.partial, recording_id, blueprint)
+            else:  # the next file of the same stream (the last one closes as it moves on)
+                self._file.save(str(self.partial), default_blueprint=blueprint)
         except (OSError, RuntimeError, ValueError) as err:
             raise SinkError(f"cannot write {path}: {err}") from err
         _log_statics(self._file)
@@ -441,10 +453,8 @@ class RerunSink:
                 warnings.warn(f"the live stream ended badly: {err}", stacklevel=2)
 
     def _close_file(self, complete: bool) -> None:
-        try:  # the blueprint again, now that the map and the sensors are known
-            self._send_robot()
-            self._file.send_blueprint(default_blueprint(self.extent(), "image" in self.counts))
-            self._file.flush()
+        self._end_file()
+        try:
             self._file.disconnect()
         except (OSError, RuntimeError) as err:
             raise SinkError(
@@ -452,6 +462,18 @@ class RerunSink:
             ) from err
         if complete:
             put_in_place(self.partial, self.path)
+
+    def _end_file(self) -> None:
+        """What the file still needs, written out: the robot samples held, and the blueprint
+        again, now that the map and the sensors are known."""
+        try:
+            self._send_robot()
+            self._file.send_blueprint(default_blueprint(self.extent(), "image" in self.counts))
+            self._file.flush()
+        except (OSError, RuntimeError) as err:
+            raise SinkError(
+                f"cannot write {self.partial}: {err}{free_space(self.partial)}"
+            ) from err
 
 
 class _Tee:
