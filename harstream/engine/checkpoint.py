@@ -37,6 +37,7 @@ from harstream.errors import ParameterError
 
 _SCALARS = (type(None), bool, int, float, str)
 _ALLOWED_MODULES = ("harstream.",)
+INLINE = 16  # arrays of at most this many numbers are written in the tree
 
 
 class CheckpointError(ParameterError):
@@ -65,14 +66,14 @@ class _Writer:
             descr = np.lib.format.dtype_to_descr(np.dtype(obj))
             return {"dtype": descr, "type": isinstance(obj, type)}
         if isinstance(obj, np.generic):
-            return {"np": self._array(np.asarray(obj)), "scalar": True}
+            return {**self._array(np.asarray(obj)), "scalar": True}
         if isinstance(obj, (bytes, PurePath, enum.Enum, tuple, frozenset)):
             return self._immutable(obj, where)
         k = len(self.memo)
         self.memo[id(obj)] = k
         self.keep.append(obj)
         if isinstance(obj, np.ndarray):
-            return {"id": k, "np": self._array(obj)}
+            return {"id": k, **self._array(obj)}
         if type(obj) is list:
             return {"id": k, "list": [self.enc(v, f"{where}[{i}]") for i, v in enumerate(obj)]}
         if type(obj) is deque:
@@ -93,7 +94,7 @@ class _Writer:
 
     def _immutable(self, obj: Any, where: str) -> Any:
         if isinstance(obj, bytes):
-            return {"bytes": self._array(np.frombuffer(obj, np.uint8))}
+            return {"bytes": self._stored(np.frombuffer(obj, np.uint8))}
         if isinstance(obj, PurePath):
             return {"path": str(obj)}
         if isinstance(obj, enum.Enum):
@@ -126,7 +127,15 @@ class _Writer:
             )
         return f"{cls.__module__}:{cls.__qualname__}"
 
-    def _array(self, a: np.ndarray) -> int:
+    def _array(self, a: np.ndarray) -> dict[str, Any]:
+        """A small plain array in the tree itself (a file entry each would make thousands:
+        the TF history is hundreds of 3-vectors), a larger one as an entry of the file."""
+        if a.size <= INLINE and a.dtype.kind in "biuf" and a.dtype.names is None:
+            descr = np.lib.format.dtype_to_descr(a.dtype)
+            return {"inline": a.ravel().tolist(), "dtype": descr, "shape": list(a.shape)}
+        return {"np": self._stored(a)}
+
+    def _stored(self, a: np.ndarray) -> int:
         if a.dtype.hasobject:
             raise CheckpointError("an array of Python objects cannot be written as data")
         self.arrays.append(a)
@@ -149,8 +158,12 @@ class _Reader:
             return self.externals[node["ext"]]
         if "ref" in node:
             return self.memo[node["ref"]]
-        if "np" in node:
-            a = self.arrays[f"a{node['np']}"]
+        if "np" in node or "inline" in node:
+            if "inline" in node:
+                dt = np.lib.format.descr_to_dtype(node["dtype"])
+                a = np.array(node["inline"], dt).reshape(node["shape"])
+            else:
+                a = self.arrays[f"a{node['np']}"]
             if node.get("scalar"):
                 return a[()]
             return self._keep(node, np.array(a))

@@ -33,6 +33,7 @@ from harstream.presence.tiles import TileGrid
 from harstream.tracking.chain import TrackChainer
 
 NS = 1_000_000_000
+ID_FORGET_NS = 3600 * NS  # a track id not seen for an hour of bag time is a new track after
 MIN_AUTO_SIGMA = 30  # thinned dwell positions needed before sigma=auto is chosen
 DISC_VIEW_NS = 500_000_000  # given positions: messages this close share one view
 DWELL, TRANSIT = "dwell", "transit"
@@ -106,7 +107,10 @@ class PresenceModel:
         self.fov = FieldOfView()
         self._sectors: npt.NDArray[np.bool_] | None = None
         self._chains: dict[str, TrackChainer] = {}
-        self._ids: dict[tuple[str, str, int], int] = {}
+        # the run's track id of each (source, chained or given, id there), with the bag time
+        # it was last seen; ids not seen for ID_FORGET_NS are let go (a watch of weeks)
+        self._ids: dict[tuple[str, str, int], list[int]] = {}
+        self._next_id = 1
         self._thin_t: dict[int, int] = {}
         self._thin_xy: list[tuple[float, float]] = []
         self._regions: list[IntArray] = []
@@ -226,7 +230,14 @@ class PresenceModel:
         if known is not None:
             for i in np.flatnonzero(given).tolist():
                 names[i] = (source, "given", int(known[i]))
-        track = np.array([self._ids.setdefault(n, len(self._ids) + 1) for n in names], np.int64)
+        track = np.empty(len(names), np.int64)
+        for i, (name, when) in enumerate(zip(names, t.tolist(), strict=True)):
+            entry = self._ids.get(name)
+            if entry is None:
+                entry = self._ids[name] = [self._next_id, when]
+                self._next_id += 1
+            entry[1] = when
+            track[i] = entry[0]
         self.motion.add(rows, track, t, xy, seconds)
 
     def _settle(self, now_ns: int | None) -> Settled:
@@ -282,6 +293,9 @@ class PresenceModel:
     def update(self, t_ns: int, final: bool = False) -> RegionUpdate:
         """Settle what is known at bag time ``t_ns`` (everything when final), then find HARs."""
         settled = self._settle(None if final else t_ns)
+        old = [k for k, (_, last) in self._ids.items() if t_ns - last > ID_FORGET_NS]
+        for k in old:
+            del self._ids[k]
         for g in (self.coverage.grid, self.dwell, self.transit, self.count):
             g.decay_to(t_ns)
         p = self.params

@@ -169,7 +169,7 @@ def test_the_learnt_field_of_view_turns_with_the_robot():
 def test_detections_get_track_ids_chained_or_given():
     """detect: positions with a track id of their own (>= 0, 0 included) keep it, per source;
     the others are chained; internal ids count from 1 in order of first appearance."""
-    from harstream.presence.model import PresenceModel
+    from harstream.presence.model import ID_FORGET_NS, PresenceModel
     from harstream.presence.params import PresenceParams
 
     m = PresenceModel(PresenceParams())
@@ -179,9 +179,9 @@ def test_detections_get_track_ids_chained_or_given():
     m.detect("positions", np.arange(5), t, xy, np.full(5, 0.5), known)
     ids = sorted(m._ids.items(), key=lambda kv: kv[1])
     assert [(name[:2], v) for name, v in ids] == [
-        (("positions", "chained"), 1),
-        (("positions", "given"), 2),
-        (("positions", "given"), 3),
+        (("positions", "chained"), [1, 2 * 10**9]),  # the id, and when it was last seen
+        (("positions", "given"), [2, 2 * 10**9]),
+        (("positions", "given"), [3, 3 * 10**9]),
     ]
     assert (ids[1][0][2], ids[2][0][2]) == (0, 7)  # the file's own ids, 0 included
     held = {tid: rec.key for tid, rec in m.motion._tracks.items()}
@@ -189,10 +189,20 @@ def test_detections_get_track_ids_chained_or_given():
     assert m._n_valid == 5 and m.sources == {"positions"}
     m.detect("camera", np.arange(5, 7), t[:2] + 5 * 10**9, xy[:2], np.full(2, 0.5))
     assert m._n_valid == 7 and m.sources == {"positions", "camera"}
-    assert sorted(m._ids.values()) == [1, 2, 3, 4, 5]  # two new chains of the camera
+    assert sorted(v[0] for v in m._ids.values()) == [1, 2, 3, 4, 5]  # two camera chains
     assert {w for s, w, _ in m._ids if s == "camera"} == {"chained"}
     m.detect("camera", np.zeros(0, np.int64), t[:0], xy[:0], np.zeros(0))
     assert m._n_valid == 7
+    # an id not seen for an hour of bag time is let go (a watch of weeks): seen again, it is
+    # a new track; one seen since keeps its id
+    later = 6 * 10**9 + ID_FORGET_NS + 1  # past the camera chains (6 s) too
+    m.detect(
+        "positions", np.array([7]), np.array([later - 10]), xy[4:5], np.full(1, 0.5), known[4:]
+    )
+    m.update(later)
+    assert sorted(v[0] for v in m._ids.values()) == [3]
+    m.detect("positions", np.array([8]), np.array([later]), xy[1:2], np.full(1, 0.5), known[1:2])
+    assert m._ids[("positions", "given", 0)][0] == 6 and m._ids[("positions", "given", 7)][0] == 3
 
 
 def test_find_presence_over_a_file_counts_every_second_once():
