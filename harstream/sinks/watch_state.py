@@ -17,6 +17,7 @@ their start.
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import math
@@ -36,6 +37,18 @@ NAME = "state.json"
 SNAPSHOT = "snapshot.npz"
 POSITIONS = "positions.bin"
 SNAPSHOT_S = 5.0  # wall seconds between snapshots at most (a crash loses less than this)
+
+
+@functools.cache
+def build_digest() -> str:
+    """A digest of harstream's own code: a snapshot holds its classes' fields, so it is read
+    back only by the build that wrote it."""
+    h = hashlib.sha256()
+    root = Path(__file__).resolve().parents[1]
+    for path in sorted(root.rglob("*.py")):
+        h.update(str(path.relative_to(root)).encode())
+        h.update(path.read_bytes())
+    return h.hexdigest()[:16]
 
 
 def config_digest(cfg: RunConfig) -> str:
@@ -61,6 +74,7 @@ class WatchState:
         self.digest = config_digest(cfg)
         self.previous: dict[str, Any] | None = None
         self.head: dict[str, Any] | None = None  # the snapshot's, once read
+        self.note = ""  # why a snapshot there is not used
         self._engine_bytes: bytes | None = None
         self._last = -math.inf  # wall time of the last snapshot
         if folder.exists() and not folder.is_dir():
@@ -106,8 +120,11 @@ class WatchState:
                 f"--state {self.folder}: {SNAPSHOT} is not a harstream snapshot ({err}); "
                 "give a new --state folder"
             ) from err
-        self.head = self._check(head, f" ({SNAPSHOT})")
-        self._engine_bytes = engine
+        self._check(head, f" ({SNAPSHOT})")
+        if head.get("build") != build_digest():
+            self.note = f"{SNAPSHOT} is of another build of harstream {__version__}"
+            return  # replayed instead
+        self.head, self._engine_bytes = head, engine
         self.follower.resume(head["inputs"])
 
     def resumed(self) -> str | None:
@@ -124,7 +141,8 @@ class WatchState:
         n = len(self.previous.get("inputs", []))
         t = self.previous.get("bag_time_ns")
         return (
-            f"resuming {self.folder}: replaying the {n} recording(s) read before"
+            (f"{self.note}: " if self.note else "")
+            + f"resuming {self.folder}: replaying the {n} recording(s) read before"
             + (f" (bag time reached: {t / 1e9:.3f} s)" if t else "")
             + ", then following"
         )
@@ -159,6 +177,7 @@ class WatchState:
             head = {
                 "harstream": __version__,
                 "config": self.digest,
+                "build": build_digest(),
                 "t_ns": engine.bag_time,
                 "inputs": self.follower.state(),
                 "sink": None if engine.sink is None else engine.sink.state(),

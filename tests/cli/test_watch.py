@@ -354,3 +354,22 @@ def test_a_resumed_watch_goes_on_from_its_snapshot_without_reading_done_files(tm
     for key in ("hars", "events", "by_status", "positions", "messages"):
         assert watched_summary[key] == whole[key], key
     assert (state / "positions.csv").read_bytes() == (ref / "run.positions.csv").read_bytes()
+
+
+def test_a_snapshot_of_another_build_is_not_used_the_inputs_are_replayed(
+    office, tmp_path, capsys, monkeypatch
+):
+    from harstream.sinks import watch_state
+
+    bag, ref = office
+    state = tmp_path / "state"
+    args = ["watch", str(bag), "--state", str(state), "--idle-exit", "0.5", "--quiet"]
+    assert main(args) == 0
+    first = json.loads((state / "summary.json").read_text())
+    capsys.readouterr()
+    monkeypatch.setattr(watch_state, "build_digest", lambda: "another")
+    assert main(args) == 0
+    err = capsys.readouterr().err
+    assert "snapshot.npz is of another build" in err and "replaying the 1 recording" in err
+    again = json.loads((state / "summary.json").read_text())
+    assert again["hars"] == first["hars"] and again["positions"] == first["positions"]
