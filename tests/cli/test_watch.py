@@ -361,7 +361,7 @@ def test_a_snapshot_of_another_build_is_not_used_the_inputs_are_replayed(
 ):
     from harstream.sinks import watch_state
 
-    bag, ref = office
+    bag, _ = office
     state = tmp_path / "state"
     args = ["watch", str(bag), "--state", str(state), "--idle-exit", "0.5", "--quiet"]
     assert main(args) == 0
