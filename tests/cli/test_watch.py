@@ -54,6 +54,16 @@ def _runs(state):
         return 0
 
 
+def _same_as_the_run(state, ref):
+    """The watch ended with what harstream run wrote: HARs, events, statuses, positions."""
+    whole = json.loads((ref / "run.summary.json").read_text())
+    watched_summary = json.loads((state / "summary.json").read_text())
+    assert whole["hars"], "the reference run should find HARs"
+    for key in ("hars", "events", "by_status", "positions", "messages"):
+        assert watched_summary[key] == whole[key], key
+    assert (state / "positions.csv").read_bytes() == (ref / "run.positions.csv").read_bytes()
+
+
 def _running(state):
     """The summary is a running watch's (not the last one's at its end)."""
     try:
@@ -101,12 +111,7 @@ def test_killed_between_parts_and_restarted_it_ends_as_one_run(office, tmp_path)
     with growing.open("ab") as fh:
         fh.write(data[cuts[1] :])
     _watch_to_the_end(args)
-    whole = json.loads((ref / "run.summary.json").read_text())
-    watched_summary = json.loads((state / "summary.json").read_text())
-    assert whole["hars"], "the reference run should find HARs"
-    for key in ("hars", "events", "by_status", "positions", "messages"):
-        assert watched_summary[key] == whole[key], key
-    assert (state / "positions.csv").read_bytes() == (ref / "run.positions.csv").read_bytes()
+    _same_as_the_run(state, ref)
     doc = json.loads((state / "state.json").read_text())
     assert doc["finished"] and doc["runs"] == 3
     assert doc["inputs"] == [{"path": str(growing), "bytes_read": len(data), "done": True}]
@@ -348,12 +353,7 @@ def test_a_resumed_watch_goes_on_from_its_snapshot_without_reading_done_files(tm
     )
     assert done.returncode == 0, done.stderr
     assert "from its snapshot" in done.stderr and "1 recording(s) done" in done.stderr
-    whole = json.loads((ref / "run.summary.json").read_text())
-    watched_summary = json.loads((state / "summary.json").read_text())
-    assert whole["hars"], "the reference run should find HARs"
-    for key in ("hars", "events", "by_status", "positions", "messages"):
-        assert watched_summary[key] == whole[key], key
-    assert (state / "positions.csv").read_bytes() == (ref / "run.positions.csv").read_bytes()
+    _same_as_the_run(state, ref)
 
 
 def test_a_snapshot_of_another_build_is_not_used_the_inputs_are_replayed(
