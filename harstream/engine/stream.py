@@ -75,7 +75,7 @@ class Engine:
             one; a saved state needs a named one).
     """
 
-    EXTERNAL = ("cfg", "sink", "progress", "checkpoint")  # live, not part of the state
+    EXTERNAL = ("cfg", "sink", "progress", "checkpoint", "spill_to")  # live, not the state
 
     def __init__(
         self,
@@ -89,6 +89,7 @@ class Engine:
         self.sink = sink
         self.progress = progress
         self.checkpoint = checkpoint
+        self.spill_to = spill_to  # given again on resuming: the state folder may have moved
         self.tf = TfBuffer()
         self.place = Placement(self.tf)
         self.stats = RunStats()
@@ -270,8 +271,9 @@ class Engine:
         return {k: v for k, v in self.__dict__.items() if k not in self.EXTERNAL}
 
     def externals(self) -> dict[str, Any]:
-        """The live parts a saved state refers to and is given again on reading."""
-        return {k: getattr(self, k) for k in self.EXTERNAL}
+        """The live parts a saved state refers to and is given again on reading (the position
+        file's path among them: a state folder may have moved)."""
+        return {k: getattr(self, k) for k in self.EXTERNAL if getattr(self, k) is not None}
 
     def _on_message(self, m: Message, role: str) -> None:
         self.stats.messages[role] = self.stats.messages.get(role, 0) + 1

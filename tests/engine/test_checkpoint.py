@@ -165,3 +165,30 @@ def test_a_pass_resumed_from_any_checkpoint_ends_as_the_whole_pass(office, tmp_p
         with Recording([office]) as rec:
             got = _outcome(again.run_source(_Counting(rec, given), resume=state))
         assert got == whole, f"resumed after {given} messages"
+
+
+def test_a_state_folder_moved_is_read_back_from_where_it_is_now(office, tmp_path):
+    """The position file a state names is the one the engine reading it is given."""
+    import shutil
+
+    cfg = build_config({"sources": ["positions"], "recluster_every": 10.0})
+    saved: list[tuple[int, bytes]] = []
+    source: list[_Counting] = []
+    old = tmp_path / "old"
+    old.mkdir()
+    engine = Engine(
+        cfg,
+        checkpoint=lambda e, _: saved.append((source[0].given, ck.dumps(e.state(), e.externals()))),
+        spill_to=old / "positions.bin",
+    )
+    engine.store.keep = 16
+    with Recording([office]) as rec:
+        source.append(_Counting(rec))
+        whole = _outcome(engine.run_source(source[0]))
+    given, data = saved[len(saved) // 2]
+    shutil.move(old, tmp_path / "new")
+    again = Engine(cfg, spill_to=tmp_path / "new" / "positions.bin")
+    state = ck.loads(data, again.externals())
+    assert state["store"].base > 0 and state["store"].path == tmp_path / "new" / "positions.bin"
+    with Recording([office]) as rec:
+        assert _outcome(again.run_source(_Counting(rec, given), resume=state)) == whole
