@@ -148,7 +148,7 @@ def run(args: argparse.Namespace) -> int:
         sys.stderr.write(f"harstream watch: {note}\n")
     for sig in (signal.SIGINT, signal.SIGTERM):
         signal.signal(sig, stop.ask)
-    resumed = state.sink_state() if state.head is not None else None
+    resumed = state.sink_state()  # None: a fresh start, or a replay
     if state.head is None and not follower.prime():
         raise SourceError("no recording arrived" + ("" if stop() else f" in {args.idle_exit:g} s"))
     out_dir: Path = args.out_dir or args.state

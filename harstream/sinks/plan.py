@@ -90,7 +90,7 @@ def _layer(batch: Any, row: int) -> Layer | None:
     tr = first("GridMap:translation") or [0.0, 0.0, 0.0]
     rot = first("GridMap:rotation_axis_angle")
     yaw = float(rot["angle"]) * (1.0 if rot["axis"][2] >= 0 else -1.0) if rot else 0.0
-    # an image, top row first (see rerun_sink.grid_map): back to row 0 at the corner
+    # an image, top row first (see rerun_draw.grid_map): back to row 0 at the corner
     cells = np.asarray(data, np.uint8).reshape(fmt["height"], fmt["width"])[::-1]
     return Layer(cells, (float(tr[0]), float(tr[1]), yaw), float(first("GridMap:cell_size")))
 

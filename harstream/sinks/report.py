@@ -25,7 +25,7 @@ import numpy.typing as npt
 from harstream.errors import SinkError
 from harstream.sinks.files import write_atomic
 from harstream.sinks.plan import draw_plan, read_layers
-from harstream.sinks.rerun_sink import label_text
+from harstream.sinks.rerun_draw import label_text
 from harstream.sinks.svg import bar_chart, profile_bins
 
 NS = 1_000_000_000

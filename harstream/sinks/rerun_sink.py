@@ -18,39 +18,32 @@ import numpy.typing as npt
 import rerun as rr
 import rerun.blueprint as rrb
 
-from harstream.clustering.hars import Har
 from harstream.engine.contracts import Clustering
 from harstream.engine.regions import RegionsResult
-from harstream.engine.store import STATUS_CODE, STATUS_NAMES
+from harstream.engine.store import STATUS_CODE
 from harstream.errors import SinkError
 from harstream.geometry.occupancy import OccupancyMap
 from harstream.observation import FloatArray, IntArray
 from harstream.sinks import entities as E
-from harstream.sinks.blueprint import default_blueprint, legend, view_side
+from harstream.sinks.blueprint import default_blueprint, legend
 from harstream.sinks.files import free_space, put_in_place, side_name
-from harstream.sinks.labels import place_labels
+from harstream.sinks.rerun_draw import (
+    BLOCK,
+    at_time,
+    grid_map,
+    log_hars,
+    log_statics,
+    log_status_context,
+    send_positions,
+    time_column,
+)
 from harstream.sinks.style import (
     ARROW_M,
-    ARROW_PT,
-    DECIDED,
-    HAR_COLOR,
-    HAR_LINE_PT,
     HEATMAP_OPACITY,
     HEATMAP_Z,
     HEATMAPS,
-    LABEL_CHAR_PX,
-    LABEL_LINE_PX,
-    MAP_VIEW_PX,
-    PATH_PT,
-    POSITION_PATHS,
-    POSITION_PT,
-    ROBOT_COLOR,
-    SCAN_COLOR,
-    SCAN_PT,
-    STATUS_COLORS,
 )
 
-BLOCK = 1000
 PARTIAL = ".partial"  # an .rrd being written: NAME.rrd.partial, renamed at the end
 
 
@@ -63,166 +56,6 @@ def open_recording(
     rec.set_log_time_enabled(False)
     rec.save(str(path), default_blueprint=blueprint)
     return rec
-
-
-def _time(t_ns: IntArray) -> rr.TimeColumn:
-    return rr.TimeColumn(E.TIMELINE, timestamp=np.asarray(t_ns, np.int64).astype("datetime64[ns]"))
-
-
-def _at(rec: rr.RecordingStream, t_ns: int) -> None:
-    rec.set_time(E.TIMELINE, timestamp=np.datetime64(int(t_ns), "ns"))
-
-
-def log_status_context(rec: rr.RecordingStream) -> None:
-    """Class id -> label and colour of every position status (static, on world/positions)."""
-    rec.log(
-        E.POSITIONS,
-        rr.AnnotationContext(
-            [
-                rr.AnnotationInfo(id=k, label=name, color=STATUS_COLORS[name])
-                for k, name in enumerate(STATUS_NAMES)
-            ]
-        ),
-        static=True,
-    )
-    for path in POSITION_PATHS:  # the annotation context is the legend: no text per point
-        rec.log(path, rr.Points3D.from_fields(radii=[POSITION_PT], show_labels=False), static=True)
-
-
-def send_positions(
-    rec: rr.RecordingStream, t_ns: IntArray, xy: FloatArray, codes: npt.NDArray[np.int8]
-) -> None:
-    """Each drawable position at its own bag time, under kept / filtered (thesis), dwell /
-    transit (presence) or rejected, with its status as class id (rejected positions with no
-    coordinates cannot be drawn)."""
-    finite = np.isfinite(xy).all(axis=1)
-    groups = {path: codes == STATUS_CODE[name] for name, path in DECIDED.items()}
-    groups[E.POSITIONS_REJECTED] = ~np.isin(codes, [STATUS_CODE[k] for k in DECIDED])
-    for path, mask in groups.items():
-        idx = np.flatnonzero(mask & finite)
-        for s in range(0, len(idx), BLOCK):
-            block = idx[s : s + BLOCK]
-            xyz = np.column_stack([xy[block], np.zeros(len(block))])
-            rec.send_columns(
-                path,
-                indexes=[_time(t_ns[block])],
-                columns=rr.Points3D.columns(
-                    positions=xyz, class_ids=codes[block].astype(np.uint16)
-                ).partition(np.ones(len(block), int)),
-            )
-
-
-def har_label(h: Har) -> str:
-    """The one label a HAR's outline carries: ``HAR 3 · 1.8 m² · 41 min`` (minutes of dwell;
-    the thesis method, which has none, gives its number of positions instead)."""
-    return label_text(h.id, h.area_m2, h.dwell_s, h.n_positions)
-
-
-def label_text(har_id: int, area_m2: float, dwell_s: float, n_positions: int) -> str:
-    """:func:`har_label` from the HAR's fields (NaN dwell: the thesis method)."""
-    minutes = dwell_s / 60
-    what = (
-        f"{n_positions} positions"
-        if not math.isfinite(minutes)
-        else f"{minutes:.1f} min"
-        if minutes < 9.95
-        else f"{minutes:.0f} min"
-    )
-    return f"HAR {har_id} · {area_m2:.1f} m² · {what}"
-
-
-def log_hars(
-    rec: rr.RecordingStream,
-    hars: list[Har],
-    t_ns: int,
-    extent: tuple[float, float, float, float] | None = None,
-) -> None:
-    """HAR outlines (closed, at z = 0), each labelled once (:func:`har_label`) beside it where
-    no other label covers it in the default view of ``extent``, and a markdown table, at bag
-    time ``t_ns`` (an empty list clears them)."""
-    _at(rec, t_ns)
-    strips = [
-        np.column_stack([np.vstack([h.polygon, h.polygon[:1]]), np.full(len(h.polygon) + 1, 0.02)])
-        for h in hars
-    ]
-    rec.log(E.HARS, rr.LineStrips3D(strips, colors=[HAR_COLOR], radii=[HAR_LINE_PT]))
-    texts = [har_label(h) for h in hars]
-    rings = [np.asarray(h.polygon, np.float64) for h in hars]
-    m_px = view_side(extent or _bounds(rings)) / MAP_VIEW_PX  # metres per pixel on screen
-    sizes = [(LABEL_CHAR_PX * len(t) * m_px, LABEL_LINE_PX * m_px) for t in texts]
-    anchors = [
-        at or (float(r[:, 0].mean()), float(r[:, 1].max()) + size[1])
-        for at, r, size in zip(place_labels(rings, sizes), rings, sizes, strict=True)
-    ]
-    rec.log(
-        E.HAR_LABELS,
-        rr.Points3D(
-            [(x, y, 0.05) for x, y in anchors] if anchors else np.zeros((0, 3)),
-            labels=texts,
-            colors=[HAR_COLOR],
-            radii=[0.01],
-            show_labels=True,
-        ),
-    )
-    presence = any(math.isfinite(h.rate) for h in hars)
-    head = "| id | centroid x (m) | centroid y (m) | area (m²) | positions |"
-    line = "|---:|---:|---:|---:|---:|"
-    if presence:
-        head += " dwell (min) | observed (min) | rate | rate ≥ (95 %) |"
-        line += "---:|---:|---:|---:|"
-    rows = [head + " first seen | last seen |", line + "---|---|"]
-    for h in hars:
-        row = (
-            f"| {h.id} | {h.centroid[0]:.2f} | {h.centroid[1]:.2f} | {h.area_m2:.2f} | "
-            f"{h.n_positions} |"
-        )
-        if presence:
-            row += (
-                f" {h.dwell_s / 60:.1f} | {h.observed_s / 60:.1f} | {h.rate:.2f} | "
-                f"{h.rate_low:.2f} |"
-            )
-        rows.append(row + f" {_iso(h.first_seen_ns)} | {_iso(h.last_seen_ns)} |")
-    rec.log(
-        E.HAR_TABLE,
-        rr.TextDocument(
-            f"### {len(hars)} HARs at {_iso(t_ns)}\n\n" + "\n".join(rows),
-            media_type=rr.MediaType.MARKDOWN,
-        ),
-    )
-
-
-def _bounds(rings: list[npt.NDArray[np.float64]]) -> tuple[float, float, float, float]:
-    if not rings:
-        return (0.0, 0.0, 1.0, 1.0)
-    pts = np.vstack(rings)
-    return (*pts.min(axis=0).tolist(), *pts.max(axis=0).tolist())
-
-
-def _iso(t_ns: int) -> str:
-    return str(np.datetime64(int(t_ns), "ns").astype("datetime64[ms]")).replace("T", " ")
-
-
-def grid_map(
-    cells: npt.NDArray[np.uint8],
-    cell: float,
-    corner: tuple[float, float, float],
-    yaw: float,
-    colormap: rr.components.Colormap,
-    opacity: float | None = None,
-) -> rr.GridMap:
-    """Cells (H, W) with row 0 at ``corner`` (the OccupancyGrid layout) as a GridMap. Rerun
-    reads the buffer as an image, top row first, and puts its *lower*-left corner at the
-    translation: the rows go in reversed."""
-    h, w = cells.shape
-    return rr.GridMap(
-        data=np.ascontiguousarray(cells[::-1]).tobytes(),
-        format=rr.components.ImageFormat(width=w, height=h, color_model="L", channel_datatype="U8"),
-        cell_size=cell,
-        translation=list(corner),
-        rotation_axis_angle=rr.RotationAxisAngle(axis=[0, 0, 1], angle=yaw),
-        colormap=colormap,
-        opacity=opacity,
-    )
 
 
 LIVE_FLUSH_S = 10.0  # seconds the end of a live stream waits for its viewer
@@ -257,7 +90,7 @@ class RerunSink:
             )
             self._live.set_log_time_enabled(False)
             self._live.set_sinks(*live, default_blueprint=default_blueprint())
-            _log_statics(self._live)
+            log_statics(self._live)
         self._open(Path(path), recording_id)
 
     def _next_file(self, path: Path) -> None:
@@ -282,7 +115,7 @@ class RerunSink:
                 self._file.save(str(self.partial), default_blueprint=blueprint)
         except (OSError, RuntimeError, ValueError) as err:
             raise SinkError(f"cannot write {path}: {err}") from err
-        _log_statics(self._file)
+        log_statics(self._file)
         if self._map is not None:
             self._file.log(E.MAP, self._map, static=True)
         self.rec: Any = self._file if self._live is None else _Tee(self._file, self._live)
@@ -322,13 +155,13 @@ class RerunSink:
 
     def image(self, t_ns: int, jpeg: bytes) -> None:
         """One camera frame as JPEG."""
-        _at(self.rec, t_ns)
+        at_time(self.rec, t_ns)
         self.rec.log(E.IMAGE, rr.EncodedImage(contents=jpeg, media_type="image/jpeg"))
         self._count("image")
 
     def boxes(self, t_ns: int, boxes: FloatArray) -> None:
         """The person boxes of a frame (pixels), scores as labels; none clears the last ones."""
-        _at(self.rec, t_ns)
+        at_time(self.rec, t_ns)
         b = np.asarray(boxes, dtype=np.float64).reshape(-1, 5)
         self.rec.log(
             E.BOXES,
@@ -347,7 +180,7 @@ class RerunSink:
         xyz = np.concatenate([np.column_stack([p, np.full(len(p), 0.3)]) for p in points])
         self.rec.send_columns(
             E.SCAN,
-            indexes=[_time(t_ns)],
+            indexes=[time_column(t_ns)],
             columns=rr.Points3D.columns(positions=xyz).partition([len(p) for p in points]),
         )
         self._count("scan", len(points))
@@ -375,12 +208,12 @@ class RerunSink:
         ones = np.ones(len(p), int)
         self.rec.send_columns(
             E.ROBOT,
-            indexes=[_time(t)],
+            indexes=[time_column(t)],
             columns=rr.Arrows3D.columns(origins=origin, vectors=vec).partition(ones),
         )
         self.rec.send_columns(
             E.ROBOT_PATH,
-            indexes=[_time(t)],
+            indexes=[time_column(t)],
             columns=rr.Points3D.columns(positions=origin).partition(ones),
         )
 
@@ -488,24 +321,6 @@ class _Tee:
                 getattr(r, name)(*args, **kwargs)
 
         return each
-
-
-def _log_statics(rec: rr.RecordingStream) -> None:
-    """What every file starts with: the status legend and the styles of scans, robot, boxes
-    and metric series."""
-    log_status_context(rec)
-    rec.log(E.SCAN, rr.Points3D.from_fields(colors=[SCAN_COLOR], radii=[SCAN_PT]), static=True)
-    rec.log(
-        E.ROBOT_PATH, rr.Points3D.from_fields(colors=[ROBOT_COLOR], radii=[PATH_PT]), static=True
-    )
-    rec.log(E.ROBOT, rr.Arrows3D.from_fields(colors=[ROBOT_COLOR], radii=[ARROW_PT]), static=True)
-    rec.log(E.BOXES, rr.Boxes2D.from_fields(colors=[(255, 60, 60)]), static=True)
-    for path_, name in (
-        (E.METRIC_RATE, "positions per second (bag time)"),
-        (E.METRIC_KEPT, "share of valid positions kept (thesis) or dwelling (presence)"),
-        (E.METRIC_HARS, "number of HARs"),
-    ):
-        rec.log(path_, rr.SeriesLines(names=name), static=True)
 
 
 def write_regions_rrd(

@@ -126,7 +126,7 @@ def test_positions_carry_no_text_and_each_har_one_label(tmp_path, result):
     outline is labelled once with its id, area and what it holds."""
     from dataclasses import replace
 
-    from harstream.sinks.rerun_sink import har_label
+    from harstream.sinks.rerun_draw import har_label
 
     rr.set_strict_mode(True)
     path = tmp_path / "regions.rrd"
