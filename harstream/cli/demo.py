@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from harstream.cli import help_of
 from harstream.cli.run import add_report_options
 from harstream.engine.config import RunConfig
 
@@ -21,7 +22,7 @@ def register(sub: Any) -> None:
     """Add the subcommand."""
     p = sub.add_parser(
         "demo",
-        help="simulate an office bag, run it, write recordings/demo.rrd",
+        help=help_of("demo"),
         description="Simulate a small office recording with camera, depth and laser, "
         "stream it through the pipeline and write recordings/demo.rrd, "
         "recordings/demo.hars.geojson, a positions table, a summary and a review report "

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from harstream.cli import help_of
 from harstream.cli.common import fraction
 from harstream.errors import ParameterError, SourceError
 from harstream.perception.image import LAYOUTS
@@ -19,7 +20,7 @@ def register(sub: Any) -> None:
     """Add the subcommand."""
     p = sub.add_parser(
         "detect",
-        help="people in images (boxes, pixels)",
+        help=help_of("detect"),
         description="Run an image person detector: onnx (YOLOX, YOLOv5/v8, "
         "FastestDet models), depth (head and shoulders in registered depth images, no "
         "weights) or hog (OpenCV's HOG people detector).",

@@ -7,6 +7,7 @@ import math
 from pathlib import Path
 from typing import Any
 
+from harstream.cli import help_of
 from harstream.cli.common import count, fraction, positive
 from harstream.errors import ParameterError
 from harstream.evaluation.people import MIN_BEAMS, RADIUS, STATES, MotScore
@@ -18,7 +19,7 @@ def register(sub: Any) -> None:
     """Add the subcommand."""
     p = sub.add_parser(
         "eval-people",
-        help="people per scan against truth: CLEAR-MOT, recall, precision",
+        help=help_of("eval-people"),
         description="Run harstream legs's detector and tracker on a recording's scans and "
         "score the confirmed people against truth (a simulator truth file, or "
         "harstream.people-truth/1 JSON in the laser frame): MOTA, MOTP, id switches, per-scan "

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from harstream.cli import help_of
 from harstream.cli.common import add_input_options, add_region_options, count, positive
 from harstream.engine.regions import RegionsResult
 from harstream.errors import ParameterError
@@ -42,7 +43,7 @@ def register(sub: Any) -> None:
 
     p = sub.add_parser(
         "eval",
-        help="HARs against truth: marked places, the thesis's tables, or simulated worlds",
+        help=help_of("eval"),
         description="Score HARs against marked places (found, transit HARs, area), with the "
         "thesis's filter table (6.3) and clustering table (6.4) for --method thesis; or, "
         "with --worlds N, simulate N random floors and score every method on each.",

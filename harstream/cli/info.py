@@ -7,10 +7,8 @@ import warnings
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
+from harstream.cli import help_of
 from harstream.sinks.files import json_text
-from harstream.sinks.table import ns_to_seconds_text
 from harstream.sources.recording import Recording
 
 
@@ -18,7 +16,7 @@ def register(sub: Any) -> None:
     """Add the subcommand."""
     p = sub.add_parser(
         "info",
-        help="topics, types, counts and time span of recordings",
+        help=help_of("info"),
         description="List what recordings hold (ROS1 .bag, ROS2 bag directories, "
         ".mcap, .db3); damaged files are read as far as they go.",
     )
@@ -51,7 +49,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json_text(doc), end="")
         return 0
-    start, end = ns_to_seconds_text(np.array([doc["start_ns"], doc["end_ns"]], dtype=np.int64))
+    start, end = _seconds(doc["start_ns"]), _seconds(doc["end_ns"])
     span = (doc["end_ns"] - doc["start_ns"]) / 1e9
     print(f"files     {', '.join(doc['files'])}")
     print(
@@ -64,3 +62,9 @@ def run(args: argparse.Namespace) -> int:
     for t in doc["topics"]:
         print(f"{t['topic']:<{width}}  {t['type']:<{twidth}}  {t['count']:>9,}  {t['role']}")
     return 0
+
+
+def _seconds(t_ns: int) -> str:
+    """Exact decimal seconds of int nanoseconds (numpy is not loaded for two numbers)."""
+    sec, frac = divmod(abs(t_ns), 1_000_000_000)
+    return f"{'-' if t_ns < 0 else ''}{sec}.{frac:09d}"

@@ -9,6 +9,7 @@ from typing import Any
 
 import numpy as np
 
+from harstream.cli import help_of
 from harstream.cli.common import count, fraction
 from harstream.errors import ParameterError
 from harstream.evaluation.people import RADIUS
@@ -21,7 +22,7 @@ def register(sub: Any) -> None:
     """Add both subcommands."""
     t = sub.add_parser(
         "train-legs",
-        help="train the leg classifier, report held-out P/R",
+        help=help_of("train-legs"),
         description="Train AdaBoost on the 7 segment features from leg_tracker-"
         "format bags (LaserScan + PoseArray of leg-cluster centres) "
         "and bags where every segment is negative; export ONNX.",
@@ -86,7 +87,7 @@ def register(sub: Any) -> None:
     t.set_defaults(run=run_train)
     p = sub.add_parser(
         "legs",
-        help="legs and people per scan (laser frame)",
+        help=help_of("legs"),
         description="Detect legs in every LaserScan of a recording, pair them into "
         "people and track them (a constant-velocity Kalman filter per person); positions in "
         "the laser frame. JSON: one entry per scan, legs = [[x, y, p]], people = [[x, y, "

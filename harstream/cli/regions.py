@@ -6,6 +6,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from harstream.cli import help_of
 from harstream.cli.common import (
     add_input_options,
     add_region_options,
@@ -24,7 +25,7 @@ def register(sub: Any) -> None:
     """Add the subcommand."""
     p = sub.add_parser(
         "regions",
-        help="find HARs in position files",
+        help=help_of("regions"),
         description="Pre-process positions and find HARs: by default where people dwell for a "
         "large share of the time they are observed (presence); --method thesis "
         "density-filters and clusters them (Algorithms 1 and 2).",

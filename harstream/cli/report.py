@@ -6,12 +6,14 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from harstream.cli import help_of
+
 
 def register(sub: Any) -> None:
     """Add the subcommand."""
     p = sub.add_parser(
         "report",
-        help="a self-contained HTML review of a run",
+        help=help_of("report"),
         description="Write one HTML file (pictures embedded, no network) from a run's outputs "
         "beside its .rrd (<stem>.summary.json, .hars.geojson, the positions table): what was "
         "read, the method and parameters, the HARs, a plan of them over the map and heatmap, "

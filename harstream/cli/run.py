@@ -13,6 +13,7 @@ from typing import Any
 
 import numpy as np
 
+from harstream.cli import help_of
 from harstream.cli.common import (
     add_method_options,
     count,
@@ -35,7 +36,7 @@ def register(sub: Any) -> None:
     """Add the subcommand."""
     p = sub.add_parser(
         "run",
-        help="stream recordings into recordings/<name>.rrd and HARs",
+        help=help_of("run"),
         description="Stream one or more recordings once in bag-time order: detect people "
         "(camera + depth, laser legs, given positions), place them in the map, learn where "
         "they dwell for a large share of the time the robot looks (presence; --method "

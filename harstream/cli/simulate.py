@@ -7,6 +7,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from harstream.cli import help_of
 from harstream.cli.common import positive
 
 
@@ -14,7 +15,7 @@ def register(sub: Any) -> None:
     """Add the subcommand."""
     p = sub.add_parser(
         "simulate",
-        help="write a simulated office recording with ground truth",
+        help=help_of("simulate"),
         description="Simulate an office floor (desks, kitchen, corridor, a street "
         "window) patrolled by a robot with a laser and an RGB-D "
         "camera; write the recording and OUT.truth.json.",

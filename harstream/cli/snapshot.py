@@ -7,6 +7,7 @@ import re
 from pathlib import Path
 from typing import Any
 
+from harstream.cli import help_of
 from harstream.errors import ParameterError
 
 
@@ -14,7 +15,7 @@ def register(sub: Any) -> None:
     """Add the subcommand."""
     p = sub.add_parser(
         "snapshot",
-        help="pictures of a recording at chosen moments",
+        help=help_of("snapshot"),
         description="Open a recording in a headless Rerun viewer and save a picture of the "
         "whole viewer at each moment (seconds from the start, M:SS, or end).",
     )

@@ -9,6 +9,7 @@ import time
 from pathlib import Path
 from typing import Any
 
+from harstream.cli import help_of
 from harstream.cli.common import duration, non_negative, positive
 from harstream.errors import ParameterError, SourceError
 
@@ -19,7 +20,7 @@ def register(sub: Any) -> None:
     """Add the subcommand."""
     p = sub.add_parser(
         "watch",
-        help="follow recordings as they are written (folders too); resume after a crash",
+        help=help_of("watch"),
         description="Read recordings as they are written: files given, and the bags, .mcap "
         "files and ROS2 bag folders that appear in the folders given, one after the other in "
         "name order, each followed as it grows. The HARs so far are rewritten to "

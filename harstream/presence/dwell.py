@@ -21,6 +21,8 @@ import numpy.typing as npt
 from harstream.errors import ParameterError
 from harstream.observation import FloatArray, IntArray
 
+BoolArray = npt.NDArray[np.bool_]
+
 NS = 1_000_000_000
 SPEED = 0.3  # m/s: slower is someone staying
 WINDOW_S = 4.0  # seconds of track the speed is measured over
@@ -49,14 +51,14 @@ class Settled:
 
 @dataclass
 class _Track:
-    t: list[int] = field(default_factory=list)
-    xy: list[tuple[float, float]] = field(default_factory=list)
-    key: list[int] = field(default_factory=list)
-    seconds: list[float] = field(default_factory=list)
+    t: IntArray = field(default_factory=lambda: np.zeros(0, np.int64))
+    xy: FloatArray = field(default_factory=lambda: np.zeros((0, 2)))
+    key: IntArray = field(default_factory=lambda: np.zeros(0, np.int64))
+    seconds: FloatArray = field(default_factory=lambda: np.zeros(0))
     done: int = 0  # detections [0, done) are settled
     run_start: int | None = None  # bag time of the current slow run's first detection
     run_dwell: bool = False
-    run: list[int] = field(default_factory=list)  # unsettled detections of the current run
+    run: IntArray = field(default_factory=lambda: np.zeros(0, np.int64))  # its unsettled ones
 
 
 class DwellClassifier:
@@ -88,85 +90,89 @@ class DwellClassifier:
         ids, inverse = np.unique(tracks, return_inverse=True)
         order = np.argsort(inverse, kind="stable")  # each track's detections keep their order
         bounds = np.flatnonzero(np.diff(inverse[order])) + 1
-        keys, times = np.asarray(key)[order], np.asarray(t_ns, np.int64)[order]
+        keys, times = np.asarray(key, np.int64)[order], np.asarray(t_ns, np.int64)[order]
         pts = np.asarray(xy, np.float64).reshape(-1, 2)[order]
         secs = np.asarray(seconds, np.float64)[order]
-        for tid, idx in zip(ids.tolist(), np.split(np.arange(len(order)), bounds), strict=True):
-            rec = self._tracks.setdefault(tid, _Track())
-            rec.t += times[idx].tolist()
-            rec.xy += [(x, y) for x, y in pts[idx].tolist()]
-            rec.key += keys[idx].tolist()
-            rec.seconds += secs[idx].tolist()
+        lo = [0, *bounds.tolist()]
+        hi = [*bounds.tolist(), len(order)]
+        for tid, a, b in zip(ids.tolist(), lo, hi, strict=True):
+            rec = self._tracks.get(tid)
+            if rec is None:
+                self._tracks[tid] = _Track(times[a:b], pts[a:b], keys[a:b], secs[a:b])
+                continue
+            rec.t = np.concatenate([rec.t, times[a:b]])
+            rec.xy = np.concatenate([rec.xy, pts[a:b]])
+            rec.key = np.concatenate([rec.key, keys[a:b]])
+            rec.seconds = np.concatenate([rec.seconds, secs[a:b]])
 
     def settle(self, now_ns: int | None) -> Settled:
         """Decide every detection whose future is known at bag time ``now_ns`` (None: all)."""
-        keys: list[int] = []
-        tracks: list[int] = []
-        times: list[int] = []
-        xys: list[tuple[float, float]] = []
-        secs: list[float] = []
-        flags: list[bool] = []
+        got: list[tuple[IntArray, IntArray, IntArray, FloatArray, FloatArray, BoolArray]] = []
         for tid in list(self._tracks):
             rec = self._tracks[tid]
-            ended = now_ns is None or now_ns - rec.t[-1] > TRACK_GONE_S * NS
-            idx, dwell = self._decide(rec, now_ns, ended)
-            keys += [rec.key[i] for i in idx]
-            tracks += [tid] * len(idx)
-            times += [rec.t[i] for i in idx]
-            xys += [rec.xy[i] for i in idx]
-            secs += [rec.seconds[i] for i in idx]
-            flags += dwell
+            ended = now_ns is None or now_ns - int(rec.t[-1]) > TRACK_GONE_S * NS
+            i, dwell = self._decide(rec, now_ns, ended)
+            if len(i):
+                tracks = np.full(len(i), tid, np.int64)
+                got.append((rec.key[i], tracks, rec.t[i], rec.xy[i], rec.seconds[i], dwell))
             if ended:
                 del self._tracks[tid]
             else:
                 self._trim(rec)
-        if not keys:
+        if not got:
             return Settled.empty()
-        return Settled(
-            np.array(keys, np.int64),
-            np.array(tracks, np.int64),
-            np.array(times, np.int64),
-            np.array(xys, np.float64).reshape(-1, 2),
-            np.array(secs, np.float64),
-            np.array(flags, bool),
-        )
+        key, track, t, xy, seconds, dwell = (np.concatenate(c) for c in zip(*got, strict=True))
+        return Settled(key, track, t, xy.reshape(-1, 2), seconds, dwell)
 
     # ------------------------------------------------------------------------------------
-    def _decide(self, rec: _Track, now_ns: int | None, ended: bool) -> tuple[list[int], list[bool]]:
-        """Run the slow-run state machine over the detections whose speed is known."""
-        n = len(rec.t)
-        t = np.asarray(rec.t, np.int64)
+    def _decide(
+        self, rec: _Track, now_ns: int | None, ended: bool
+    ) -> tuple[IntArray, npt.NDArray[np.bool_]]:
+        """The slow-run state machine over the detections whose speed is known, a run at a
+        time: the slow detections between two fast ones are one run, dwell when it lasts
+        ``min_s`` (the first of them continues the run the track was in). Returns the indices
+        decided (ascending) and whether each is dwell; the last run, still open, waits."""
+        t = rec.t
+        a = rec.done
         if ended or now_ns is None:
-            ready = n
+            ready = len(t)
         else:
-            ready = max(rec.done, int(np.searchsorted(t, now_ns - self.window_s / 2 * NS, "right")))
-        speed = self._speeds(t, np.asarray(rec.xy, np.float64), rec.done, ready)
-        out_idx: list[int] = []
-        out_dwell: list[bool] = []
-        for i in range(rec.done, ready):
-            if speed[i - rec.done] < self.speed:
-                if rec.run_start is None:
-                    rec.run_start, rec.run_dwell = rec.t[i], False
-                if rec.run_dwell:
-                    out_idx.append(i)
-                    out_dwell.append(True)
-                    continue
-                rec.run.append(i)
-                if rec.t[i] - rec.run_start >= self.min_s * NS:
-                    rec.run_dwell = True
-                    out_idx += rec.run
-                    out_dwell += [True] * len(rec.run)
-                    rec.run = []
-            else:  # the run ends here; a run that did not last was transit
-                out_idx += [*rec.run, i]
-                out_dwell += [False] * (len(rec.run) + 1)
-                rec.run, rec.run_start, rec.run_dwell = [], None, False
+            ready = max(a, int(np.searchsorted(t, now_ns - self.window_s / 2 * NS, "right")))
+        slow = self._speeds(t, rec.xy, a, ready) < self.speed
+        fast = np.flatnonzero(~slow)
+        starts = np.concatenate([[0], fast + 1])  # run j: positions starts[j] .. ends[j] - 1
+        ends = np.concatenate([fast, [len(slow)]])
+        has = ends > starts
+        run_t0 = np.zeros(len(starts), np.int64)
+        last_t = np.zeros(len(starts), np.int64)
+        run_t0[has], last_t[has] = t[a + starts[has]], t[a + ends[has] - 1]
+        full = has.copy()  # runs with a start: the open one the track was in, and any new one
+        if rec.run_start is not None:
+            run_t0[0], full[0] = rec.run_start, True
+        reached = has & (last_t - run_t0 >= self.min_s * NS)
+        reached[0] |= rec.run_dwell
+        seg: IntArray = np.cumsum(~slow) - ~slow  # the run each position is in (or closes)
+        n_runs = len(fast)  # runs [0, n_runs) are closed by a fast detection
+        flags = np.where(slow, reached[seg], False)
+        decided = ~slow | (seg < n_runs) | reached[n_runs]
+        idx = np.flatnonzero(decided) + a
+        dwell = flags[decided]
+        if n_runs > 0 or reached[0]:  # the open run the track was in is decided
+            idx = np.concatenate([rec.run, idx])
+            dwell = np.concatenate([np.full(len(rec.run), bool(reached[0])), dwell])
+            rec.run = np.zeros(0, np.int64)
+        waiting = np.flatnonzero(slow & (seg == n_runs) & ~reached[n_runs]) + a
+        rec.run = np.concatenate([rec.run, waiting])
+        if full[n_runs]:
+            rec.run_start, rec.run_dwell = int(run_t0[n_runs]), bool(reached[n_runs])
+        else:
+            rec.run_start, rec.run_dwell = None, False
         rec.done = ready
-        if ended and rec.run:
-            out_idx += rec.run
-            out_dwell += [rec.run_dwell] * len(rec.run)
-            rec.run = []
-        return out_idx, out_dwell
+        if ended and len(rec.run):
+            idx = np.concatenate([idx, rec.run])
+            dwell = np.concatenate([dwell, np.full(len(rec.run), rec.run_dwell)])
+            rec.run = np.zeros(0, np.int64)
+        return idx.astype(np.int64), dwell.astype(bool)
 
     def _trim(self, rec: _Track) -> None:
         """Forget settled detections no later speed needs."""
@@ -174,13 +180,14 @@ class DwellClassifier:
             return
         t = rec.t
         first = t[rec.done] if rec.done < len(t) else t[-1]
-        cut = int(np.searchsorted(np.asarray(t, np.int64), first - self.window_s / 2 * NS, "left"))
-        cut = min(cut, max(rec.done - _KEEP, 0), *(rec.run[:1] or [cut]))
+        cut = int(np.searchsorted(t, first - self.window_s / 2 * NS, "left"))
+        cut = min(cut, max(rec.done - _KEEP, 0), *(rec.run[:1].tolist() or [cut]))
         if cut <= 0:
             return
-        del rec.t[:cut], rec.xy[:cut], rec.key[:cut], rec.seconds[:cut]
+        rec.t, rec.xy, rec.key = rec.t[cut:], rec.xy[cut:], rec.key[cut:]
+        rec.seconds = rec.seconds[cut:]
         rec.done -= cut
-        rec.run = [i - cut for i in rec.run]
+        rec.run = rec.run - cut
 
     def _speeds(self, t: IntArray, xy: FloatArray, a: int, b: int) -> FloatArray:
         """(b - a,) speeds (m/s) of detections a..b-1; inf where unknowable."""

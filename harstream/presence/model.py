@@ -113,6 +113,7 @@ class PresenceModel:
         self._next_id = 1
         self._thin_t: dict[int, int] = {}
         self._thin_xy: list[tuple[float, float]] = []
+        self.keep_thinned = False  # a run merged later (batch): LSCV is done on the merge
         self._regions: list[IntArray] = []
         self._hars: list[Har] = []
         self._n_valid = 0
@@ -226,19 +227,22 @@ class PresenceModel:
         free = np.flatnonzero(~given)
         for idx in np.split(free, np.flatnonzero(np.diff(t[free])) + 1) if len(free) else []:
             local[idx] = chain.update(int(t[idx[0]]), xy[idx])
-        names = [(source, "chained", k) for k in local.tolist()]
-        if known is not None:
-            for i in np.flatnonzero(given).tolist():
-                names[i] = (source, "given", int(known[i]))
-        track = np.empty(len(names), np.int64)
-        for i, (name, when) in enumerate(zip(names, t.tolist(), strict=True)):
+        # each (chained or given, id) once, in the order first seen: the run's id for it
+        ids = local if known is None else np.where(given, np.asarray(known, np.int64), local)
+        keys, first, inverse = np.unique(ids * 2 + given, return_index=True, return_inverse=True)
+        last = np.zeros(len(keys), np.int64)
+        np.maximum.at(last, inverse.reshape(-1), np.arange(len(t)))
+        run_id = np.empty(len(keys), np.int64)
+        for u in np.argsort(first, kind="stable").tolist():
+            k = int(keys[u])
+            name = (source, "given" if k & 1 else "chained", k >> 1)
             entry = self._ids.get(name)
             if entry is None:
-                entry = self._ids[name] = [self._next_id, when]
+                entry = self._ids[name] = [self._next_id, 0]
                 self._next_id += 1
-            entry[1] = when
-            track[i] = entry[0]
-        self.motion.add(rows, track, t, xy, seconds)
+            entry[1] = int(t[last[u]])  # when it was last seen
+            run_id[u] = entry[0]
+        self.motion.add(rows, run_id[inverse.reshape(-1)], t, xy, seconds)
 
     def _settle(self, now_ns: int | None) -> Settled:
         s = self.motion.settle(now_ns)
@@ -286,7 +290,8 @@ class PresenceModel:
             f"{self.params.tau_s:g} s) gave {lscv:.3g} m; floor {floor:.3g} m (position noise "
             "of the sources, cell)"
         )
-        self._thin_xy, self._thin_t = [], {}
+        if not self.keep_thinned:
+            self._thin_xy, self._thin_t = [], {}
         return self.sigma
 
     # ------------------------------------------------------------------------ regions
@@ -361,26 +366,21 @@ class PresenceModel:
     def lookup(self, xy: FloatArray) -> tuple[FloatArray, IntArray]:
         """(N,) rate at each point's cell (NaN where not observed) and the id of the HAR whose
         cells hold it (-1: none), as of the last update."""
-        n = len(xy)
-        rate = np.full(n, np.nan)
-        har = np.full(n, -1, np.int64)
+        return self.cell_table().lookup(xy)
+
+    def cell_table(self) -> CellTable:
+        """The rate and HAR id of every cell of the last update, to look points up in (small:
+        what ``harstream batch`` sends to the workers writing each recording's table)."""
         f = self.field
-        finite = np.isfinite(xy).all(axis=1)
-        if f is None or len(f.ij) == 0 or not finite.any():
-            return rate, har
-        key = _key(f.ij)
-        order = np.argsort(key)
-        q = _key(self.coverage.grid.cell_of(xy[finite]))
-        pos = np.minimum(np.searchsorted(key[order], q), len(key) - 1)
-        hit = key[order][pos] == q
-        at = order[pos]
-        idx = np.flatnonzero(finite)
-        rate[idx[hit]] = f.rate[at[hit]]
+        if f is None or len(f.ij) == 0:
+            z = np.zeros(0, np.int64)
+            return CellTable(self.params.cell, z, np.zeros(0), z)
         cell_har = np.full(len(f.ij), -1, np.int64)
         for label, cells in enumerate(self._regions):
             cell_har[cells] = self.tracker.label_ids[label]
-        har[idx[hit]] = cell_har[at[hit]]
-        return rate, har
+        key = _key(f.ij)
+        order = np.argsort(key)
+        return CellTable(self.params.cell, key[order], f.rate[order], cell_har[order])
 
     def totals(self) -> dict[str, float]:
         """Seconds observed x area (m2 s), dwell and transit person-seconds, tiles held."""
@@ -411,6 +411,32 @@ class PresenceModel:
             self.observer,
             self.totals(),
         )
+
+
+@dataclass(frozen=True)
+class CellTable:
+    """Cells (sorted keys), their rate and the HAR id holding each (-1: none)."""
+
+    cell: float
+    key: IntArray
+    rate: FloatArray
+    har: IntArray
+
+    def lookup(self, xy: FloatArray) -> tuple[FloatArray, IntArray]:
+        """(N,) rate at each point's cell (NaN: not observed) and its HAR id (-1: none)."""
+        n = len(xy)
+        rate = np.full(n, np.nan)
+        har = np.full(n, -1, np.int64)
+        finite = np.isfinite(xy).all(axis=1)
+        if len(self.key) == 0 or not finite.any():
+            return rate, har
+        q = _key(np.floor(np.asarray(xy, np.float64)[finite] / self.cell).astype(np.int64))
+        pos = np.minimum(np.searchsorted(self.key, q), len(self.key) - 1)
+        hit = self.key[pos] == q
+        idx = np.flatnonzero(finite)
+        rate[idx[hit]] = self.rate[pos[hit]]
+        har[idx[hit]] = self.har[pos[hit]]
+        return rate, har
 
 
 def _key(ij: IntArray) -> IntArray:

@@ -194,8 +194,12 @@ class TileGrid:
     def _scatter(self, cells: IntArray, w: Values) -> None:
         tile = np.floor_divide(cells, TILE)
         local = cells - tile * TILE
-        keys, inverse = np.unique(tile, axis=0, return_inverse=True)
-        rows = np.array([self._row(k) for k in map(tuple, keys.tolist())], np.int64)
+        # one int64 per tile (|index| < _MAX_TILE): a 1-D unique, many times faster than rows'
+        code = (tile[:, 0] + _MAX_TILE) * (4 * _MAX_TILE) + (tile[:, 1] + _MAX_TILE)
+        codes, inverse = np.unique(code, return_inverse=True)
+        ti, tj = np.divmod(codes, 4 * _MAX_TILE)
+        keys = zip((ti - _MAX_TILE).tolist(), (tj - _MAX_TILE).tolist(), strict=True)
+        rows = np.array([self._row(k) for k in keys], np.int64)
         flat = (rows[inverse.reshape(-1)] * TILE + local[:, 0]) * TILE + local[:, 1]
         op = {"sum": np.add, "min": np.minimum, "max": np.maximum}[self.reduce]
         op.at(self._data.reshape(-1), flat, w)

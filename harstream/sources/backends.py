@@ -38,19 +38,39 @@ class Source(Protocol):
 
 
 class _Decoder:
-    """A typestore over the recording's own definitions, and which topics it can decode."""
+    """A typestore over the recording's own definitions, and which topics it can decode.
+
+    Made when first asked for (a fifth of a second): what only lists topics and counts
+    (``harstream info``) never pays it."""
 
     def __init__(self, ros1_data: bool) -> None:
-        self.store = base_store(ros1_data)
+        self._ros1 = ros1_data
+        self._store: Any = None
+        self._pending: list[tuple[str, str, str]] = []
+
+    @property
+    def store(self) -> Any:
+        if self._store is None:
+            self._store = base_store(self._ros1)
+            for args in self._pending:
+                self._register(*args)
+            self._pending.clear()
+        return self._store
 
     def add(self, msgtype: str, text: str, encoding: str = "msg") -> None:
         if not text.strip():
             return
+        if self._store is None:
+            self._pending.append((msgtype, text, encoding))
+        else:
+            self._register(msgtype, text, encoding)
+
+    def _register(self, msgtype: str, text: str, encoding: str) -> None:
         if encoding.endswith("idl"):
             with contextlib.suppress(Exception):
-                self.store.register(get_types_from_idl(text))
+                self._store.register(get_types_from_idl(text))
         else:
-            register_definition(self.store, msgtype, text)
+            register_definition(self._store, msgtype, text)
 
 
 class RosbagsSource:

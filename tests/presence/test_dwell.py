@@ -300,5 +300,5 @@ def test_a_pending_run_does_not_shorten_what_the_window_needs():
     clf.add(*_track(t, np.column_stack([x, 0 * x]), 1, 0))
     clf.settle(8 * NS)
     rec = clf._tracks[1]
-    assert rec.run and rec.t[rec.run[0]] > round(4.1 * NS)
+    assert len(rec.run) and rec.t[rec.run[0]] > round(4.1 * NS)
     assert rec.t[0] == round(4.1 * NS)

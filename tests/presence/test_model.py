@@ -184,7 +184,7 @@ def test_detections_get_track_ids_chained_or_given():
         (("positions", "given"), [3, 3 * 10**9]),
     ]
     assert (ids[1][0][2], ids[2][0][2]) == (0, 7)  # the file's own ids, 0 included
-    held = {tid: rec.key for tid, rec in m.motion._tracks.items()}
+    held = {tid: rec.key.tolist() for tid, rec in m.motion._tracks.items()}
     assert held == {1: [0, 2], 2: [1, 3], 3: [4]}
     assert m._n_valid == 5 and m.sources == {"positions"}
     m.detect("camera", np.arange(5, 7), t[:2] + 5 * 10**9, xy[:2], np.full(2, 0.5))
