@@ -32,6 +32,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from engine import bench_engine
 from evidence import bench_evidence
+from fleet import bench_fleet
 from patrol import bench_patrol
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -168,7 +169,7 @@ def main() -> None:
     parser.add_argument("--child", nargs=3, help=argparse.SUPPRESS)
     parser.add_argument(
         "--only",
-        choices=("data", "recordings", "perception", "engine", "evidence", "patrol"),
+        choices=("data", "recordings", "perception", "engine", "evidence", "patrol", "fleet"),
         help="run one section",
     )
     parser.add_argument("--no-memory", action="store_true", help="engine: skip the 60-min run")
@@ -191,6 +192,9 @@ def main() -> None:
         return
     if args.only == "patrol":
         bench_patrol(Path(os.environ.get("TMPDIR", "/tmp")) / "harstream-bench-patrol")
+        return
+    if args.only == "fleet":
+        bench_fleet(Path(os.environ.get("TMPDIR", "/tmp")) / "harstream-bench-fleet")
         return
     if args.only == "evidence":
         bench_evidence(Path(os.environ.get("TMPDIR", "/tmp")) / "harstream-bench-evidence")
@@ -235,6 +239,7 @@ def main() -> None:
         bench_perception()
         bench_engine(tmp, SHARED.parent / "laser", with_memory=not args.no_memory)
         bench_evidence(tmp / "evidence")
+        bench_fleet(tmp / "fleet")
         if args.full:  # about 30 minutes: a 24-hour patrol simulated and run
             bench_patrol(tmp / "patrol")
 

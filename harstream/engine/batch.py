@@ -18,6 +18,7 @@ with ``submit(fn, *args) -> future`` and ``gather(futures) -> results`` (a
 from __future__ import annotations
 
 import contextlib
+import os
 import time
 import warnings
 from collections.abc import Callable, Sequence
@@ -77,9 +78,14 @@ class Inline:
         return list(futures)
 
 
-def run_one(path: Path, cfg: RunConfig, work: Path) -> RunPart:
-    """Task 1: stream one recording, keep its positions in ``work``, return its part."""
+def run_one(path: Path, cfg: RunConfig, work: Path, threads: int | None = None) -> RunPart:
+    """Task 1: stream one recording, keep its positions in ``work``, return its part.
+    ``threads``: the models' threads in this process (a worker process is one core: 1)."""
     from harstream.engine.stream import Engine
+    from harstream.perception import THREADS_ENV
+
+    if threads is not None:
+        os.environ[THREADS_ENV] = str(threads)
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
@@ -172,7 +178,10 @@ def run_batch(
     clock = time.perf_counter()
     tables = table_names(paths, out_dir)
     works = [out_dir / ".batch" / f"{t.name}.npz" for t in tables]
-    futures = [client.submit(run_one, p, cfg, w) for p, w in zip(paths, works, strict=True)]
+    threads = None if isinstance(client, Inline) else 1  # a worker process is one core
+    futures = [
+        client.submit(run_one, p, cfg, w, threads) for p, w in zip(paths, works, strict=True)
+    ]
     runs: list[RunPart] = client.gather(futures)
     ran = time.perf_counter()
     if progress:

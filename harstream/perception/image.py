@@ -22,6 +22,7 @@ import numpy.typing as npt
 from harstream.errors import ParameterError, SourceError
 from harstream.geometry.boxes import iou_matrix
 from harstream.observation import FloatArray
+from harstream.perception import onnx_threads
 
 LAYOUTS = ("yolox", "yolov5", "yolov8", "fastestdet")
 DEFAULT_SCORE = {"yolox": 0.35, "yolov5": 0.35, "yolov8": 0.35, "fastestdet": 0.5}
@@ -58,7 +59,7 @@ class OnnxDetector:
         layout: one of LAYOUTS, or None to recognise it from the output shape.
         score: minimum person score (default per layout: DEFAULT_SCORE).
         iou: NMS overlap.
-        threads: onnxruntime intra-op threads.
+        threads: onnxruntime intra-op threads (default :func:`onnx_threads`).
     """
 
     def __init__(
@@ -67,9 +68,11 @@ class OnnxDetector:
         layout: str | None = None,
         score: float | None = None,
         iou: float = 0.45,
-        threads: int = 2,
+        threads: int | None = None,
     ) -> None:
         import onnxruntime as ort
+
+        threads = onnx_threads() if threads is None else threads
 
         if layout is not None and layout not in LAYOUTS:
             raise ParameterError(f"layout must be one of {', '.join(LAYOUTS)}, got {layout!r}")

@@ -17,6 +17,7 @@ import numpy.typing as npt
 
 from harstream.errors import ParameterError, SourceError
 from harstream.observation import FloatArray
+from harstream.perception import onnx_threads
 from harstream.perception.legs import FEATURES, Segments, segment
 from harstream.sources import convert
 from harstream.sources.recording import Recording
@@ -55,9 +56,10 @@ def model_path(spec: str | Path | None) -> Path:
 class LegClassifier:
     """Leg probability of segments, from an ONNX model (default: the shipped one)."""
 
-    def __init__(self, path: str | Path | None = None, threads: int = 2) -> None:
+    def __init__(self, path: str | Path | None = None, threads: int | None = None) -> None:
         import onnxruntime as ort
 
+        threads = onnx_threads() if threads is None else threads
         self._made_with = (None if path is None else str(path), threads)
         self.path = model_path(path)
         self.name = str(path) if path is not None and str(path) in SHIPPED else str(self.path)
@@ -106,7 +108,7 @@ class AutoLegClassifier:
     DECIDE_AFTER = 60
     RATIO = 1.8  # between the real bags' 1.5 and the random floors' 2.1
 
-    def __init__(self, threshold: float = THRESHOLD, threads: int = 2) -> None:
+    def __init__(self, threshold: float = THRESHOLD, threads: int | None = None) -> None:
         self.threshold = threshold
         self.real = LegClassifier("real", threads)
         self.sim = LegClassifier("real+sim", threads)

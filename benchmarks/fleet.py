@@ -1,0 +1,132 @@
+"""Where a user waits (issue 14): start-up, ``harstream regions`` on a real day, and
+``harstream batch`` on one worker against two.
+
+* Start-up: ``harstream --help`` and ``harstream info`` of a small bag, best of 5 wall times
+  of the whole command, against the bare interpreter (``python -c pass``) in the same run.
+* Regions: the Edinburgh Forum day (111,230 positions), defaults (presence), in a child
+  process: reading, computing and writing ``--points-out`` timed apart, the imports not.
+* Batch: 4 simulated office recordings (laser + camera, 3 min each) by ``harstream batch``
+  with ``--workers 1`` and ``--workers 2`` (the whole command: the local cluster's start
+  included); the HARs must be the same.
+"""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+SHARED = ROOT.parent / "shared" / "data"
+PY = sys.executable
+
+REGIONS_CHILD = """
+import json, sys, time
+from harstream.cli import build_parser
+from harstream.cli import regions as R
+from harstream.cli.common import load_inputs, presence_params_from
+from harstream.presence.batch import find_presence
+from harstream.sinks.geojson import write_hars
+day, out = sys.argv[1], sys.argv[2]
+argv = ["regions", day, "--points-out", out]
+args = build_parser(argv).parse_args(argv)
+a = time.perf_counter()
+obs, track, occupancy = load_inputs(args)
+b = time.perf_counter()
+result = find_presence(obs, presence_params_from(args), occupancy, track)
+c = time.perf_counter()
+R.write_points(out, result)
+d = time.perf_counter()
+print(json.dumps({"read": b - a, "compute": c - b, "write": d - c, "hars": len(result.hars)}))
+"""
+
+
+def _best(argv: list[str], n: int = 5) -> float:
+    best = float("inf")
+    for _ in range(n):
+        t = time.perf_counter()
+        subprocess.run(argv, check=True, capture_output=True)
+        best = min(best, time.perf_counter() - t)
+    return best
+
+
+def bench_startup(tmp: Path) -> None:
+    from harstream.sim.recording import simulate_recording
+
+    bag = simulate_recording(tmp / "startup.bag", "bag", 10.0, 0).path
+    base = _best([PY, "-c", "pass"])
+    print()
+    print("Start-up: whole command, best of 5 (ratio: against `python -c pass`; goal 0.3 s)")
+    print(f"  {'python -c pass':<28} {base:6.3f} s")
+    for name, argv in (
+        ("harstream --help", [PY, "-m", "harstream", "--help"]),
+        ("harstream info (10 s bag)", [PY, "-m", "harstream", "info", str(bag)]),
+    ):
+        s = _best(argv)
+        print(f"  {name:<28} {s:6.3f} s  {s / base:5.1f}x")
+
+
+def bench_regions(tmp: Path) -> None:
+    day = SHARED / "positions" / "edinburgh_forum" / "tracks.01Jul.txt"
+    print()
+    if not day.exists():
+        print("Regions: skipped (needs ../shared/data/positions/edinburgh_forum)")
+        return
+    runs = []
+    for _ in range(3):
+        proc = subprocess.run(
+            [PY, "-c", REGIONS_CHILD, str(day), str(tmp / "points.csv")],
+            check=True, capture_output=True, text=True,
+        )  # fmt: skip
+        runs.append(json.loads(proc.stdout.splitlines()[-1]))
+    best = min(runs, key=lambda r: r["read"] + r["compute"] + r["write"])
+    total = best["read"] + best["compute"] + best["write"]
+    print("Regions: the Edinburgh day (111,230 positions), defaults, best of 3 (goal 1 s)")
+    print(
+        f"  read {best['read']:.2f} s  compute {best['compute']:.2f} s  write --points-out "
+        f"{best['write']:.2f} s  = {total:.2f} s ({total / 1.0:.2f}x the goal; "
+        f"{best['hars']} HARs)"
+    )
+
+
+def bench_batch(tmp: Path) -> None:
+    from harstream.sim.recording import simulate_recording
+
+    print()
+    try:
+        import distributed  # noqa: F401
+    except ImportError:
+        print("Batch: skipped (needs the dask extra)")
+        return
+    bags = [
+        str(simulate_recording(tmp / f"robot{s}.bag", "bag", 180.0, 10 + s).path)
+        for s in range(4)
+    ]
+    walls, hars = {}, {}
+    for n in (1, 2):
+        out = tmp / f"batch-{n}"
+        t = time.perf_counter()
+        subprocess.run(
+            [PY, "-m", "harstream", "batch", *bags, "--workers", str(n), "--out-dir", str(out),
+             "--quiet"],
+            check=True, capture_output=True,
+        )  # fmt: skip
+        walls[n] = time.perf_counter() - t
+        hars[n] = json.loads((out / "summary.json").read_text())["hars"]
+    same = "same HARs" if hars[1] == hars[2] else "HARS DIFFER"
+    print("Batch: 4 office recordings (3 min, laser + camera), whole command (goal 0.65x)")
+    print(f"  1 worker  {walls[1]:6.1f} s")
+    print(f"  2 workers {walls[2]:6.1f} s  {walls[2] / walls[1]:.2f}x  ({same}: {len(hars[1])})")
+
+
+def bench_fleet(tmp: Path) -> None:
+    tmp.mkdir(parents=True, exist_ok=True)
+    bench_startup(tmp)
+    bench_regions(tmp)
+    bench_batch(tmp)
+
+
+if __name__ == "__main__":
+    bench_fleet(Path("/tmp/harstream-bench-fleet"))
