@@ -101,8 +101,7 @@ def bench_batch(tmp: Path) -> None:
         print("Batch: skipped (needs the dask extra)")
         return
     bags = [
-        str(simulate_recording(tmp / f"robot{s}.bag", "bag", 180.0, 10 + s).path)
-        for s in range(4)
+        str(simulate_recording(tmp / f"robot{s}.bag", "bag", 180.0, 10 + s).path) for s in range(4)
     ]
     walls, hars = {}, {}
     for n in (1, 2):
