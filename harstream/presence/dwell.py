@@ -108,10 +108,12 @@ class DwellClassifier:
     def settle(self, now_ns: int | None) -> Settled:
         """Decide every detection whose future is known at bag time ``now_ns`` (None: all)."""
         got: list[tuple[IntArray, IntArray, IntArray, FloatArray, FloatArray, BoolArray]] = []
+        # every track at once where none has a past (a position file read at once)
+        fresh = self._settle_fresh() if now_ns is None else {}
         for tid in list(self._tracks):
             rec = self._tracks[tid]
             ended = now_ns is None or now_ns - int(rec.t[-1]) > TRACK_GONE_S * NS
-            i, dwell = self._decide(rec, now_ns, ended)
+            i, dwell = fresh[tid] if tid in fresh else self._decide(rec, now_ns, ended)
             if len(i):
                 tracks = np.full(len(i), tid, np.int64)
                 got.append((rec.key[i], tracks, rec.t[i], rec.xy[i], rec.seconds[i], dwell))
@@ -189,6 +191,70 @@ class DwellClassifier:
         rec.done -= cut
         rec.run = rec.run - cut
 
+    def _settle_fresh(self) -> dict[int, tuple[IntArray, BoolArray]]:
+        """:meth:`_decide` of every ended track with nothing settled yet, all in one pass
+        (the same speeds, bit for bit: each track's sums are its own cumulative sums; the same
+        runs). Returns the tracks' decided indices and dwell flags."""
+        tids = [k for k, r in self._tracks.items() if r.done == 0 and r.run_start is None]
+        if len(tids) < 2:
+            return {}
+        recs = [self._tracks[k] for k in tids]
+        got = self._speeds_of(recs)
+        if got is None:
+            return {}
+        speed, g, start, sizes, t = got
+        slow = speed < self.speed
+        # runs: slow detections in a row within a track; dwell when one lasts min_s
+        first = slow & (np.r_[True, ~slow[:-1]] | (np.arange(len(t)) == start[g]))
+        run = np.cumsum(first) - 1
+        run_t0 = t[first]
+        run_t1 = np.zeros(len(run_t0), np.int64)
+        np.maximum.at(run_t1, run[slow], t[slow])
+        dwell = slow & (run_t1 - run_t0 >= self.min_s * NS)[np.maximum(run, 0)]
+        out = {}
+        for k, rec, a, m in zip(tids, recs, start.tolist(), sizes.tolist(), strict=True):
+            rec.done = m
+            out[k] = (np.arange(m, dtype=np.int64), dwell[a : a + m])
+        return out
+
+    def _speeds_of(
+        self, recs: list[_Track]
+    ) -> tuple[FloatArray, IntArray, IntArray, IntArray, IntArray] | None:
+        """The speeds of whole tracks laid end to end (each track's bit for bit what
+        :meth:`_speeds` gives it alone), each detection's track, the tracks' starts and
+        sizes, and the times; None when the tracks span too long to lay out in int64."""
+        sizes = np.array([len(r.t) for r in recs], np.int64)
+        start = np.concatenate([[0], np.cumsum(sizes)[:-1]])
+        g = np.repeat(np.arange(len(recs)), sizes)  # each detection's track
+        t = np.concatenate([r.t for r in recs])
+        rel = t - np.repeat(t[start], sizes)  # ns since the track's first detection
+        half = self.window_s / 2
+        half_ns = round(half * NS)
+        gap = int(rel.max()) + 2 * half_ns + 1  # tracks laid end to end, windows apart
+        if gap * len(recs) >= 1 << 62:
+            return None
+        placed = g * gap + rel
+        lo = np.searchsorted(placed, placed - half_ns, "left")
+        hi = np.searchsorted(placed, placed + half_ns, "right")
+        ts = rel / NS
+        sums = [_own_cumsums(v, start, sizes) for v in (ts, ts * ts)]
+        xy = np.concatenate([r.xy for r in recs])
+        psums = [_own_cumsums(v, start, sizes) for v in (xy, ts[:, None] * xy)]
+        li, hi_ = lo + g, hi + g  # the cumulative sums carry a leading 0 per track
+        n = (hi - lo).astype(np.float64)
+        st, stt = sums[0][hi_] - sums[0][li], sums[1][hi_] - sums[1][li]
+        sx, stx = psums[0][hi_] - psums[0][li], psums[1][hi_] - psums[1][li]
+        denom = n * stt - st * st
+        span = ts[np.maximum(hi - 1, lo)] - ts[lo]
+        good = (n >= 3) & (span >= half / 2)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            slope = (n[:, None] * stx - st[:, None] * sx) / denom[:, None]
+        speed = np.where(good, np.hypot(slope[:, 0], slope[:, 1]), np.nan)
+        for i in np.flatnonzero(~good).tolist():
+            r = recs[g[i]]
+            speed[i] = _sparse_speed(r.t, r.xy, i - int(start[g[i]]))
+        return speed, g, start, sizes, t
+
     def _speeds(self, t: IntArray, xy: FloatArray, a: int, b: int) -> FloatArray:
         """(b - a,) speeds (m/s) of detections a..b-1; inf where unknowable."""
         if b <= a:
@@ -216,14 +282,28 @@ class DwellClassifier:
         with np.errstate(divide="ignore", invalid="ignore"):
             slope = (n[:, None] * stx - st[:, None] * sx) / denom[:, None]
         speed = np.where(good, np.hypot(slope[:, 0], slope[:, 1]), np.nan)
-        for k in np.flatnonzero(~good):  # a sparse stretch: the nearest detections in time
-            i = a + int(k)  # (in integer ns: a tie takes the earlier detection, exactly)
-            near = np.argsort(np.abs(t - t[i]), kind="stable")[:_KEEP]
-            tt, pp = (t[near] - t[i]) / NS, xy[near]
-            if np.ptp(tt) <= 0:
-                speed[k] = np.inf
-                continue
-            tc = tt - tt.mean()  # sums to 0: the positions need no centring
-            v = (tc[:, None] * pp).sum(axis=0) / (tc * tc).sum()
-            speed[k] = float(np.hypot(*v))
+        for k in np.flatnonzero(~good).tolist():  # a sparse stretch
+            speed[k] = _sparse_speed(t, xy, a + k)
         return np.asarray(speed)
+
+
+def _sparse_speed(t: IntArray, xy: FloatArray, i: int) -> float:
+    """Speed at detection i of a track from the _KEEP detections nearest in time (in integer
+    ns: a tie takes the earlier detection, exactly); inf when they share one time."""
+    near = np.argsort(np.abs(t - t[i]), kind="stable")[:_KEEP]
+    tt, pp = (t[near] - t[i]) / NS, xy[near]
+    if np.ptp(tt) <= 0:
+        return float("inf")
+    tc = tt - tt.mean()  # sums to 0: the positions need no centring
+    v = (tc[:, None] * pp).sum(axis=0) / (tc * tc).sum()
+    return float(np.hypot(*v))
+
+
+def _own_cumsums(v: FloatArray, start: IntArray, sizes: IntArray) -> FloatArray:
+    """Each track's own cumulative sums of v (rows of tracks laid end to end), with a 0
+    before each track's: a track's window sums are then exactly what it alone would give."""
+    zero = np.zeros((1, *v.shape[1:]))
+    parts = []
+    for a, m in zip(start.tolist(), sizes.tolist(), strict=True):
+        parts += [zero, np.cumsum(v[a : a + m], axis=0)]
+    return np.concatenate(parts)

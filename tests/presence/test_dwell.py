@@ -302,3 +302,37 @@ def test_a_pending_run_does_not_shorten_what_the_window_needs():
     rec = clf._tracks[1]
     assert len(rec.run) and rec.t[rec.run[0]] > round(4.1 * NS)
     assert rec.t[0] == round(4.1 * NS)
+
+
+def test_tracks_settled_all_at_once_are_decided_bit_for_bit_as_one_by_one():
+    """Position files are settled in one pass over every track (``_settle_fresh``): the same
+    keys, order, speeds and flags as each track alone, sparse stretches and ties included."""
+    kinds = set()
+    for seed in range(60):
+        rng = np.random.default_rng(seed)
+        rows = []
+        for k in range(int(rng.integers(2, 8))):
+            n = int(rng.integers(1, 150))
+            step = int(rng.choice([1, 4, 20]))  # 0.25 s, 1 s, 5 s apart: sparse stretches too
+            t = np.sort(rng.integers(0, 400, n)) * NS // 16 * step + int(rng.integers(0, 3)) * NS
+            v = rng.choice([0.0, 0.1, 0.5, 1.0], n)
+            xy = np.cumsum(rng.normal(0, 1, (n, 2)) * v[:, None] * 0.25, axis=0)
+            rows += [(t[i], k * 7 + 3, xy[i, 0], xy[i, 1]) for i in range(n)]
+        rows.sort(key=lambda r: r[0])
+        a = np.array(rows)
+        args = (np.arange(len(a)), a[:, 1].astype(np.int64), a[:, 0].astype(np.int64), a[:, 2:])
+        min_s = float(rng.choice([0.0, 2.0, 5.0]))
+        together, alone = DwellClassifier(min_s=min_s), DwellClassifier(min_s=min_s)
+        together.add(*args, np.full(len(a), 0.5))
+        alone.add(*args, np.full(len(a), 0.5))
+        recs = list(together._tracks.values())
+        laid = together._speeds_of(recs)
+        assert laid is not None
+        each = np.concatenate([alone._speeds(r.t, r.xy, 0, len(r.t)) for r in recs])
+        assert np.array_equal(laid[0], each, equal_nan=True), seed
+        alone._settle_fresh = dict  # type: ignore[method-assign]  # track by track
+        got, want = together.settle(None), alone.settle(None)
+        for name in ("key", "track", "t_ns", "xy", "seconds", "dwell"):
+            assert np.array_equal(getattr(got, name), getattr(want, name)), (seed, name)
+        kinds |= set(got.dwell.tolist())
+    assert kinds == {True, False}  # both dwell and transit were decided
