@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import logging
 import os
 import sys
 from collections.abc import Iterator
@@ -60,13 +61,13 @@ def client_for(scheduler: str | None, workers: int, quiet: bool) -> Iterator[Any
         raise ParameterError("harstream batch needs Dask: pip install 'harstream[dask]'") from err
     address = scheduler or os.environ.get(SCHEDULER_ENV) or "local"
     if address == "local":
-        with contextlib.redirect_stderr(open(os.devnull, "w")):
-            cluster = LocalCluster(
-                n_workers=workers,
-                threads_per_worker=1,
-                processes=True,
-                dashboard_address=":0" if _has_bokeh() else None,
-            )
+        cluster = LocalCluster(
+            n_workers=workers,
+            threads_per_worker=1,
+            processes=True,
+            dashboard_address=":0" if _has_bokeh() else None,
+            silence_logs=logging.CRITICAL,  # a task's error is reported once, by us
+        )
         client = Client(cluster)
     else:
         if not address.startswith(("tcp://", "tls://", "ws://", "wss://")):

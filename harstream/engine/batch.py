@@ -94,7 +94,9 @@ def run_one(path: Path, cfg: RunConfig, work: Path, threads: int | None = None) 
         engine.model.keep_thinned = True
         try:
             result = engine.run([path])
-        except HarstreamError as err:
+        except HarstreamError as err:  # which recording, once
+            if str(err).startswith(str(path)):
+                raise
             raise type(err)(f"{path}: {err}") from err
     said = [str(w.message) for w in caught]
     r = result.regions

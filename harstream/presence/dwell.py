@@ -210,7 +210,8 @@ class DwellClassifier:
         run_t0 = t[first]
         run_t1 = np.zeros(len(run_t0), np.int64)
         np.maximum.at(run_t1, run[slow], t[slow])
-        dwell = slow & (run_t1 - run_t0 >= self.min_s * NS)[np.maximum(run, 0)]
+        dwell = np.zeros(len(t), bool)
+        dwell[slow] = (run_t1 - run_t0 >= self.min_s * NS)[run[slow]]
         out = {}
         for k, rec, a, m in zip(tids, recs, start.tolist(), sizes.tolist(), strict=True):
             rec.done = m

@@ -125,3 +125,12 @@ def test_the_command_writes_tables_hars_and_a_summary(bags, tmp_path):
     )  # fmt: skip
     assert missing.returncode == 1 and missing.stderr.count("\n") == 1
     assert "no such recording" in missing.stderr
+    bogus = tmp_path / "bogus.bag"
+    bogus.write_text("not a bag\n")
+    bad = subprocess.run(
+        [sys.executable, "-m", "harstream", "batch", str(bogus), str(bags[0]), "--workers", "2",
+         "--quiet", "--out-dir", str(tmp_path / "bad")],
+        capture_output=True, text=True, timeout=300,
+    )  # fmt: skip
+    assert bad.returncode == 1 and bad.stderr.count("\n") == 1, bad.stderr  # no worker logs
+    assert bad.stderr.count(str(bogus)) == 1 and "not a recording" in bad.stderr

@@ -317,6 +317,8 @@ def test_tracks_settled_all_at_once_are_decided_bit_for_bit_as_one_by_one():
             t = np.sort(rng.integers(0, 400, n)) * NS // 16 * step + int(rng.integers(0, 3)) * NS
             v = rng.choice([0.0, 0.1, 0.5, 1.0], n)
             xy = np.cumsum(rng.normal(0, 1, (n, 2)) * v[:, None] * 0.25, axis=0)
+            if seed % 10 == 0:  # every track walking at 3 m/s: nobody slow at all
+                xy = np.column_stack([t / NS * 3.0, np.zeros(n)])
             rows += [(t[i], k * 7 + 3, xy[i, 0], xy[i, 1]) for i in range(n)]
         rows.sort(key=lambda r: r[0])
         a = np.array(rows)
