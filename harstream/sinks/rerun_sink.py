@@ -24,6 +24,7 @@ from harstream.engine.store import STATUS_CODE
 from harstream.errors import SinkError
 from harstream.geometry.occupancy import OccupancyMap
 from harstream.observation import FloatArray, IntArray
+from harstream.sinks import blueprint_sender as blueprints
 from harstream.sinks import entities as E
 from harstream.sinks.blueprint import default_blueprint, legend
 from harstream.sinks.files import free_space, put_in_place, side_name
@@ -54,7 +55,7 @@ def open_recording(
     Path(path).parent.mkdir(parents=True, exist_ok=True)
     rec = rr.RecordingStream("harstream", recording_id=recording_id, send_properties=False)
     rec.set_log_time_enabled(False)
-    rec.save(str(path), default_blueprint=blueprint)
+    blueprints.save(rec, path, blueprint)
     return rec
 
 
@@ -112,7 +113,7 @@ class RerunSink:
             if not hasattr(self, "_file"):
                 self._file = open_recording(self.partial, recording_id, blueprint)
             else:  # the next file of the same stream (the last one closes as it moves on)
-                self._file.save(str(self.partial), default_blueprint=blueprint)
+                blueprints.save(self._file, self.partial, blueprint)
         except (OSError, RuntimeError, ValueError) as err:
             raise SinkError(f"cannot write {path}: {err}") from err
         log_statics(self._file)
@@ -279,7 +280,8 @@ class RerunSink:
         self._close_file(complete)
         if self._live is not None:
             try:
-                self._live.send_blueprint(default_blueprint(self.extent(), "image" in self.counts))
+                camera = "image" in self.counts
+                blueprints.send(self._live, default_blueprint(self.extent(), camera))
                 self._live.flush(timeout_sec=LIVE_FLUSH_S)  # a viewer gone: not forever
                 self._live.disconnect()
             except (OSError, RuntimeError) as err:  # a viewer gone is no reason to fail
@@ -301,7 +303,7 @@ class RerunSink:
         again, now that the map and the sensors are known."""
         try:
             self._send_robot()
-            self._file.send_blueprint(default_blueprint(self.extent(), "image" in self.counts))
+            blueprints.send(self._file, default_blueprint(self.extent(), "image" in self.counts))
             self._file.flush()
         except (OSError, RuntimeError) as err:
             raise SinkError(
