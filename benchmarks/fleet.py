@@ -55,7 +55,9 @@ def _best(argv: list[str], n: int = 5) -> float:
 def bench_startup(tmp: Path) -> None:
     from harstream.sim.recording import simulate_recording
 
-    bag = simulate_recording(tmp / "startup.bag", "bag", 10.0, 0).path
+    bag = tmp / "startup.bag"
+    if not bag.exists():  # kept between runs, as the other benchmarks' recordings
+        simulate_recording(bag, "bag", 10.0, 0)
     base = _best([PY, "-c", "pass"])
     print()
     print("Start-up: whole command, best of 5 (ratio: against `python -c pass`; goal 0.3 s)")
@@ -100,15 +102,17 @@ def bench_batch(tmp: Path) -> None:
     except ImportError:
         print("Batch: skipped (needs the dask extra)")
         return
-    bags = [
-        str(simulate_recording(tmp / f"robot{s}.bag", "bag", 180.0, 10 + s).path) for s in range(4)
-    ]
+    bags = [tmp / f"robot{s}.bag" for s in range(4)]
+    for s, bag in enumerate(bags):
+        if not bag.exists():
+            simulate_recording(bag, "bag", 180.0, 10 + s)
     walls, hars = {}, {}
     for n in (1, 2):
         out = tmp / f"batch-{n}"
         t = time.perf_counter()
         subprocess.run(
-            [PY, "-m", "harstream", "batch", *bags, "--workers", str(n), "--out-dir", str(out),
+            [PY, "-m", "harstream", "batch", *map(str, bags), "--workers", str(n), "--out-dir",
+             str(out),
              "--quiet"],
             check=True, capture_output=True,
         )  # fmt: skip
