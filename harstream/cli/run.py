@@ -241,7 +241,9 @@ def run_to(
         with recorded_warnings() as said:
             if watch is None:
                 engine = Engine(cfg, sink, progress)
-            else:
+            else:  # a resumed watch's summary keeps the warnings shown before it stopped
+                said[:0] = watch.warnings_before()
+                watch.said = said
                 engine = Engine(cfg, sink, progress, watch.checkpoint, watch.positions_path)
             if source is None:
                 result = engine.run(recordings)

@@ -74,6 +74,7 @@ class WatchState:
         self.digest = config_digest(cfg)
         self.previous: dict[str, Any] | None = None
         self.head: dict[str, Any] | None = None  # the snapshot's, once read
+        self.said: list[str] = []  # the warnings shown so far (the run's list, once it runs)
         self.note = ""  # why a snapshot there is not used
         self._engine_bytes: bytes | None = None
         self._last = -math.inf  # wall time of the last snapshot
@@ -152,6 +153,10 @@ class WatchState:
         t = None if self.previous is None else self.previous.get("bag_time_ns")
         return int(t) if isinstance(t, int) else None
 
+    def warnings_before(self) -> list[str]:
+        """The warnings the watch had shown when its snapshot was taken (none: a fresh start)."""
+        return [] if self.head is None else list(self.head.get("warnings", []))
+
     def sink_state(self) -> dict[str, Any] | None:
         """The sink's part of the snapshot (None: no snapshot)."""
         return None if self.head is None else self.head["sink"]
@@ -181,6 +186,7 @@ class WatchState:
                 "t_ns": engine.bag_time,
                 "inputs": self.follower.state(),
                 "sink": None if engine.sink is None else engine.sink.state(),
+                "warnings": list(self.said),
             }
             body = checkpoint.dumps(engine.state(), engine.externals())
             write_atomic(self.snapshot_path, checkpoint.dumps({"head": head, "engine": body}))
