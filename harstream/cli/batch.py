@@ -65,7 +65,7 @@ def client_for(scheduler: str | None, workers: int, quiet: bool) -> Iterator[Any
             n_workers=workers,
             threads_per_worker=1,
             processes=True,
-            dashboard_address=":0" if _has_bokeh() else None,
+            dashboard_address=":0",  # a free port (8787 may be taken: no warning then)
             silence_logs=logging.CRITICAL,  # a task's error is reported once, by us
         )
         client = Client(cluster)

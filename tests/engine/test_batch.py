@@ -36,7 +36,7 @@ def test_two_workers_give_exactly_what_one_process_gives(bags, tmp_path):
     cfg = RunConfig()
     here = run_batch(bags, cfg, tmp_path / "here", Inline())
     with (
-        distributed.LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=None) as lc,
+        distributed.LocalCluster(n_workers=2, threads_per_worker=1, dashboard_address=":0") as lc,
         distributed.Client(lc) as client,
     ):
         spread = run_batch(bags, cfg, tmp_path / "spread", client)
