@@ -18,7 +18,6 @@ from harstream.errors import ParameterError
 if TYPE_CHECKING:
     from harstream.engine.batch import BatchResult
     from harstream.engine.config import RunConfig
-    from harstream.presence.model import PresenceResult
 
 SCHEDULER_ENV = "DASK_SCHEDULER_ADDRESS"
 
@@ -98,7 +97,7 @@ def _has_bokeh() -> bool:
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand."""
     from harstream.cli.common import har_table
-    from harstream.cli.run import config_from, recorded_warnings
+    from harstream.cli.run import config_from
     from harstream.engine.batch import run_batch
 
     cfg = config_from(args)
@@ -111,7 +110,7 @@ def run(args: argparse.Namespace) -> int:
         if not args.quiet:
             sys.stderr.write(f"harstream batch: {line}\n")
 
-    with client_for(args.scheduler, workers, args.quiet) as client, recorded_warnings():
+    with client_for(args.scheduler, workers, args.quiet) as client:
         result = run_batch(args.recordings, cfg, args.out_dir, client, say)
         n_workers = len(client.scheduler_info().get("workers", {}))
     for run_part in result.runs:
@@ -134,23 +133,12 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def merged_result(result: BatchResult) -> PresenceResult:
-    """The merged model's parameters, sigma, observer and totals (no positions)."""
-    import numpy as np
-
-    from harstream.observation import Observations
-
-    none = Observations.create(np.zeros(0, np.int64), np.zeros((0, 2)), "laser")
-    return result.model.result(none, np.zeros(0, "<U12"), np.zeros(0, np.int64))
-
-
 def summary_doc(result: BatchResult, cfg: RunConfig, workers: int) -> dict[str, Any]:
     """The summary JSON: every recording's run, the merged method's parameters and totals,
     the HARs, the workers and the time each phase took."""
     from harstream.cli.regions import presence_params
-    from harstream.sinks.geojson import har_json
+    from harstream.sinks.geojson import event_json, har_json
 
-    r = merged_result(result)
     runs = [
         {
             "path": str(x.path),
@@ -170,15 +158,12 @@ def summary_doc(result: BatchResult, cfg: RunConfig, workers: int) -> dict[str, 
     return {
         "inputs": [str(x.path) for x in result.runs],
         "method": cfg.method,
-        "params": presence_params(r),
-        "totals": {k: round(v, 3) for k, v in r.totals.items()},
+        "params": presence_params(result.model),
+        "totals": {k: round(v, 3) for k, v in result.model.totals().items()},
         "runs": runs,
         "positions": sum(x.positions for x in result.runs),
         "hars": [har_json(h) for h in result.hars],
-        "events": [
-            {"t_ns": e.t_ns, "kind": e.kind, "har": e.har_id, "other": e.other}
-            for e in result.events
-        ],
+        "events": [event_json(e) for e in result.events],
         "workers": workers,
         "seconds": {k: round(v, 3) for k, v in result.seconds.items()},
     }

@@ -16,7 +16,7 @@ from harstream.cli.common import (
     summary,
 )
 from harstream.engine.regions import RegionsResult, find_regions
-from harstream.presence.model import PresenceResult
+from harstream.presence.model import PresenceModel, PresenceResult
 from harstream.sinks.geojson import write_hars
 from harstream.sinks.table import write_points
 
@@ -86,8 +86,9 @@ def meta_of(result: RegionsResult | PresenceResult) -> dict[str, Any]:
     }
 
 
-def presence_params(result: PresenceResult) -> dict[str, Any]:
-    """The presence method's parameters as recorded in outputs (units in the names)."""
+def presence_params(result: PresenceResult | PresenceModel) -> dict[str, Any]:
+    """The presence method's parameters as recorded in outputs (units in the names), of a
+    result or of a model (its sigma and observer as of now)."""
     p = result.params
     return {
         "sigma_m": result.sigma,

@@ -27,7 +27,7 @@ from harstream.cli.regions import meta_of, presence_params
 from harstream.engine.config import DETECTORS, KEYS, RunConfig, build_config, read_toml
 from harstream.errors import HarstreamError, ParameterError
 from harstream.presence.model import PresenceResult
-from harstream.sinks.geojson import har_json
+from harstream.sinks.geojson import event_json, har_json
 
 NS = 1_000_000_000
 
@@ -346,10 +346,7 @@ def summary_json(
         "messages": result.stats.messages,
         "reclusterings": result.stats.reclusterings,
         "hars": [har_json(h) for h in r.hars],
-        "events": [
-            {"t_ns": e.t_ns, "kind": e.kind, "har": e.har_id, "other": e.other}
-            for e in result.events
-        ],
+        "events": [event_json(e) for e in result.events],
         "wall_s": round(result.stats.seconds, 3),
         "interrupted": result.stats.interrupted,
         "warnings": list(said or []),

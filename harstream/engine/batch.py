@@ -136,9 +136,7 @@ def write_table(work: Path, cells: CellTable, out: Path, cfg: RunConfig) -> Path
     with np.load(work, allow_pickle=False) as z:
         a = {k: z[k] for k in _FIELDS}
     obs = Observations(a["t_ns"], a["xy"], a["source"], a["robot_xy"], a["score"])
-    rate, har = cells.lookup(obs.xy)
-    ok = np.isin(a["status"], ("dwell", "transit"))
-    rate[~ok], har[~ok] = np.nan, -1
+    rate, har = cells.at_positions(obs.xy, a["status"])
     p = cfg.presence
     result = PresenceResult(
         obs, a["status"], a["track"], rate, har, [], p, float("nan"), "", "", {}

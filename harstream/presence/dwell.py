@@ -212,11 +212,10 @@ class DwellClassifier:
         np.maximum.at(run_t1, run[slow], t[slow])
         dwell = np.zeros(len(t), bool)
         dwell[slow] = (run_t1 - run_t0 >= self.min_s * NS)[run[slow]]
-        out = {}
-        for k, rec, a, m in zip(tids, recs, start.tolist(), sizes.tolist(), strict=True):
-            rec.done = m
-            out[k] = (np.arange(m, dtype=np.int64), dwell[a : a + m])
-        return out
+        return {  # every detection of each (the tracks end: settle lets them go)
+            k: (np.arange(m, dtype=np.int64), dwell[a : a + m])
+            for k, a, m in zip(tids, start.tolist(), sizes.tolist(), strict=True)
+        }
 
     def _speeds_of(
         self, recs: list[_Track]
@@ -238,19 +237,12 @@ class DwellClassifier:
         lo = np.searchsorted(placed, placed - half_ns, "left")
         hi = np.searchsorted(placed, placed + half_ns, "right")
         ts = rel / NS
-        sums = [_own_cumsums(v, start, sizes) for v in (ts, ts * ts)]
         xy = np.concatenate([r.xy for r in recs])
-        psums = [_own_cumsums(v, start, sizes) for v in (xy, ts[:, None] * xy)]
+        cums = [_own_cumsums(v, start, sizes) for v in (ts, ts * ts, xy, ts[:, None] * xy)]
         li, hi_ = lo + g, hi + g  # the cumulative sums carry a leading 0 per track
-        n = (hi - lo).astype(np.float64)
-        st, stt = sums[0][hi_] - sums[0][li], sums[1][hi_] - sums[1][li]
-        sx, stx = psums[0][hi_] - psums[0][li], psums[1][hi_] - psums[1][li]
-        denom = n * stt - st * st
+        st, stt, sx, stx = (c[hi_] - c[li] for c in cums)
         span = ts[np.maximum(hi - 1, lo)] - ts[lo]
-        good = (n >= 3) & (span >= half / 2)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            slope = (n[:, None] * stx - st[:, None] * sx) / denom[:, None]
-        speed = np.where(good, np.hypot(slope[:, 0], slope[:, 1]), np.nan)
+        speed, good = _fit(hi - lo, st, stt, sx, stx, span, half)
         for i in np.flatnonzero(~good).tolist():
             r = recs[g[i]]
             speed[i] = _sparse_speed(r.t, r.xy, i - int(start[g[i]]))
@@ -274,18 +266,31 @@ class DwellClassifier:
         cx = np.concatenate([[[0.0, 0.0]], np.cumsum(p, axis=0)])
         ctt = np.concatenate([[0.0], np.cumsum(ts * ts)])
         ctx = np.concatenate([[[0.0, 0.0]], np.cumsum(ts[:, None] * p, axis=0)])
-        n = (hi - lo).astype(np.float64)
-        st, stt = c[hi] - c[lo], ctt[hi] - ctt[lo]
-        sx, stx = cx[hi] - cx[lo], ctx[hi] - ctx[lo]
-        denom = n * stt - st * st  # n^2 var(t): > 0 wherever good
+        st, stt, sx, stx = (v[hi] - v[lo] for v in (c, ctt, cx, ctx))
         span = ts[np.maximum(hi - 1, lo)] - ts[lo]
-        good = (n >= 3) & (span >= half / 2)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            slope = (n[:, None] * stx - st[:, None] * sx) / denom[:, None]
-        speed = np.where(good, np.hypot(slope[:, 0], slope[:, 1]), np.nan)
+        speed, good = _fit(hi - lo, st, stt, sx, stx, span, half)
         for k in np.flatnonzero(~good).tolist():  # a sparse stretch
             speed[k] = _sparse_speed(t, xy, a + k)
         return np.asarray(speed)
+
+
+def _fit(
+    count: IntArray,
+    st: FloatArray,
+    stt: FloatArray,
+    sx: FloatArray,
+    stx: FloatArray,
+    span: FloatArray,
+    half: float,
+) -> tuple[FloatArray, BoolArray]:
+    """Least-squares speeds from each window's count and sums of t, t², x and t·x (NaN where
+    the window is too sparse), and which windows were good (3 detections over half of it)."""
+    n = count.astype(np.float64)
+    denom = n * stt - st * st  # n^2 var(t): > 0 wherever good
+    good = (n >= 3) & (span >= half / 2)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slope = (n[:, None] * stx - st[:, None] * sx) / denom[:, None]
+    return np.where(good, np.hypot(slope[:, 0], slope[:, 1]), np.nan), good
 
 
 def _sparse_speed(t: IntArray, xy: FloatArray, i: int) -> float:

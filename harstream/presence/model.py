@@ -394,10 +394,7 @@ class PresenceModel:
 
     def result(self, obs: Observations, status: np.ndarray, track: IntArray) -> PresenceResult:
         """The final state, one row per position (rejected ones keep their reason)."""
-        rate, har = self.lookup(obs.xy)
-        ok = np.isin(status, (DWELL, TRANSIT))
-        rate[~ok] = np.nan
-        har[~ok] = -1
+        rate, har = self.cell_table().at_positions(obs.xy, status)
         return PresenceResult(
             obs,
             status.astype("<U12"),
@@ -436,6 +433,15 @@ class CellTable:
         idx = np.flatnonzero(finite)
         rate[idx[hit]] = self.rate[pos[hit]]
         har[idx[hit]] = self.har[pos[hit]]
+        return rate, har
+
+    def at_positions(
+        self, xy: FloatArray, status: npt.NDArray[np.str_]
+    ) -> tuple[FloatArray, IntArray]:
+        """:meth:`lookup` for a positions table: rejected positions get NaN and -1."""
+        rate, har = self.lookup(xy)
+        ok = np.isin(status, (DWELL, TRANSIT))
+        rate[~ok], har[~ok] = np.nan, -1
         return rate, har
 
 

@@ -8,7 +8,7 @@ from typing import Any
 
 import numpy as np
 
-from harstream.clustering.hars import Har
+from harstream.clustering.hars import Har, HarEvent
 from harstream.errors import SourceError, read_json
 from harstream.observation import FloatArray
 from harstream.sinks.files import json_text, write_atomic
@@ -113,6 +113,11 @@ def read_regions(
                 ring = ring[:-1]
             regions.append((name, ring[:, :2]))
     return regions
+
+
+def event_json(e: HarEvent) -> dict[str, Any]:
+    """One HAR event for a summary."""
+    return {"t_ns": e.t_ns, "kind": e.kind, "har": e.har_id, "other": e.other}
 
 
 def har_json(h: Har) -> dict[str, Any]:

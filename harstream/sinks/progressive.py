@@ -13,7 +13,7 @@ import numpy as np
 
 from harstream.engine.contracts import Clustering
 from harstream.sinks.files import json_text, write_atomic
-from harstream.sinks.geojson import har_json, write_hars
+from harstream.sinks.geojson import event_json, har_json, write_hars
 from harstream.sinks.rerun_sink import RerunSink
 
 
@@ -123,9 +123,7 @@ class ProgressiveSink(RerunSink):
                 start, self._end = self._end, self._end + length
             self._next = start
         self.updates += 1
-        self.events += [
-            {"t_ns": e.t_ns, "kind": e.kind, "har": e.har_id, "other": e.other} for e in c.events
-        ]
+        self.events += [event_json(e) for e in c.events]
         if self.replay_until is not None and t_ns < self.replay_until:
             return  # replaying what a resumed watch had done: its files stay as they are
         write_hars(self.hars_path, c.hars, {**self.meta, "bag_time_ns": t_ns})

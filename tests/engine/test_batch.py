@@ -78,9 +78,13 @@ def test_the_merged_grids_are_the_sums_of_the_runs(bags):
     covered = sum(m.coverage.grid.total() for m in models)
     assert both.coverage.grid.total() == pytest.approx(covered, rel=1e-12)
     assert both._n_valid == sum(m._n_valid for m in models)
-    assert both.first.values_at(np.array([[12, 9]]))[0] <= min(
-        m.first.values_at(np.array([[12, 9]]))[0] for m in models
-    )
+    cells = np.array([[i, j] for i in range(-10, 140) for j in range(-10, 80)])  # the office
+    a, b = models
+    first = np.minimum(a.first.values_at(cells), b.first.values_at(cells))
+    last = np.maximum(a.last.values_at(cells), b.last.values_at(cells))
+    assert (first < np.iinfo(np.int64).max).sum() > 10  # cells where someone dwelt
+    assert np.array_equal(both.first.values_at(cells), first)  # first dwell: the earlier
+    assert np.array_equal(both.last.values_at(cells), last)  # last: the later
 
 
 def test_sigma_auto_is_chosen_once_from_every_run(bags, tmp_path):
