@@ -5,6 +5,9 @@
   of the whole command, against the bare interpreter (``python -c pass``) in the same run.
 * Regions: the Edinburgh Forum day (111,230 positions), defaults (presence), in a child
   process: reading, computing and writing ``--points-out`` timed apart, the imports not.
+* Laser pipeline: ``harstream run`` of simulated laser-only offices (10 and 20 minutes at 10
+  scans/s: TF, odometry, a map; the ``.rrd`` written), the whole command, best of 3, against
+  the whole command of plain rosbags reading and deserialising every message of the same bag.
 * Batch: 4 simulated office recordings (laser + camera, 3 min each) by ``harstream batch``
   with ``--workers 1`` and ``--workers 2`` (the whole command: the local cluster's start
   included); the HARs must be the same.
@@ -40,6 +43,17 @@ c = time.perf_counter()
 R.write_points(out, result)
 d = time.perf_counter()
 print(json.dumps({"read": b - a, "compute": c - b, "write": d - c, "hars": len(result.hars)}))
+"""
+
+
+ROSBAGS_CHILD = """
+import sys
+from pathlib import Path
+from rosbags.highlevel import AnyReader
+from harstream.sources.types import base_store
+with AnyReader([Path(sys.argv[1])], default_typestore=base_store(True)) as r:
+    for c, _, raw in r.messages():
+        r.deserialize(raw, c.msgtype)
 """
 
 
@@ -93,6 +107,31 @@ def bench_regions(tmp: Path) -> None:
     )
 
 
+def bench_laser(tmp: Path) -> None:
+    print()
+    print(
+        "Laser pipeline: harstream run, defaults, .rrd written, whole command, best of 3 "
+        "(ratio: against plain rosbags reading + deserialising every message of the bag, "
+        "whole command; goals 2,500 scans/s and 5x)"
+    )
+    for minutes in (10, 20):
+        bag = tmp / f"laser-{minutes}min.bag"
+        if not bag.exists():
+            subprocess.run(
+                [PY, "-m", "harstream", "simulate", str(bag), "--duration", str(60 * minutes),
+                 "--seed", "7", "--sensors", "laser"],
+                check=True, capture_output=True,
+            )  # fmt: skip
+        rrd = tmp / f"laser-{minutes}min.rrd"
+        run = _best([PY, "-m", "harstream", "run", str(bag), "--out", str(rrd), "--quiet"], 3)
+        read = _best([PY, "-c", ROSBAGS_CHILD, str(bag)], 3)
+        scans = json.loads(rrd.with_suffix(".summary.json").read_text())["scans"]
+        print(
+            f"  {minutes} min, {scans:,} scans: run {run:5.2f} s ({scans / run:,.0f} scans/s), "
+            f"rosbags {read:5.2f} s ({scans / read:,.0f} scans/s): {run / read:.1f}x"
+        )
+
+
 def bench_batch(tmp: Path) -> None:
     from harstream.sim.recording import simulate_recording
 
@@ -128,6 +167,7 @@ def bench_fleet(tmp: Path) -> None:
     tmp.mkdir(parents=True, exist_ok=True)
     bench_startup(tmp)
     bench_regions(tmp)
+    bench_laser(tmp)
     bench_batch(tmp)
 
 

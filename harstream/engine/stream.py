@@ -46,6 +46,9 @@ from harstream.sources.recording import Message, Recording, TopicInfo
 
 NS = 1_000_000_000
 TICK_NS = 2 * NS  # process the queue at most this often (bag time): batches of scans
+SCAN_TICK_NS = 6 * NS  # without images, once the leg model is chosen: batches of 6 s (what a
+# batch costs whatever its size was a quarter of a laser run at 2 s; images are too big to queue
+# for long, and the automatic leg model chooses on the first batches of 2 s)
 ROBOT_NS = 200_000_000  # robot pose samples for the sink: 5 per second of bag time
 ROBOT_GAP_NS = 60 * 1_000_000_000  # more bag time than this between samples: start afresh
 MAX_IDLE_RECLUSTERS = 1000  # empty re-clusterings run in a row before a jump is skipped
@@ -197,7 +200,7 @@ class Engine:
                 self._on_message(m, role_of[m.topic])
                 if now >= self._next_drain:
                     self._drain(now - latency)
-                    self._next_drain = now + TICK_NS
+                    self._next_drain = now + self._tick()
                     if self.progress:
                         self.progress(now, start, max(end, rec.end_ns), self.store.n)
                 if now < self._next_cluster + latency:
@@ -290,6 +293,10 @@ class Engine:
             if role in ("camera", "depth") and self._camera is not None:
                 self._camera.arrived(role, m.msg)
             self._pending.append(_Pending(m.t_ns, role, m.topic, m.msg))
+
+    def _tick(self) -> int:
+        """Bag time to the next processing of the queue."""
+        return SCAN_TICK_NS if self._camera is None and self._laser.settled else TICK_NS
 
     def _drain(self, until: int | None) -> None:
         """Process queued sensor messages that arrived at or before ``until`` (None: all)."""

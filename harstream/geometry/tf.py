@@ -6,6 +6,9 @@ frames' common ancestor. Dynamic transforms are interpolated (linear translation
 rotation); asking beyond the stored history by more than ``tolerance_ns`` is an
 :class:`ExtrapolationError`. Frame ids with a leading ``/`` (ROS1) are the same frame.
 Memory: dynamic history older than ``cache_ns`` before the newest transform is dropped.
+Speed: a run asks for the same edges at the same stamps many times between two TF messages (a
+scan's sensor, then the robot under its people), so what was looked up is remembered until the
+next transform arrives; static edges are computed once.
 """
 
 from __future__ import annotations
@@ -20,6 +23,8 @@ import numpy as np
 
 from harstream.errors import HarstreamError
 from harstream.observation import FloatArray
+
+MEMO = 4096  # lookups remembered at most (they are forgotten at each new transform anyway)
 
 
 class TfError(HarstreamError):
@@ -62,7 +67,7 @@ def slerp(q0: FloatArray, q1: FloatArray, f: float) -> FloatArray:
         q1, d = -q1, -d
     if d > 0.9995:
         q = q0 + f * (q1 - q0)
-        return np.asarray(q / np.linalg.norm(q))
+        return np.asarray(q / math.sqrt(q.dot(q)))  # what np.linalg.norm computes, sooner
     theta = np.arccos(d)
     return np.asarray((np.sin((1 - f) * theta) * q0 + np.sin(f * theta) * q1) / np.sin(theta))
 
@@ -105,6 +110,7 @@ class _Edge:
     times: list[int] = field(default_factory=list)
     trans: list[FloatArray] = field(default_factory=list)
     quats: list[FloatArray] = field(default_factory=list)
+    fixed: Transform | None = None  # a static edge's transform, once computed
 
 
 class TfBuffer:
@@ -121,11 +127,30 @@ class TfBuffer:
         self.tolerance_ns = tolerance_ns
         self._edges: dict[str, _Edge] = {}
         self._warned_odom = False
+        self._fresh()
+
+    def _fresh(self) -> None:
+        """Forget what was derived from the edges (their frames, chains, lookups)."""
+        self._frames: set[str] = set(self._edges) | {e.parent for e in self._edges.values()}
+        self._chains: dict[str, list[str]] = {}
+        self._looked: dict[tuple[str, str, int], Transform] = {}
+        self._at: dict[tuple[str, int], Transform] = {}
+
+    def __getstate__(self) -> dict[str, Any]:
+        """A saved state holds the edges, not what was derived from them."""
+        keep = ("cache_ns", "tolerance_ns", "_edges", "_warned_odom")
+        return {k: self.__dict__[k] for k in keep}
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        for e in self._edges.values():
+            e.fixed = None
+        self._fresh()
 
     @property
     def frames(self) -> set[str]:
-        """Every frame seen."""
-        return set(self._edges) | {e.parent for e in self._edges.values()}
+        """Every frame seen (do not change it)."""
+        return self._frames
 
     def add(
         self,
@@ -141,14 +166,25 @@ class TfBuffer:
         edge = self._edges.get(child)
         if edge is None or edge.parent != parent or edge.static != static:
             edge = self._edges[child] = _Edge(parent, static)  # re-parenting restarts history
+            self._fresh()
+        if self._looked:
+            self._looked.clear()
+            self._at.clear()
         t_q = np.asarray(translation, dtype=np.float64), np.asarray(rotation, dtype=np.float64)
         if static:
             edge.times, edge.trans, edge.quats = [t_ns], [t_q[0]], [t_q[1]]
+            edge.fixed = None
             return
-        k = bisect.bisect_right(edge.times, t_ns)
-        edge.times.insert(k, t_ns)
-        edge.trans.insert(k, t_q[0])
-        edge.quats.insert(k, t_q[1])
+        times = edge.times
+        if not times or t_ns >= times[-1]:  # the usual case: in order
+            times.append(t_ns)
+            edge.trans.append(t_q[0])
+            edge.quats.append(t_q[1])
+        else:
+            k = bisect.bisect_right(times, t_ns)
+            times.insert(k, t_ns)
+            edge.trans.insert(k, t_q[0])
+            edge.quats.insert(k, t_q[1])
         cut = bisect.bisect_left(edge.times, edge.times[-1] - self.cache_ns)
         if cut > 1:  # keep one transform older than the window for interpolation
             del edge.times[: cut - 1], edge.trans[: cut - 1], edge.quats[: cut - 1]
@@ -170,7 +206,16 @@ class TfBuffer:
     def _edge_at(self, child: str, t_ns: int) -> Transform:
         e = self._edges[child]
         if e.static:
-            return Transform(quat_to_matrix(e.quats[0]), e.trans[0])
+            if e.fixed is None:
+                e.fixed = Transform(quat_to_matrix(e.quats[0]), e.trans[0])
+            return e.fixed
+        key = (child, t_ns)
+        got = self._at.get(key)
+        if got is None:
+            got = self._at[key] = self._dynamic_at(e, child, t_ns)
+        return got
+
+    def _dynamic_at(self, e: _Edge, child: str, t_ns: int) -> Transform:
         k = bisect.bisect_left(e.times, t_ns)
         if k < len(e.times) and e.times[k] == t_ns:
             return Transform(quat_to_matrix(e.quats[k]), e.trans[k])
@@ -189,11 +234,15 @@ class TfBuffer:
         return Transform(quat_to_matrix(slerp(e.quats[k - 1], e.quats[k], f)), trans)
 
     def _chain(self, name: str) -> list[str]:
+        got = self._chains.get(name)
+        if got is not None:
+            return got
         out = [name]
         while out[-1] in self._edges:
             out.append(self._edges[out[-1]].parent)
             if len(out) > 64:
                 raise TfError(f"a loop in the TF tree above {name}")
+        self._chains[name] = out
         return out
 
     def lookup(self, target: str, source: str, t_ns: int) -> Transform:
@@ -201,18 +250,28 @@ class TfBuffer:
         target, source = frame(target), frame(source)
         if target == source:
             return Transform.identity()
+        key = (target, source, t_ns)
+        got = self._looked.get(key)
+        if got is None:
+            if len(self._looked) >= MEMO:  # static TF only: nothing ever clears it
+                self._looked.clear()
+                self._at.clear()
+            got = self._looked[key] = self._lookup(target, source, t_ns)
+        return got
+
+    def _lookup(self, target: str, source: str, t_ns: int) -> Transform:
         up_s, up_t = self._chain(source), self._chain(target)
-        common = next((f for f in up_s if f in set(up_t)), None)
+        in_t = set(up_t)
+        common = next((f for f in up_s if f in in_t), None)
         if common is None:
             known = ", ".join(sorted(self.frames)) or "none"
             raise TfError(f"no TF chain between {target} and {source} (frames: {known})")
-        to_common = Transform.identity()  # source -> common
-        for child in up_s[: up_s.index(common)]:
-            to_common = self._edge_at(child, t_ns) @ to_common
-        target_to_common = Transform.identity()
-        for child in up_t[: up_t.index(common)]:
-            target_to_common = self._edge_at(child, t_ns) @ target_to_common
-        return target_to_common.inverse() @ to_common
+        # composing with the identity is exact, so the first edge of each side starts its chain
+        to_common = _compose([self._edge_at(c, t_ns) for c in up_s[: up_s.index(common)]])
+        up = _compose([self._edge_at(c, t_ns) for c in up_t[: up_t.index(common)]])
+        if up is None:
+            return to_common or Transform.identity()
+        return up.inverse() @ (to_common or Transform.identity())
 
     def world_frame(self) -> str:
         """``map`` when the tree has it, else ``odom`` (with a warning, once)."""
@@ -227,3 +286,14 @@ class TfBuffer:
         """(x, y, yaw) of the robot base in the world frame at ``t_ns``."""
         tr = self.lookup(self.world_frame(), base, t_ns)
         return float(tr.translation[0]), float(tr.translation[1]), tr.yaw
+
+
+def _compose(edges: list[Transform]) -> Transform | None:
+    """The edges of a chain (child first) composed: the last one after ... after the first;
+    None for no edges."""
+    if not edges:
+        return None
+    out = edges[0]
+    for e in edges[1:]:
+        out = e @ out
+    return out

@@ -17,7 +17,7 @@ import numpy as np
 from harstream.geometry.placement import Placement, apply2
 from harstream.observation import FloatArray, IntArray
 from harstream.perception.people import LaserPeople
-from harstream.presence.coverage import View, scan_view
+from harstream.presence.coverage import View, scan_views
 from harstream.presence.params import MAX_PERIOD_S
 from harstream.sources import convert
 from harstream.tracking.laser import track_scans
@@ -91,29 +91,28 @@ class LaserStage:
 
     def __call__(self, msgs: list[Any], place: Placement) -> LaserBatch | None:
         """A batch of LaserScan messages, in order; None when none of them is used."""
-        scans = []
+        used = []
         for msg in msgs:
             self._seen += 1
             if (self._seen - 1) % self.scan_every == 0:
-                scans.append(convert.laser_scan(msg))
-        if not scans:
+                used.append(msg)
+        if not used:
             return None
+        scans = convert.laser_scans(used)
         placed = [place.transform(s.frame, s.t_ns) for s in scans]
-        found: list[Any] = (
-            track_scans(
-                self.people,
-                self.laser.legs(scans),
-                [s.t_ns for s in scans],
-                placed,
-                self.lone_legs,
+        stamps = [s.t_ns for s in scans]
+        found: list[tuple[FloatArray, FloatArray, IntArray | None]] = []
+        if self.tracked:
+            found += track_scans(
+                self.people, self.laser.segments(scans), stamps, placed, self.lone_legs
             )
-            if self.tracked
-            else self.laser(scans)
-        )
+        else:
+            for (people, pscore), tr in zip(self.laser(scans), placed, strict=True):
+                found.append((_in_world(tr, people), pscore, None))
         out = LaserBatch(len(scans), *_NONE)
         ts, xys, scs, reasons, secs, ids = [], [], [], [], [], []
-        for legs, s, tr in zip(found, scans, placed, strict=True):
-            people, pscore = legs[0], legs[1]
+        viewed: list[tuple[Any, Any]] = []
+        for (xy, pscore, track), s, tr in zip(found, scans, placed, strict=True):
             period = self.periods("scan:" + s.frame, s.t_ns)
             if tr is not None and self.log_gap_ns is not None and s.t_ns >= self._next_log:
                 self._next_log = s.t_ns + self.log_gap_ns
@@ -123,22 +122,20 @@ class LaserStage:
                 self._next_view[s.frame] = s.t_ns + VIEW_NS  # what the laser looked at
                 seconds = self.periods("view:" + s.frame, s.t_ns)
                 if seconds > 0:
-                    out.views.append(scan_view(tr, s, self.reach))
+                    viewed.append((tr, s))
                     out.view_s.append(seconds)
                     out.view_t.append(s.t_ns)
-            if len(people) == 0:
+            if len(xy) == 0:
                 continue
-            ts.append(np.full(len(people), s.t_ns, np.int64))
+            ts.append(np.full(len(xy), s.t_ns, np.int64))
             scs.append(pscore)
-            secs.append(np.full(len(people), period))
-            if self.tracked:
-                ids.append(legs[2])
-            if tr is None:
-                xys.append(np.full((len(people), 2), np.nan))
-                reasons.append(np.ones(len(people), bool))
-            else:
-                xys.append(apply2(tr, people))
-                reasons.append(np.zeros(len(people), bool))
+            secs.append(np.full(len(xy), period))
+            if track is not None:
+                ids.append(track)
+            xys.append(xy)
+            reasons.append(np.full(len(xy), tr is None))
+        if viewed:
+            out.views = list(scan_views([v[0] for v in viewed], [v[1] for v in viewed], self.reach))
         if ts:
             out.t_ns, out.xy, out.score = (
                 np.concatenate(ts),
@@ -148,6 +145,11 @@ class LaserStage:
             out.unplaced, out.seconds = np.concatenate(reasons), np.concatenate(secs)
             out.track = np.concatenate(ids) if ids else None
         return out
+
+
+def _in_world(tr: Any, xy: FloatArray) -> FloatArray:
+    """Points of a scan in the world (NaN without a transform)."""
+    return np.full((len(xy), 2), np.nan) if tr is None else apply2(tr, xy)
 
 
 _NONE = (

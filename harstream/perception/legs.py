@@ -31,7 +31,7 @@ import numpy as np
 import numpy.typing as npt
 
 from harstream.observation import FloatArray, IntArray
-from harstream.sources.convert import Scan
+from harstream.sources.convert import Scan, directions
 
 JUMP = 0.13  # metres between consecutive points that starts a new segment (leg_tracker's value)
 MIN_POINTS = 3
@@ -280,7 +280,8 @@ def _points_of(scans: list[Scan]) -> tuple[FloatArray, IntArray, FloatArray]:
         ok = np.isfinite(r)
         rows, cols = np.nonzero(ok)
         rr = r[rows, cols]
-        pts = np.column_stack([rr * np.cos(a0)[cols], rr * np.sin(a0)[cols]])
+        cos, sin = directions(a0)
+        pts = np.column_stack([rr * cos[cols], rr * sin[cols]])
         return pts, rows, rr
     pts_list, sid_list, rng_list = [], [], []
     for k, s in enumerate(scans):

@@ -8,6 +8,7 @@ the optical-frame points of those boxes. Neither knows about TF, the map or the 
 from __future__ import annotations
 
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -43,6 +44,12 @@ class LaserPeople:
         """The leg model in use ("" before the first batch)."""
         return "" if self._clf is None else str(self._clf.name)
 
+    @property
+    def settled(self) -> bool:
+        """Whether the leg model is chosen for good (``auto`` chooses on the first legs, batch
+        by batch, so until then the size of the batches matters)."""
+        return self._clf is not None and getattr(self._clf, "chosen", True) is not None
+
     def __call__(self, scans: list[convert.Scan]) -> list[tuple[FloatArray, FloatArray]]:
         """Per scan: (P, 2) people in the scan's frame and their (P,) scores (lone legs too
         when ``lone``)."""
@@ -72,20 +79,41 @@ class LaserPeople:
         """Per scan, in its frame: the legs (L, 2), their probabilities (L,), the pairs (P, 2)
         of leg indices that make people, and the centres (K, 2) of the segments that are not
         legs (what a tracker's clutter map learns from)."""
+        from harstream.perception.legs import pair_indices
+
+        got = self.segments(scans)
+        out = []
+        for rows in got.rows:
+            sc = got.scores[rows]
+            is_leg = got.is_leg[rows]
+            legs = got.centre[rows][is_leg]
+            out.append((legs, sc[is_leg], pair_indices(legs), got.centre[rows][~is_leg]))
+        return out
+
+    def segments(self, scans: list[convert.Scan]) -> ScoredSegments:
+        """The leg-sized segments of a batch of scans with their leg probabilities."""
         from harstream.perception.leg_model import leg_classifier
-        from harstream.perception.legs import MAX_LEG_WIDTH, pair_indices, segment
+        from harstream.perception.legs import MAX_LEG_WIDTH, segment
 
         if self._clf is None:
             self._clf = leg_classifier(self.model, self.threshold)
         seg = segment(scans, max_width=MAX_LEG_WIDTH)
-        scores = self._clf.scores(seg.features)
-        out = []
-        for rows in seg.of_scan(len(scans)):
-            sc = scores[rows]
-            is_leg = sc >= self.threshold
-            legs = seg.centre[rows][is_leg]
-            out.append((legs, sc[is_leg], pair_indices(legs), seg.centre[rows][~is_leg]))
-        return out
+        scores = np.asarray(self._clf.scores(seg.features), np.float64)
+        return ScoredSegments(
+            seg.scan, seg.centre, scores, scores >= self.threshold, seg.of_scan(len(scans))
+        )
+
+
+@dataclass(frozen=True)
+class ScoredSegments:
+    """Segments of a batch of scans (in scan order): the scan of each (S,), its centre (S, 2)
+    in the scan's frame, leg probability (S,) and whether it is a leg (S,); each scan's rows."""
+
+    scan: npt.NDArray[np.int64]
+    centre: FloatArray
+    scores: FloatArray
+    is_leg: npt.NDArray[np.bool_]
+    rows: list[slice]
 
 
 class CameraPeople:

@@ -26,11 +26,10 @@ import numpy as np
 import numpy.typing as npt
 
 from harstream.geometry.occupancy import OccupancyMap
-from harstream.geometry.placement import apply2
 from harstream.geometry.tf import Transform
 from harstream.observation import FloatArray, IntArray
 from harstream.presence.tiles import TileGrid
-from harstream.sources.convert import Scan
+from harstream.sources.convert import Scan, directions
 
 DISC_RAYS = 180  # rays of a robot's view disc
 CAMERA_COLUMNS = 4  # a camera view's polygon takes every 4th image column
@@ -61,10 +60,34 @@ def fan(origin: FloatArray, far: FloatArray, full_circle: bool = False) -> Float
 
 def scan_view(tr: Transform, scan: Scan, view_range: float) -> FloatArray:
     """The polygon (map frame) a LaserScan observed, its laser placed by ``tr``."""
-    r = beam_reach(scan.ranges, scan.no_return, view_range)
-    far = apply2(tr, r[:, None] * np.column_stack([np.cos(scan.angles), np.sin(scan.angles)]))
-    full = len(scan.angles) > 1 and np.ptp(scan.angles) >= 2 * math.pi - 1e-3
-    return fan(tr.translation[:2], far, bool(full))
+    return scan_views([tr], [scan], view_range)[0]
+
+
+def scan_views(trs: list[Transform], scans: list[Scan], view_range: float) -> list[FloatArray]:
+    """:func:`scan_view` of many scans, those of one beam layout (one laser) at once."""
+    out: list[FloatArray] = [np.zeros((0, 2))] * len(scans)
+    layouts: dict[int, list[int]] = {}
+    for k, s in enumerate(scans):
+        layouts.setdefault(id(s.angles), []).append(k)
+    for ks in layouts.values():
+        angles = scans[ks[0]].angles
+        r = np.stack([beam_reach(scans[k].ranges, scans[k].no_return, view_range) for k in ks])
+        cos, sin = directions(angles)
+        lx, ly = r * cos, r * sin  # (V, B) in each laser's frame
+        rot = np.stack([trs[k].rotation[:2, :2] for k in ks])
+        at = np.stack([trs[k].translation[:2] for k in ks])
+        far = np.stack(
+            [
+                rot[:, 0, 0, None] * lx + rot[:, 0, 1, None] * ly + at[:, 0, None],
+                rot[:, 1, 0, None] * lx + rot[:, 1, 1, None] * ly + at[:, 1, None],
+            ],
+            axis=-1,
+        )
+        if not (len(angles) > 1 and np.ptp(angles) >= 2 * math.pi - 1e-3):  # not a full circle
+            far = np.concatenate([at[:, None, :], far], axis=1)
+        for k, poly in zip(ks, far, strict=True):
+            out[k] = poly
+    return out
 
 
 def camera_view(
@@ -150,6 +173,13 @@ def footprints(xy: FloatArray) -> list[FloatArray]:
     return [np.asarray(p + sq) for p in np.asarray(xy, np.float64).reshape(-1, 2)]
 
 
+def _extent(p: FloatArray) -> tuple[float, float, float, float]:
+    """(x min, y min, x max, y max) of (N, 2) points (a column at a time: numpy reduces the
+    long axis of an (N, 2) array many times slower)."""
+    x, y = p[:, 0], p[:, 1]
+    return float(x.min()), float(y.min()), float(x.max()), float(y.max())
+
+
 class Coverage:
     """Seconds observed per cell, from view polygons (see the module docstring)."""
 
@@ -170,7 +200,8 @@ class Coverage:
         groups = [[v] if isinstance(v, np.ndarray) else list(v) for v in views]
         secs = np.asarray(seconds, np.float64)
         allp = np.vstack([p for g in groups for p in g]) / self.grid.cell
-        if np.ptp(allp, axis=0).max() <= GROUP_CELLS:
+        x0, y0, x1, y1 = _extent(allp)
+        if max(x1 - x0, y1 - y0) <= GROUP_CELLS:
             self._draw(groups, secs, int(np.max(t_ns)), allp)
             return
         for g, s, t in zip(groups, secs.tolist(), np.asarray(t_ns).tolist(), strict=True):
@@ -179,13 +210,11 @@ class Coverage:
     def _draw(
         self, groups: list[list[FloatArray]], seconds: FloatArray, t_ns: int, allp: FloatArray
     ) -> None:
-        """Rasterise the groups (their points ``allp`` in cell units) and add their seconds."""
+        """Rasterise the groups (their points ``allp`` in cell units) and add their seconds.
+        Each group is drawn in a layer of its own extent only, then added to the batch's."""
         cell = self.grid.cell
-        i0, j0 = np.floor(allp.min(axis=0)).astype(np.int64).tolist()
-        i1, j1 = np.floor(allp.max(axis=0)).astype(np.int64).tolist()
-        w, h = i1 - i0 + 1, j1 - j0 + 1
-        acc = np.zeros((h, w))
-        layer = np.zeros((h, w))
+        i0, j0, i1, j1 = (math.floor(v) for v in _extent(allp))
+        acc = np.zeros((j1 - j0 + 1, i1 - i0 + 1))
         scale = float(1 << _SHIFT)
         offset = np.array([i0 + 0.5, j0 + 0.5])
         for g, s in zip(groups, seconds.tolist(), strict=True):
@@ -193,14 +222,25 @@ class Coverage:
                 continue
             # pixel (col, row) = cell (i0 + col, j0 + row), its centre at integer coordinates
             px = [
-                np.round((p / cell - offset) * scale).astype(np.int32).reshape(-1, 1, 2)
+                np.round((p / cell - offset) * scale).astype(np.int32).reshape(-1, 2)
                 for p in g
                 if len(p) >= 3
             ]
-            layer[:] = 0.0
-            for q in px:  # a union: each polygon drawn on its own, so overlaps count once
-                cv2.fillPoly(layer, [q], s, lineType=cv2.LINE_8, shift=_SHIFT)
-            acc += layer
+            if not px:
+                continue
+            # the group's window: whole pixels round its vertices (an integer shift of the
+            # fixed-point vertices moves OpenCV's pixels by as much, exactly)
+            q = np.vstack(px)
+            c0 = max(0, (int(q[:, 0].min()) >> _SHIFT) - 1)
+            r0 = max(0, (int(q[:, 1].min()) >> _SHIFT) - 1)
+            c1 = min(acc.shape[1], (int(q[:, 0].max()) >> _SHIFT) + 2)
+            r1 = min(acc.shape[0], (int(q[:, 1].max()) >> _SHIFT) + 2)
+            layer = np.zeros((r1 - r0, c1 - c0))
+            origin = np.array([c0 << _SHIFT, r0 << _SHIFT], np.int32)
+            for v in px:  # a union: each polygon drawn on its own, so overlaps count once
+                shifted = (v - origin).reshape(-1, 1, 2)
+                cv2.fillPoly(layer, [shifted], s, lineType=cv2.LINE_8, shift=_SHIFT)
+            acc[r0:r1, c0:c1] += layer
         self.grid.add_raster(i0, j0, acc.T, t_ns)
 
     def disc(

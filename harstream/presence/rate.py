@@ -46,6 +46,9 @@ def lower_bound(
         raise ParameterError(f"credible must be in (0, 1), got {credible!r}")
     d = np.maximum(np.asarray(dwell_s, np.float64), 0.0)
     e = np.maximum(np.asarray(observed_s, np.float64), 0.0)
-    shape = PRIOR_SHAPE + d / tau_s
     rate = PRIOR_LOOKS + e / tau_s
-    return np.asarray(gammaincinv(shape, 1.0 - credible) / rate)
+    # gammaincinv is slow, and most cells of a floor have no dwell at all: the prior's shape
+    quantile = np.full(d.shape, gammaincinv(PRIOR_SHAPE, 1.0 - credible))
+    some = d != 0
+    quantile[some] = gammaincinv(PRIOR_SHAPE + d[some] / tau_s, 1.0 - credible)
+    return np.asarray(quantile / rate)

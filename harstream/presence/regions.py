@@ -8,7 +8,8 @@ With a Gaussian kernel K of width σ (K(0) = 1), at every observed cell c:
   for the whole time counts 1 per second: rate 1);
 * rate(c) = dwell / observed, and its lower credible bound (:mod:`harstream.presence.rate`).
 
-Smoothing runs tile by tile with a halo of 3σ, so its cost and memory follow the occupied tiles.
+Smoothing runs on the block of occupied tiles with a halo of 3σ (tile by tile where that block
+would be mostly empty), so its cost and memory follow the occupied tiles.
 A cell **passes** when its bound exceeds ``rate_min`` and it was observed ``min_observed_s``.
 A region grows from a group of passing cells over connected cells (8-neighbours) whose rate is
 at least ``outline`` times the group's highest rate (shared with neighbouring groups by a
@@ -24,7 +25,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.ndimage import gaussian_filter
+from scipy.ndimage import gaussian_filter, label
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
@@ -33,6 +34,7 @@ from harstream.observation import FloatArray, IntArray
 from harstream.presence.rate import lower_bound
 from harstream.presence.tiles import TILE, TileGrid
 
+RASTER_CELLS = 1 << 22  # cells' components are labelled on a raster of their extent up to this
 MIN_SUPPORT = 0.1  # share of a cell's kernel that must be observed for its rate to count
 
 
@@ -70,23 +72,22 @@ def smooth(
     h = max(1, math.ceil(3.0 * s))
     norm = 2.0 * math.pi * s * s  # sum of the unnormalised kernel over the lattice
     parts: list[tuple[IntArray, FloatArray, FloatArray]] = []
-    for ti, tj in coverage.tile_keys():
-        i0, j0 = ti * TILE - h, tj * TILE - h
-        size = TILE + 2 * h
-        cov = coverage.window(i0, j0, size, size)
+    for i0, j0, w, hh, tiles in _blocks(coverage.tile_keys(), h):
+        cov = coverage.window(i0, j0, w, hh)
         seen = (cov > 0).astype(np.float64)
-        if not seen[h:-h, h:-h].any():
+        corners = [(ti * TILE - i0, tj * TILE - j0) for ti, tj in tiles]
+        corners = [(a, b) for a, b in corners if seen[a : a + TILE, b : b + TILE].any()]
+        if not corners:
             continue
-        k_cov = gaussian_filter(cov, s, mode="constant", truncate=3.0)[h:-h, h:-h]
-        k_seen = gaussian_filter(seen, s, mode="constant", truncate=3.0)[h:-h, h:-h]
-        k_dwell = gaussian_filter(
-            dwell.window(i0, j0, size, size), s, mode="constant", truncate=3.0
-        )
-        k_dwell = k_dwell[h:-h, h:-h] * norm
-        ok = k_seen >= MIN_SUPPORT
-        a, b = np.nonzero(ok)
-        ij = np.column_stack([a + ti * TILE, b + tj * TILE]).astype(np.int64)
-        parts.append((ij, k_cov[ok] / k_seen[ok], k_dwell[ok]))
+        k_cov = gaussian_filter(cov, s, mode="constant", truncate=3.0)
+        k_seen = gaussian_filter(seen, s, mode="constant", truncate=3.0)
+        k_dwell = gaussian_filter(dwell.window(i0, j0, w, hh), s, mode="constant", truncate=3.0)
+        for a, b in corners:
+            here = (slice(a, a + TILE), slice(b, b + TILE))
+            ok = k_seen[here] >= MIN_SUPPORT
+            r, c = np.nonzero(ok)
+            ij = np.column_stack([r + (i0 + a), c + (j0 + b)]).astype(np.int64)
+            parts.append((ij, k_cov[here][ok] / k_seen[here][ok], k_dwell[here][ok] * norm))
     if not parts:
         z = np.zeros(0)
         return Field(coverage.cell, np.zeros((0, 2), np.int64), z, z, z, z)
@@ -96,6 +97,25 @@ def smooth(
     rate = dw / np.maximum(observed, 1e-12)
     low = lower_bound(dw, observed, tau_s=tau_s, credible=credible)
     return Field(coverage.cell, ij, observed, dw, rate, low)
+
+
+def _blocks(
+    keys: list[tuple[int, int]], halo: int
+) -> list[tuple[int, int, int, int, list[tuple[int, int]]]]:
+    """Blocks of cells to smooth at once, (i0, j0, width, height, the tiles in it, in the
+    grid's order), each with a ``halo`` of cells round its tiles: one block round every tile
+    when that wastes little (a kernel's sums do not depend on how far the block reaches beyond
+    it, so either way every cell's value is the same, to the bit), else one per tile."""
+    if not keys:
+        return []
+    ti, tj = np.array(keys, np.int64).T
+    lo_i, lo_j = int(ti.min()), int(tj.min())
+    w = (int(ti.max()) - lo_i + 1) * TILE + 2 * halo
+    hh = (int(tj.max()) - lo_j + 1) * TILE + 2 * halo
+    if w * hh <= 2 * len(keys) * (TILE + 2 * halo) ** 2:
+        return [(lo_i * TILE - halo, lo_j * TILE - halo, w, hh, keys)]
+    size = TILE + 2 * halo
+    return [(i * TILE - halo, j * TILE - halo, size, size, [(i, j)]) for i, j in keys]
 
 
 def regions(f: Field, *, rate_min: float, min_observed_s: float, outline: float) -> list[IntArray]:
@@ -155,10 +175,29 @@ def _watershed(f: Field, comp: IntArray, is_seed: np.ndarray, places: IntArray) 
 
 
 def components(ij: IntArray) -> IntArray:
-    """(M,) connected-component label of each cell (8-neighbourhood) of a set of cells."""
+    """(M,) connected-component label of each cell (8-neighbourhood) of a set of cells, the
+    components numbered in the order of their first cell in ``ij``."""
     n = len(ij)
     if n == 0:
         return np.zeros(0, np.int64)
+    lo = ij.min(axis=0)
+    span = ij.max(axis=0) - lo + 1
+    if int(span[0]) * int(span[1]) > max(RASTER_CELLS, 64 * n):  # far apart: as a graph
+        return _graph_components(ij)
+    grid = np.zeros((int(span[0]), int(span[1])), bool)
+    a, b = (ij - lo).T
+    grid[a, b] = True
+    raster, _ = label(grid, structure=np.ones((3, 3), bool))
+    lab = raster[a, b]
+    first = np.unique(lab, return_index=True)[1]  # renumber: by each one's first cell
+    rank = np.empty(int(lab.max()) + 1, np.int64)
+    rank[lab[np.sort(first)]] = np.arange(len(first))
+    return np.asarray(rank[lab], np.int64)
+
+
+def _graph_components(ij: IntArray) -> IntArray:
+    """:func:`components` of cells spread far apart: a graph of 8-neighbours."""
+    n = len(ij)
     key = (ij[:, 0] << 32) + ij[:, 1]
     order = np.argsort(key)
     skey = key[order]

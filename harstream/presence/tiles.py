@@ -126,8 +126,8 @@ class TileGrid:
             return out
         tile = np.floor_divide(cells, TILE)
         local = cells - tile * TILE
-        keys, inverse = np.unique(tile, axis=0, return_inverse=True)
-        rows = np.array([self._index.get((a, b), -1) for a, b in keys.tolist()], np.int64)
+        codes, inverse = np.unique(_tile_code(tile), return_inverse=True)
+        rows = np.array([self._index.get(k, -1) for k in _tile_keys(codes)], np.int64)
         r = rows[inverse.reshape(-1)]
         ok = r >= 0
         out[ok] = self._data[r[ok], local[ok, 0], local[ok, 1]]
@@ -194,12 +194,8 @@ class TileGrid:
     def _scatter(self, cells: IntArray, w: Values) -> None:
         tile = np.floor_divide(cells, TILE)
         local = cells - tile * TILE
-        # one int64 per tile (|index| < _MAX_TILE): a 1-D unique, many times faster than rows'
-        code = (tile[:, 0] + _MAX_TILE) * (4 * _MAX_TILE) + (tile[:, 1] + _MAX_TILE)
-        codes, inverse = np.unique(code, return_inverse=True)
-        ti, tj = np.divmod(codes, 4 * _MAX_TILE)
-        keys = zip((ti - _MAX_TILE).tolist(), (tj - _MAX_TILE).tolist(), strict=True)
-        rows = np.array([self._row(k) for k in keys], np.int64)
+        codes, inverse = np.unique(_tile_code(tile), return_inverse=True)
+        rows = np.array([self._row(k) for k in _tile_keys(codes)], np.int64)
         flat = (rows[inverse.reshape(-1)] * TILE + local[:, 0]) * TILE + local[:, 1]
         op = {"sum": np.add, "min": np.minimum, "max": np.maximum}[self.reduce]
         op.at(self._data.reshape(-1), flat, w)
@@ -334,3 +330,15 @@ class TileGrid:
         out._index = {(int(a), int(b)): k for k, (a, b) in enumerate(ij.tolist())}
         out._t_ref, out._t_last = meta["t_ref"], meta["t_last"]
         return out
+
+
+def _tile_code(tile: IntArray) -> IntArray:
+    """One int64 per tile index (N, 2) (|index| < _MAX_TILE), in the order of the indices: a
+    1-D unique of them is many times faster than a unique of rows."""
+    return np.asarray((tile[:, 0] + _MAX_TILE) * (4 * _MAX_TILE) + (tile[:, 1] + _MAX_TILE))
+
+
+def _tile_keys(codes: IntArray) -> list[tuple[int, int]]:
+    """The tile indices of codes from :func:`_tile_code`."""
+    ti, tj = np.divmod(codes, 4 * _MAX_TILE)
+    return list(zip((ti - _MAX_TILE).tolist(), (tj - _MAX_TILE).tolist(), strict=True))

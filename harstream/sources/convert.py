@@ -117,20 +117,70 @@ class Scan:
 
     @property
     def points(self) -> FloatArray:
-        return np.column_stack(
-            [self.ranges * np.cos(self.angles), self.ranges * np.sin(self.angles)]
-        )
+        cos, sin = directions(self.angles)
+        return np.column_stack([self.ranges * cos, self.ranges * sin])
+
+
+_LAYOUTS: dict[tuple[float, float, int], FloatArray] = {}  # a laser's beam angles, made once
+_TRIG: dict[int, tuple[FloatArray, FloatArray, FloatArray]] = {}  # id(angles): angles, cos, sin
+
+
+def beam_angles(angle_min: float, increment: float, n: int) -> FloatArray:
+    """(n,) the angles of a scan's beams: one (read-only) array per beam layout, so that the
+    scans of one laser share it (and its cosines, see :func:`directions`)."""
+    key = (float(angle_min), float(increment), int(n))
+    got = _LAYOUTS.get(key)
+    if got is None:
+        if len(_LAYOUTS) > 64:
+            _LAYOUTS.clear()
+        made: FloatArray = np.asarray(angle_min + increment * np.arange(n), np.float64)
+        made.flags.writeable = False
+        got = _LAYOUTS[key] = made
+    return got
+
+
+def directions(angles: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """(cos, sin) of beam angles, computed once for an array :func:`beam_angles` made."""
+    got = _TRIG.get(id(angles))
+    if got is not None and got[0] is angles:
+        return got[1], got[2]
+    cos, sin = np.cos(angles), np.sin(angles)
+    if not angles.flags.writeable:  # a shared layout: remember (the entry keeps it alive)
+        if len(_TRIG) > 64:
+            _TRIG.clear()
+        _TRIG[id(angles)] = (angles, cos, sin)
+    return cos, sin
 
 
 def laser_scan(msg: Any) -> Scan:
     """sensor_msgs/LaserScan; ranges outside [range_min, range_max] or non-finite are NaN."""
     r = np.asarray(msg.ranges, dtype=np.float64).copy()
-    angles = msg.angle_min + msg.angle_increment * np.arange(len(r))
+    angles = beam_angles(msg.angle_min, msg.angle_increment, len(r))
     with np.errstate(invalid="ignore"):
         bad = ~np.isfinite(r) | (r < msg.range_min) | (r > msg.range_max)
         far = np.isposinf(r) | (r > msg.range_max)
     r[bad] = np.nan
     return Scan(stamp_ns(msg.header), frame(msg.header.frame_id), angles, r, far)
+
+
+def laser_scans(msgs: list[Any]) -> list[Scan]:
+    """:func:`laser_scan` of many messages, those of one beam layout (one laser) at once."""
+    layouts: dict[tuple[Any, ...], list[int]] = {}
+    for k, m in enumerate(msgs):
+        key = (len(m.ranges), m.angle_min, m.angle_increment, m.range_min, m.range_max)
+        layouts.setdefault(key, []).append(k)
+    out: dict[int, Scan] = {}
+    for (n, a0, step, lo, hi), ks in layouts.items():
+        r = np.array([msgs[k].ranges for k in ks], dtype=np.float64).reshape(len(ks), n)
+        angles = beam_angles(a0, step, n)
+        with np.errstate(invalid="ignore"):
+            bad = ~np.isfinite(r) | (r < lo) | (r > hi)
+            far = np.isposinf(r) | (r > hi)
+        r[bad] = np.nan
+        for k, ranges, no_return in zip(ks, r, far, strict=True):
+            h = msgs[k].header
+            out[k] = Scan(stamp_ns(h), frame(h.frame_id), angles, ranges, no_return)
+    return [out[k] for k in range(len(msgs))]
 
 
 def occupancy_grid(msg: Any) -> OccupancyMap:

@@ -9,9 +9,9 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from harstream.geometry.placement import apply2
 from harstream.observation import FloatArray, IntArray
 from harstream.perception.legs import MAX_LEG_WIDTH, pair_indices, segment, split_pairs
+from harstream.perception.people import ScoredSegments
 from harstream.sources.convert import Scan
 from harstream.tracking.people import PeopleTracker
 
@@ -66,25 +66,35 @@ def people_per_scan(
 
 def track_scans(
     tracker: PeopleTracker,
-    found: list[tuple[FloatArray, FloatArray, IntArray, FloatArray]],
+    found: ScoredSegments,
     t_ns: list[int],
     placed: list[Any],
     lone_legs: bool = False,
 ) -> list[tuple[FloatArray, FloatArray, IntArray]]:
-    """Scans' legs (per scan: legs, scores, pairs and other segments in the laser's frame, as
-    :meth:`LaserPeople.legs` gives them) tracked in the world frame, each scan placed by its
-    transform (None: no TF). Per scan, in the laser's frame: the leg pairs and unpaired legs
-    that confirmed tracks took (someone seated side-on shows one leg), their scores and track
-    ids; with ``lone_legs`` every other unpaired leg too (track -1); without TF every pair
-    (track -1)."""
+    """A batch of scans' scored segments (:meth:`LaserPeople.segments`) tracked in the world
+    frame, each scan placed by its transform (None: no TF). Per scan, in the world frame: the
+    leg pairs and unpaired legs that confirmed tracks took (someone seated side-on shows one
+    leg), their scores and track ids; with ``lone_legs`` every other unpaired leg too (track
+    -1). A scan without TF gives every pair, at NaN, with track -1."""
+    world = _placed(found, placed)
     out: list[tuple[FloatArray, FloatArray, IntArray]] = []
-    for (legs, sc, pairs, others), stamp, tr in zip(found, t_ns, placed, strict=True):
-        mid, msc, lone = split_pairs(legs, sc, pairs)
-        if tr is None:
-            out.append((mid, msc, np.full(len(mid), -1, np.int64)))
+    for rows, stamp, tr in zip(found.rows, t_ns, placed, strict=True):
+        is_leg = found.is_leg[rows]
+        if tr is not None and not is_leg.any():  # most scans: nobody there
+            others = world[rows]
+            tracker.update(stamp, _NO_XY, _NO_SCORES, _NO_PAIRS, others if len(others) else None)
+            out.append((_NO_XY, _NO_SCORES, _NO_IDS))
             continue
-        world = apply2(tr, legs) if len(legs) else legs
-        got = tracker.update(stamp, world, sc, pairs, apply2(tr, others) if len(others) else None)
+        sc = found.scores[rows][is_leg]
+        seen = found.centre[rows][is_leg]
+        pairs = pair_indices(seen)  # as the laser saw them
+        if tr is None:
+            msc = split_pairs(seen, sc, pairs)[1]
+            out.append((np.full((len(msc), 2), np.nan), msc, np.full(len(msc), -1, np.int64)))
+            continue
+        legs, others = world[rows][is_leg], world[rows][~is_leg]
+        got = tracker.update(stamp, legs, sc, pairs, others if len(others) else None)
+        mid, msc, lone = split_pairs(legs, sc, pairs)
         take_p = got.pair_ids > 0
         take_l = np.ones(len(got.leg_ids), bool) if lone_legs else got.leg_ids > 0
         out.append(
@@ -97,3 +107,25 @@ def track_scans(
             )
         )
     return out
+
+
+_NO_XY = np.zeros((0, 2))
+_NO_SCORES = np.zeros(0)
+_NO_PAIRS = np.zeros((0, 2), np.int64)
+_NO_IDS = np.zeros(0, np.int64)
+
+
+def _placed(found: ScoredSegments, placed: list[Any]) -> FloatArray:
+    """(S, 2) every segment's centre in the world frame (NaN where its scan has no TF), all
+    at once: each scan's planar rotation and translation gathered per segment."""
+    rot = np.full((len(placed), 2, 2), np.nan)
+    shift = np.full((len(placed), 2), np.nan)
+    for k, tr in enumerate(placed):
+        if tr is not None:
+            rot[k] = tr.rotation[:2, :2]
+            shift[k] = tr.translation[:2]
+    r, t = rot[found.scan], shift[found.scan]
+    x, y = found.centre[:, 0], found.centre[:, 1]
+    return np.column_stack(
+        [r[:, 0, 0] * x + r[:, 0, 1] * y + t[:, 0], r[:, 1, 0] * x + r[:, 1, 1] * y + t[:, 1]]
+    )

@@ -80,3 +80,49 @@ def test_out_of_order_inserts():
     for t in (30, 10, 20, 0):
         tf.add("odom", "base_link", t, [float(t), 0, 0], q_yaw(0))
     assert tf.lookup("odom", "base_link", 15).translation[0] == pytest.approx(15.0)
+
+
+def test_lookups_are_remembered_until_a_transform_arrives():
+    """A lookup asked again gives the same transform (remembered); a transform added in
+    between changes it (interpolation from the new one), as does a re-parented frame; with
+    static transforms only, what is remembered stays bounded."""
+    import harstream.geometry.tf as T
+
+    tf = TfBuffer()
+    tf.add("map", "odom", 0, [0.0, 0, 0], q_yaw(0), static=True)
+    tf.add("odom", "base_link", 0, [0.0, 0, 0], q_yaw(0))
+    tf.add("odom", "base_link", 100, [10.0, 0, 0], q_yaw(0))
+    first = tf.lookup("map", "base_link", 50)
+    assert first.translation[0] == pytest.approx(5.0)
+    assert tf.lookup("map", "/base_link", 50) is first
+    tf.add("odom", "base_link", 60, [0.0, 0, 0], q_yaw(0))  # in between: 50 now lies in [0, 60]
+    assert tf.lookup("map", "base_link", 50).translation[0] == pytest.approx(0.0)
+    tf.add("map", "odom", 0, [1.0, 0, 0], q_yaw(0), static=True)  # the static one, changed
+    assert tf.lookup("map", "base_link", 50).translation[0] == pytest.approx(1.0)
+    tf.add("world", "odom", 0, [0.0, 2.0, 0], q_yaw(0), static=True)  # odom re-parented
+    assert tf.lookup("world", "base_link", 50).translation[1] == pytest.approx(2.0)
+    assert tf.frames == {"world", "odom", "base_link"}  # map is no frame of the tree now
+    with pytest.raises(TfError):
+        tf.lookup("map", "base_link", 50)
+    still = TfBuffer()
+    still.add("base_link", "laser", 0, [0.5, 0, 0], q_yaw(0), static=True)
+    for t in range(3 * T.MEMO):
+        still.lookup("base_link", "laser", t)
+    assert len(still._looked) <= T.MEMO
+
+
+def test_a_saved_buffer_forgets_what_it_derived():
+    """The state of a buffer holds its edges only; one read back looks up as the original."""
+    from harstream.engine.checkpoint import dumps, loads
+
+    tf = TfBuffer()
+    tf.add("map", "odom", 0, [1.0, 0, 0], q_yaw(0.3), static=True)
+    tf.add("odom", "base_link", 0, [0.0, 0, 0], q_yaw(0))
+    tf.add("odom", "base_link", 100, [10.0, 0, 0], q_yaw(1.0))
+    want = tf.lookup("map", "base_link", 30)
+    state = tf.__getstate__()
+    assert set(state) == {"cache_ns", "tolerance_ns", "_edges", "_warned_odom"}
+    back = loads(dumps({"tf": tf}, {}), {})["tf"]
+    got = back.lookup("map", "base_link", 30)
+    assert np.array_equal(got.rotation, want.rotation)
+    assert np.array_equal(got.translation, want.translation)

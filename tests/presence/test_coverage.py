@@ -224,3 +224,70 @@ def test_every_view_after_one_of_no_time_counts_and_triangles_too():
         np.array([0, 1, 2]),
     )
     assert _seen(cov, (0.5, 0.5), (0.5, 2.5), (2.2, 0.2)) == [0.0, 2.0, 3.0]
+
+
+def test_each_view_drawn_in_its_own_window_is_the_whole_raster_drawing_to_the_bit():
+    """Coverage draws a view only in the pixels round it: the same sums, bit for bit, as
+    drawing every view on the batch's whole raster (the earlier way, written out here), for
+    random fans, unions of two and views at negative coordinates."""
+    import cv2
+
+    from harstream.presence import coverage as C
+
+    rng = np.random.default_rng(11)
+    for _ in range(5):
+        views, secs = [], rng.uniform(0.05, 0.3, 12)
+        for _ in range(12):
+            o = rng.uniform(-6, 6, 2)
+            ang = np.linspace(-2.0, 2.0, 60) + rng.uniform(0, 6)
+            far = o + rng.uniform(0.5, 5, (60, 1)) * np.column_stack([np.cos(ang), np.sin(ang)])
+            poly = fan(o, far)
+            views.append(poly if rng.random() < 0.7 else [poly, poly[::-1] + 0.3])
+        cov = Coverage(TileGrid(0.2))
+        cov.add(views, secs, np.arange(12))
+        groups = [[v] if isinstance(v, np.ndarray) else v for v in views]
+        allp = np.vstack([p for g in groups for p in g]) / 0.2
+        i0, j0 = np.floor(allp.min(axis=0)).astype(int)
+        i1, j1 = np.floor(allp.max(axis=0)).astype(int)
+        acc = np.zeros((j1 - j0 + 1, i1 - i0 + 1))
+        layer = np.zeros_like(acc)
+        for g, s in zip(groups, secs, strict=True):
+            layer[:] = 0.0
+            for p in g:
+                q = np.round((p / 0.2 - [i0 + 0.5, j0 + 0.5]) * 16).astype(np.int32)
+                cv2.fillPoly(layer, [q.reshape(-1, 1, 2)], s, lineType=cv2.LINE_8, shift=C._SHIFT)
+            acc += layer
+        want = TileGrid(0.2)
+        want.add_raster(int(i0), int(j0), acc.T, 11)
+        assert cov.grid.total() > 0 and cov.grid.tile_keys() == want.tile_keys()
+        for (key, a), (_, b) in zip(cov.grid.tiles(), want.tiles(), strict=True):
+            assert np.array_equal(a, b), key
+
+
+def test_views_of_many_scans_are_each_scans_view():
+    """scan_views() of scans of two lasers (one all round): each scan's polygon, the apex at
+    its laser unless it sees all round, its far points the beams' reach placed by its TF."""
+    from harstream.geometry.placement import apply2
+    from harstream.geometry.tf import Transform
+    from harstream.presence.coverage import scan_views
+    from harstream.sources.convert import Scan, beam_angles
+
+    rng = np.random.default_rng(2)
+    front, ring = beam_angles(-2.0, 0.01, 401), beam_angles(0.0, 2 * math.pi / 360, 361)
+    scans, trs = [], []
+    for k in range(9):
+        angles = front if k % 3 else ring
+        r = rng.uniform(0.2, 12.0, len(angles))
+        r[rng.integers(0, len(r), 20)] = np.nan
+        scans.append(Scan(k, "laser", angles, r, r > 10.0))
+        yaw = rng.uniform(-3, 3)
+        rot = np.array(
+            [[math.cos(yaw), -math.sin(yaw), 0], [math.sin(yaw), math.cos(yaw), 0], [0, 0, 1]]
+        )
+        trs.append(Transform(rot, np.r_[rng.uniform(-5, 5, 2), 0.3]))
+    got = scan_views(trs, scans, 8.0)
+    for g, s, tr in zip(got, scans, trs, strict=True):
+        reach = beam_reach(s.ranges, s.no_return, 8.0)
+        far = apply2(tr, reach[:, None] * np.column_stack([np.cos(s.angles), np.sin(s.angles)]))
+        want = far if s.angles is ring else np.vstack([tr.translation[:2], far])
+        assert g.shape == want.shape and np.allclose(g, want, rtol=0, atol=1e-12)

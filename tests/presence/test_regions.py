@@ -323,3 +323,48 @@ def test_nothing_observed_is_an_empty_field_of_the_grids_cell():
     for a in (f.observed, f.dwell, f.rate, f.low):
         assert a.shape == (0,) and a.dtype == np.float64
     assert regions(f, rate_min=0.2, min_observed_s=10.0, outline=0.5) == []
+
+
+def test_smoothing_the_block_of_tiles_is_smoothing_each_tile_to_the_bit(monkeypatch):
+    """smooth() filters the block round all tiles at once when it is compact: every cell's
+    values and their order are those of filtering tile by tile (the kernel never reaches past
+    a tile's halo); tiles far apart are filtered one by one."""
+    import harstream.presence.regions as reg
+    from harstream.presence.tiles import TILE
+
+    rng = np.random.default_rng(5)
+    cov, dwell = TileGrid(0.2), TileGrid(0.2)
+    for _ in range(40):
+        i, j = rng.integers(-50, 90, 2)
+        cov.add_raster(int(i), int(j), rng.uniform(0, 30, (int(rng.integers(1, 40)), 25)))
+    dwell.add_points(rng.uniform(-10, 18, (300, 2)), rng.uniform(0, 5, 300))
+    assert len(reg._blocks(cov.tile_keys(), 8)) == 1  # compact: one block
+    got = reg.smooth(cov, dwell, 0.5, tau_s=10.0, credible=0.95)
+
+    def per_tile(keys: list[tuple[int, int]], halo: int) -> list[tuple[int, int, int, int, list]]:
+        size = TILE + 2 * halo
+        return [(i * TILE - halo, j * TILE - halo, size, size, [(i, j)]) for i, j in keys]
+
+    monkeypatch.setattr(reg, "_blocks", per_tile)
+    want = reg.smooth(cov, dwell, 0.5, tau_s=10.0, credible=0.95)
+    assert len(got.ij) > 5000
+    for name in ("ij", "observed", "dwell", "rate", "low"):
+        assert np.array_equal(getattr(got, name), getattr(want, name)), name
+    monkeypatch.undo()
+    far = [(0, 0), (0, 1), (500, 3)]  # a second building far away: no block across the gap
+    assert [b[4] for b in reg._blocks(far, 8)] == [[k] for k in far]
+
+
+def test_components_on_a_raster_number_them_as_the_graph_does():
+    """Cells close together are labelled on a raster, cells far apart as a graph: the same
+    labels (components numbered by their first cell), shuffled sets with cells at i < 0."""
+    from harstream.presence.regions import _graph_components
+
+    rng = np.random.default_rng(8)
+    for _ in range(100):
+        w = int(rng.integers(2, 50))
+        ij = np.unique(rng.integers(-w, w, (int(rng.integers(1, 300)), 2)), axis=0)
+        rng.shuffle(ij)
+        assert np.array_equal(components(ij), _graph_components(ij))
+    far = np.array([[0, 0], [1, 1], [5000, 5000], [5001, 5000], [3, 3]])
+    assert components(far).tolist() == [0, 0, 1, 1, 2]

@@ -159,3 +159,42 @@ def test_position_measurements():
     t, fr, xyz, rel = convert.position_measurements(people(R1, 5 * 10**9))
     assert t == 5 * 10**9 and fr == "base_link" and xyz.tolist() == [[1.0, 2.0, 0.0]]
     assert rel.tolist() == [0.9]
+
+
+def test_scans_of_a_batch_are_each_scan_converted_and_share_their_layout():
+    """laser_scans() of a batch mixing two lasers (two beam layouts, one with other range
+    limits) and stamps: each scan as laser_scan() makes it, in the batch's order; the scans of
+    one layout share one read-only angles array, and its cosines are computed once."""
+    T = R1.types["sensor_msgs/msg/LaserScan"]
+    rng = np.random.default_rng(3)
+
+    def msg(k: int, n: int, lo: float) -> object:
+        r = rng.uniform(0.0, 6.0, n).astype(np.float32)
+        r[rng.integers(0, n, 5)] = np.inf
+        r[rng.integers(0, n, 3)] = np.nan
+        return T(
+            header=header(R1, t=10**9 + k, fr="/laser" if n == 9 else "rear"),
+            angle_min=-1.0,
+            angle_max=1.0,
+            angle_increment=2.0 / (n - 1),
+            time_increment=0.0,
+            scan_time=0.1,
+            range_min=lo,
+            range_max=5.0,
+            ranges=r,
+            intensities=np.zeros(0, np.float32),
+        )
+
+    msgs = [msg(k, 9 if k % 3 else 5, 0.1 if k % 2 else 0.3) for k in range(12)]
+    got = convert.laser_scans(msgs)
+    for m, g in zip(msgs, got, strict=True):
+        want = convert.laser_scan(m)
+        assert (g.t_ns, g.frame) == (want.t_ns, want.frame)
+        for a, b in ((g.angles, want.angles), (g.ranges, want.ranges)):
+            assert np.array_equal(a, b, equal_nan=True)
+        assert np.array_equal(g.no_return, want.no_return)
+        assert np.array_equal(g.points, want.points, equal_nan=True)
+    assert got[1].angles is got[2].angles and not got[1].angles.flags.writeable
+    assert convert.directions(got[1].angles)[0] is convert.directions(got[2].angles)[0]
+    assert got[0].angles is not got[1].angles  # another layout
+    assert convert.laser_scans([]) == []
