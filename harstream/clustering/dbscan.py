@@ -21,15 +21,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 import numpy.typing as npt
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
-from scipy.spatial import cKDTree
 
 from harstream.errors import ParameterError
 from harstream.observation import FloatArray, IntArray
+
+if TYPE_CHECKING:
+    from scipy.spatial import cKDTree
 
 _SLACK = 1e-9  # relative: tree queries look slightly beyond eps, exact tests decide
 
@@ -87,6 +88,8 @@ def dbscan(xy: FloatArray, eps: float, min_pts: int) -> DbscanResult:
     key = cell[:, 0] * (int(cell[:, 1].max()) + 1) + cell[:, 1]
     ukey, cell_of, cell_count = np.unique(key, return_inverse=True, return_counts=True)
     core = cell_count[cell_of] >= min_pts
+
+    from scipy.spatial import cKDTree  # scipy's trees and graphs: only when clustering
 
     tree = cKDTree(pts)
     light = np.flatnonzero(~core)
@@ -194,6 +197,10 @@ def _core_cell_components(
         rx, ry = find(x), find(y)
         if rx != ry:
             parent[rx] = ry
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+    from scipy.spatial import cKDTree
+
     trees: dict[int, cKDTree] = {}
     eps = math.sqrt(eps2)
     for x, y in zip(a[~small].tolist(), b[~small].tolist(), strict=True):

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from harstream.errors import ParameterError
 from harstream.observation import FloatArray
@@ -15,6 +14,8 @@ def k_distances(xy: FloatArray, min_pts: int) -> FloatArray:
     pts = np.asarray(xy, dtype=np.float64)
     if len(pts) < min_pts + 1:
         raise ParameterError(f"eps=auto needs more than min_pts={min_pts} positions")
+    from scipy.spatial import cKDTree  # only when asked for: 0.25 s of scipy to import
+
     dist, _ = cKDTree(pts).query(pts, k=min_pts)
     return np.sort(np.asarray(dist).reshape(len(pts), -1)[:, -1])
 

@@ -18,7 +18,6 @@ from __future__ import annotations
 import warnings
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from harstream.errors import ParameterError
 from harstream.observation import FloatArray, IntArray
@@ -54,6 +53,8 @@ def near_pairs(pts: FloatArray, r0: float) -> tuple[FloatArray, FloatArray]:
     uniq, mult = np.unique(pts, axis=0, return_counts=True)
     w = mult.astype(np.float64)
     edges = np.linspace(0.0, r0, NEAR_STEPS + 1)
+    from scipy.spatial import cKDTree  # only when asked for: 0.25 s of scipy to import
+
     tree = cKDTree(uniq)
     cumulative = tree.count_neighbors(tree, edges, weights=(w, w))  # ordered, with i == j
     return np.r_[0.0, 0.5 * (edges[1:] + edges[:-1])], np.diff(np.r_[len(pts), cumulative])

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import numpy as np
 import numpy.typing as npt
-from scipy.spatial import ConvexHull, QhullError
 
 from harstream.observation import FloatArray
 
@@ -23,6 +22,8 @@ def convex_hull(xy: FloatArray) -> FloatArray:
     Points that span no area (fewer than 3 distinct, or collinear) get the hull of a
     ``DEGENERATE_PAD`` square around each point, so every cluster has a proper polygon.
     """
+    from scipy.spatial import ConvexHull, QhullError  # only when asked for: 0.25 s to import
+
     pts = np.unique(np.asarray(xy, dtype=np.float64).reshape(-1, 2), axis=0)
     if len(pts) >= 3:
         try:

@@ -26,8 +26,6 @@ from dataclasses import dataclass
 
 import numpy as np
 from scipy.ndimage import gaussian_filter, label
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 from harstream.geometry.polygon import area
 from harstream.observation import FloatArray, IntArray
@@ -197,6 +195,9 @@ def components(ij: IntArray) -> IntArray:
 
 def _graph_components(ij: IntArray) -> IntArray:
     """:func:`components` of cells spread far apart: a graph of 8-neighbours."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
     n = len(ij)
     key = (ij[:, 0] << 32) + ij[:, 1]
     order = np.argsort(key)

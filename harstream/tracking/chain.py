@@ -24,7 +24,6 @@ have a people tracker of their own (:mod:`harstream.tracking.people`).
 from __future__ import annotations
 
 import numpy as np
-from scipy.optimize import linear_sum_assignment
 
 from harstream.errors import require_positive
 from harstream.observation import FloatArray, IntArray
@@ -112,6 +111,8 @@ def assign(cost: FloatArray, far: float = _FAR) -> tuple[IntArray, IntArray]:
     if mutual.all() or cost.shape[0] == 1:
         ok = cost[rows, best_col] < far
         return rows[ok], best_col[ok]
+    from scipy.optimize import linear_sum_assignment  # rarely needed, 0.25 s to import
+
     r, c = linear_sum_assignment(cost)
     ok = cost[r, c] < far
     return r[ok].astype(np.int64), c[ok].astype(np.int64)
