@@ -27,6 +27,7 @@ import numpy.typing as npt
 from harstream.clustering.hars import HarEvent, RegionUpdate
 from harstream.engine.config import RunConfig
 from harstream.engine.contracts import Clustering, MessageSource, RunResult, RunStats, Sink
+from harstream.engine.plan import plan_topics
 from harstream.engine.regions import RegionsResult
 from harstream.engine.store import KEPT_CODE, SOURCE_NAMES, STATUS_CODE, PositionStore, status_codes
 from harstream.engine.thesis import ThesisStream
@@ -42,7 +43,7 @@ from harstream.perception.people import LaserPeople, jpeg
 from harstream.preprocess.reject import preprocess
 from harstream.presence.model import PresenceModel, PresenceResult
 from harstream.sources import convert
-from harstream.sources.recording import Message, Recording, TopicInfo
+from harstream.sources.recording import Message, Recording
 
 NS = 1_000_000_000
 TICK_NS = 2 * NS  # process the queue at most this often (bag time): batches of scans
@@ -136,37 +137,6 @@ class Engine:
 
     # -- setup ---------------------------------------------------------------------------
 
-    def _plan(self, topics: list[TopicInfo]) -> dict[str, list[str]]:
-        """Role -> topics this run reads (flags/config first, else by type)."""
-        by_role: dict[str, list[TopicInfo]] = {}
-        for t in topics:
-            by_role.setdefault(t.role, []).append(t)
-        names = {t.topic for t in topics}
-        plan: dict[str, list[str]] = {}
-        plan["tf"] = [t.topic for t in by_role.get("tf", [])]
-        plan["tf_static"] = [t.topic for t in by_role.get("tf_static", [])]
-        for role, topic in self.cfg.topics.items():
-            if topic not in names:
-                raise SourceError(
-                    f"unknown topic {topic} for {role} (the recording has: "
-                    f"{', '.join(sorted(names)) or 'none'})"
-                )
-        src = set(self.cfg.sources)
-
-        def pick(role: str, many: bool = False) -> list[str]:
-            if role in self.cfg.topics:
-                return [self.cfg.topics[role]]
-            found = sorted(by_role.get(role, []), key=_preference)
-            return [t.topic for t in found] if many else [t.topic for t in found[:1]]
-
-        plan["map"] = pick("map") if self.occupancy is None else []
-        plan["camera_info"] = pick("camera_info", many=True) if "camera" in src else []
-        plan["camera"] = pick("camera") if "camera" in src else []
-        plan["depth"] = pick("depth") if "camera" in src else []
-        plan["scan"] = pick("scan", many=True) if "laser" in src else []
-        plan["positions"] = pick("positions", many=True) if "positions" in src else []
-        return {k: v for k, v in plan.items() if v}
-
     def _image_detector(self) -> str:
         if self.cfg.detector:
             return self.cfg.detector
@@ -239,7 +209,7 @@ class Engine:
 
     def _begin(self, rec: MessageSource) -> None:
         """The plan of a new pass: the topics it reads and its first bag time."""
-        self.topics = self._plan(rec.topics)
+        self.topics = plan_topics(rec.topics, self.cfg, with_map=self.occupancy is None)
         if not any(r in self.topics for r in ("camera", "depth", "scan", "positions")):
             raise SourceError(
                 f"nothing to detect people in: no {'/'.join(self.cfg.sources)} topic "
@@ -477,12 +447,3 @@ class Engine:
             out = self.model.result(obs, status, self.store.tracks())
         out.seconds = {"run": self.stats.seconds}
         return out
-
-
-def _preference(t: TopicInfo) -> tuple[int, str]:
-    """Topic order within a role: compressed colour images and 'rgb'/'color' names first."""
-    name = t.topic.lower()
-    score = 0 if "compressed" in t.msgtype.lower() else 1
-    score += 0 if ("rgb" in name or "color" in name) else 1
-    score += 2 if "compresseddepth" in name else 0
-    return score, t.topic
