@@ -456,3 +456,34 @@ def test_positions_spilled_to_disk_give_the_same_run(tmp_path, with_sink):
     for name in ("status", "track", "rate", "cluster"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name))
     assert [h.cells.tolist() for h in a.hars] == [h.cells.tolist() for h in b.hars]
+
+
+def test_scans_come_in_batches_of_6_s_once_the_leg_model_is_chosen(tmp_path):
+    """Without images, scans are processed 6 s of bag time at a time once the leg model is
+    settled (a re-clustering cuts one short): at once for a named model, after the first 2-s
+    batches for ``auto`` (which chooses on the legs of those); the batches cover every scan."""
+    from harstream.engine.stream import SCAN_TICK_NS, TICK_NS
+
+    path = office_bag.write(tmp_path / "laser.bag", "bag", duration=60.0, sensor="laser")
+    sizes: dict[str, list[int]] = {}
+    for model in ("real+sim", None):
+        eng = Engine(RunConfig(leg_model=model))
+        stage, seen = eng._laser_stage, []
+
+        def counted(msgs, place, stage=stage, seen=seen):
+            seen.append(len(msgs))
+            return stage(msgs, place)
+
+        eng._laser_stage = counted
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            res = eng.run([path])
+        assert sum(seen) == res.stats.scans == res.stats.messages["scan"]
+        sizes[str(model)] = seen
+    hz = sum(sizes["None"]) / 60.0
+    assert SCAN_TICK_NS == 3 * TICK_NS
+    named = sizes["real+sim"]
+    assert max(named) <= 6 * hz + 2
+    assert sum(abs(n - 6 * hz) <= 2 for n in named) >= len(named) / 2
+    auto = sizes["None"]
+    assert abs(auto[1] - 2 * hz) <= 2 and abs(max(auto) - 6 * hz) <= 2  # 2 s, then 6 s
