@@ -173,6 +173,21 @@ def footprints(xy: FloatArray) -> list[FloatArray]:
     return [np.asarray(p + sq) for p in np.asarray(xy, np.float64).reshape(-1, 2)]
 
 
+def _filled(q: npt.NDArray[np.int32], value: float) -> tuple[int, int, FloatArray]:
+    """A polygon's pixels: (row, column) of the first, and ``value`` where OpenCV fills it
+    (vertices (K, 2) in fixed point, _SHIFT fractional bits). OpenCV rounds a span's ends to
+    the nearest pixel, so it fills pixels up to half a pixel beyond the polygon: each polygon is
+    drawn on a layer of its own extent and a pixel more (the batch's raster has more), so
+    that a view covers the same cells whatever views it comes with (before, those beyond it
+    counted only where another view of the batch had stretched the raster)."""
+    c0, r0 = (int(q[:, 0].min()) >> _SHIFT) - 1, (int(q[:, 1].min()) >> _SHIFT) - 1
+    c1, r1 = (int(q[:, 0].max()) >> _SHIFT) + 2, (int(q[:, 1].max()) >> _SHIFT) + 2
+    layer = np.zeros((r1 - r0, c1 - c0))
+    origin = np.array([c0 << _SHIFT, r0 << _SHIFT], np.int32)
+    cv2.fillPoly(layer, [(q - origin).reshape(-1, 1, 2)], value, cv2.LINE_8, shift=_SHIFT)
+    return r0, c0, layer
+
+
 def _extent(p: FloatArray) -> tuple[float, float, float, float]:
     """(x min, y min, x max, y max) of (N, 2) points (a column at a time: numpy reduces the
     long axis of an (N, 2) array many times slower)."""
@@ -210,10 +225,13 @@ class Coverage:
     def _draw(
         self, groups: list[list[FloatArray]], seconds: FloatArray, t_ns: int, allp: FloatArray
     ) -> None:
-        """Rasterise the groups (their points ``allp`` in cell units) and add their seconds.
-        Each group is drawn in a layer of its own extent only, then added to the batch's."""
+        """Rasterise the groups (their points ``allp`` in cell units) and add their seconds:
+        each polygon drawn over its own extent (:func:`_filled`), then added to the batch's
+        raster."""
         cell = self.grid.cell
-        i0, j0, i1, j1 = (math.floor(v) for v in _extent(allp))
+        x0, y0, x1, y1 = _extent(allp)  # two cells of margin round it: see _filled
+        i0, j0 = math.floor(x0) - 2, math.floor(y0) - 2
+        i1, j1 = math.floor(x1) + 2, math.floor(y1) + 2
         acc = np.zeros((j1 - j0 + 1, i1 - i0 + 1))
         scale = float(1 << _SHIFT)
         offset = np.array([i0 + 0.5, j0 + 0.5])
@@ -228,19 +246,20 @@ class Coverage:
             ]
             if not px:
                 continue
-            # the group's window: whole pixels round its vertices (an integer shift of the
-            # fixed-point vertices moves OpenCV's pixels by as much, exactly)
-            q = np.vstack(px)
-            c0 = max(0, (int(q[:, 0].min()) >> _SHIFT) - 1)
-            r0 = max(0, (int(q[:, 1].min()) >> _SHIFT) - 1)
-            c1 = min(acc.shape[1], (int(q[:, 0].max()) >> _SHIFT) + 2)
-            r1 = min(acc.shape[0], (int(q[:, 1].max()) >> _SHIFT) + 2)
-            layer = np.zeros((r1 - r0, c1 - c0))
-            origin = np.array([c0 << _SHIFT, r0 << _SHIFT], np.int32)
-            for v in px:  # a union: each polygon drawn on its own, so overlaps count once
-                shifted = (v - origin).reshape(-1, 1, 2)
-                cv2.fillPoly(layer, [shifted], s, lineType=cv2.LINE_8, shift=_SHIFT)
-            acc[r0:r1, c0:c1] += layer
+            if len(px) == 1:
+                r0, c0, layer = _filled(px[0], s)
+                acc[r0 : r0 + layer.shape[0], c0 : c0 + layer.shape[1]] += layer
+                continue
+            parts = [_filled(v, s) for v in px]  # a union: overlaps count once
+            r0 = min(r for r, _, _ in parts)
+            c0 = min(c for _, c, _ in parts)
+            r1 = max(r + m.shape[0] for r, _, m in parts)
+            c1 = max(c + m.shape[1] for _, c, m in parts)
+            union = np.zeros((r1 - r0, c1 - c0))
+            for r, c, m in parts:
+                here = union[r - r0 : r - r0 + m.shape[0], c - c0 : c - c0 + m.shape[1]]
+                np.maximum(here, m, out=here)
+            acc[r0:r1, c0:c1] += union
         self.grid.add_raster(i0, j0, acc.T, t_ns)
 
     def disc(

@@ -226,42 +226,41 @@ def test_every_view_after_one_of_no_time_counts_and_triangles_too():
     assert _seen(cov, (0.5, 0.5), (0.5, 2.5), (2.2, 0.2)) == [0.0, 2.0, 3.0]
 
 
-def test_each_view_drawn_in_its_own_window_is_the_whole_raster_drawing_to_the_bit():
-    """Coverage draws a view only in the pixels round it: the same sums, bit for bit, as
-    drawing every view on the batch's whole raster (the earlier way, written out here), for
-    random fans, unions of two and views at negative coordinates."""
-    import cv2
-
-    from harstream.presence import coverage as C
-
+def test_the_cells_a_view_covers_do_not_depend_on_the_views_it_comes_with():
+    """A view covers the same cells alone, with the views of its batch or in batches of three
+    (random fans, some with beams that saw nothing, i.e. spikes back to the laser, unions of
+    two, negative coordinates): OpenCV fills pixels up to half a pixel beyond a vertex, which
+    counted only where the batch's raster reached; sums of dyadic seconds are exact, so the
+    grids must be equal to the bit. No cell covered lies a cell beyond a view's extent."""
     rng = np.random.default_rng(11)
-    for _ in range(5):
-        views, secs = [], rng.uniform(0.05, 0.3, 12)
-        for _ in range(12):
-            o = rng.uniform(-6, 6, 2)
-            ang = np.linspace(-2.0, 2.0, 60) + rng.uniform(0, 6)
-            far = o + rng.uniform(0.5, 5, (60, 1)) * np.column_stack([np.cos(ang), np.sin(ang)])
-            poly = fan(o, far)
-            views.append(poly if rng.random() < 0.7 else [poly, poly[::-1] + 0.3])
+    views, secs = [], rng.integers(1, 8, 24) / 8.0
+    for _ in range(24):
+        o = rng.uniform(-6, 6, 2)
+        ang = np.linspace(-2.0, 2.0, 60) + rng.uniform(0, 6)
+        reach = rng.uniform(0.5, 5, (60, 1))
+        reach[rng.random(60) < 0.2] = 0.0  # invalid beams: back to the laser
+        poly = fan(o, o + reach * np.column_stack([np.cos(ang), np.sin(ang)]))
+        views.append(poly if rng.random() < 0.7 else [poly, poly[::-1] + 0.3])
+
+    def grid(size: int) -> TileGrid:
         cov = Coverage(TileGrid(0.2))
-        cov.add(views, secs, np.arange(12))
-        groups = [[v] if isinstance(v, np.ndarray) else v for v in views]
-        allp = np.vstack([p for g in groups for p in g]) / 0.2
-        i0, j0 = np.floor(allp.min(axis=0)).astype(int)
-        i1, j1 = np.floor(allp.max(axis=0)).astype(int)
-        acc = np.zeros((j1 - j0 + 1, i1 - i0 + 1))
-        layer = np.zeros_like(acc)
-        for g, s in zip(groups, secs, strict=True):
-            layer[:] = 0.0
-            for p in g:
-                q = np.round((p / 0.2 - [i0 + 0.5, j0 + 0.5]) * 16).astype(np.int32)
-                cv2.fillPoly(layer, [q.reshape(-1, 1, 2)], s, lineType=cv2.LINE_8, shift=C._SHIFT)
-            acc += layer
-        want = TileGrid(0.2)
-        want.add_raster(int(i0), int(j0), acc.T, 11)
-        assert cov.grid.total() > 0 and cov.grid.tile_keys() == want.tile_keys()
-        for (key, a), (_, b) in zip(cov.grid.tiles(), want.tiles(), strict=True):
-            assert np.array_equal(a, b), key
+        for k in range(0, 24, size):
+            cov.add(views[k : k + size], secs[k : k + size], np.arange(k, k + size))
+        return cov.grid
+
+    one, three, all_ = (dict(grid(n).tiles()) for n in (1, 3, 24))
+    assert one and set(one) == set(three) == set(all_)
+    for key, a in one.items():
+        assert np.array_equal(a, three[key]) and np.array_equal(a, all_[key]), key
+    for v in views[:8]:
+        alone = Coverage(TileGrid(0.2))
+        alone.add([v], np.array([1.0]), np.array([0]))
+        pts = np.vstack(v if isinstance(v, list) else [v]) / 0.2
+        lo, hi = np.floor(pts.min(axis=0)) - 1, np.floor(pts.max(axis=0)) + 1
+        for (ti, tj), vals in alone.grid.tiles():
+            a, b = np.nonzero(vals)
+            ij = np.column_stack([a + 32 * ti, b + 32 * tj])
+            assert ((ij >= lo) & (ij <= hi)).all()
 
 
 def test_views_of_many_scans_are_each_scans_view():
