@@ -13,7 +13,9 @@ Each sensor message observes a region of the floor, as a polygon in the map fram
   round every valid position the message holds (what was seen was observed).
 
 :class:`Coverage` rasterises the polygons onto the cells of a :class:`TileGrid` (a cell is
-observed when its centre lies inside) and adds the seconds each message stands for.
+observed when OpenCV's fill of the polygon takes it: its centre inside, or within about half a
+cell of the outline) and adds the seconds each message stands for; a view covers the same
+cells whichever views it is drawn with.
 """
 
 from __future__ import annotations
