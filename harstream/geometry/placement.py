@@ -116,6 +116,28 @@ class Placement:
         return h if 0.3 <= h <= 2.5 else None
 
 
+def planar(trs: list[Transform | None]) -> tuple[FloatArray, FloatArray]:
+    """The planar parts of transforms: rotations (N, 2, 2) and shifts (N, 2), NaN for None."""
+    rot = np.full((len(trs), 2, 2), np.nan)
+    shift = np.full((len(trs), 2), np.nan)
+    for k, tr in enumerate(trs):
+        if tr is not None:
+            rot[k] = tr.rotation[:2, :2]
+            shift[k] = tr.translation[:2]
+    return rot, shift
+
+
+def apply_planar(
+    rot: FloatArray, shift: FloatArray, x: FloatArray, y: FloatArray
+) -> tuple[FloatArray, FloatArray]:
+    """Planar points (x, y) moved by rotations (..., 2, 2) and shifts (..., 2) that broadcast
+    with them, elementwise: many transforms applied at once."""
+    return (
+        rot[..., 0, 0] * x + rot[..., 0, 1] * y + shift[..., 0],
+        rot[..., 1, 0] * x + rot[..., 1, 1] * y + shift[..., 1],
+    )
+
+
 def apply2(tr: Transform, xy: FloatArray) -> FloatArray:
     """A 3-D transform applied to planar points (z = 0), planar result."""
     pts = np.column_stack([xy, np.zeros(len(xy))])

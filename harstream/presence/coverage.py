@@ -28,6 +28,7 @@ import numpy as np
 import numpy.typing as npt
 
 from harstream.geometry.occupancy import OccupancyMap
+from harstream.geometry.placement import apply_planar, planar
 from harstream.geometry.tf import Transform
 from harstream.observation import FloatArray, IntArray
 from harstream.presence.tiles import TileGrid
@@ -75,16 +76,8 @@ def scan_views(trs: list[Transform], scans: list[Scan], view_range: float) -> li
         angles = scans[ks[0]].angles
         r = np.stack([beam_reach(scans[k].ranges, scans[k].no_return, view_range) for k in ks])
         cos, sin = directions(angles)
-        lx, ly = r * cos, r * sin  # (V, B) in each laser's frame
-        rot = np.stack([trs[k].rotation[:2, :2] for k in ks])
-        at = np.stack([trs[k].translation[:2] for k in ks])
-        far = np.stack(
-            [
-                rot[:, 0, 0, None] * lx + rot[:, 0, 1, None] * ly + at[:, 0, None],
-                rot[:, 1, 0, None] * lx + rot[:, 1, 1, None] * ly + at[:, 1, None],
-            ],
-            axis=-1,
-        )
+        rot, at = planar([trs[k] for k in ks])
+        far = np.stack(apply_planar(rot[:, None], at[:, None], r * cos, r * sin), axis=-1)
         if not (len(angles) > 1 and np.ptp(angles) >= 2 * math.pi - 1e-3):  # not a full circle
             far = np.concatenate([at[:, None, :], far], axis=1)
         for k, poly in zip(ks, far, strict=True):
@@ -190,6 +183,21 @@ def _filled(q: npt.NDArray[np.int32], value: float) -> tuple[int, int, FloatArra
     return r0, c0, layer
 
 
+def _union(parts: list[tuple[int, int, FloatArray]]) -> tuple[int, int, FloatArray]:
+    """Filled polygons (:func:`_filled`) as one layer: overlaps count once."""
+    if len(parts) == 1:
+        return parts[0]
+    r0 = min(r for r, _, _ in parts)
+    c0 = min(c for _, c, _ in parts)
+    r1 = max(r + m.shape[0] for r, _, m in parts)
+    c1 = max(c + m.shape[1] for _, c, m in parts)
+    union = np.zeros((r1 - r0, c1 - c0))
+    for r, c, m in parts:
+        here = union[r - r0 : r - r0 + m.shape[0], c - c0 : c - c0 + m.shape[1]]
+        np.maximum(here, m, out=here)
+    return r0, c0, union
+
+
 def _extent(p: FloatArray) -> tuple[float, float, float, float]:
     """(x min, y min, x max, y max) of (N, 2) points (a column at a time: numpy reduces the
     long axis of an (N, 2) array many times slower)."""
@@ -246,22 +254,9 @@ class Coverage:
                 for p in g
                 if len(p) >= 3
             ]
-            if not px:
-                continue
-            if len(px) == 1:
-                r0, c0, layer = _filled(px[0], s)
+            if px:
+                r0, c0, layer = _union([_filled(v, s) for v in px])
                 acc[r0 : r0 + layer.shape[0], c0 : c0 + layer.shape[1]] += layer
-                continue
-            parts = [_filled(v, s) for v in px]  # a union: overlaps count once
-            r0 = min(r for r, _, _ in parts)
-            c0 = min(c for _, c, _ in parts)
-            r1 = max(r + m.shape[0] for r, _, m in parts)
-            c1 = max(c + m.shape[1] for _, c, m in parts)
-            union = np.zeros((r1 - r0, c1 - c0))
-            for r, c, m in parts:
-                here = union[r - r0 : r - r0 + m.shape[0], c - c0 : c - c0 + m.shape[1]]
-                np.maximum(here, m, out=here)
-            acc[r0:r1, c0:c1] += union
         self.grid.add_raster(i0, j0, acc.T, t_ns)
 
     def disc(

@@ -154,13 +154,7 @@ def directions(angles: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 def laser_scan(msg: Any) -> Scan:
     """sensor_msgs/LaserScan; ranges outside [range_min, range_max] or non-finite are NaN."""
-    r = np.asarray(msg.ranges, dtype=np.float64).copy()
-    angles = beam_angles(msg.angle_min, msg.angle_increment, len(r))
-    with np.errstate(invalid="ignore"):
-        bad = ~np.isfinite(r) | (r < msg.range_min) | (r > msg.range_max)
-        far = np.isposinf(r) | (r > msg.range_max)
-    r[bad] = np.nan
-    return Scan(stamp_ns(msg.header), frame(msg.header.frame_id), angles, r, far)
+    return laser_scans([msg])[0]
 
 
 def laser_scans(msgs: list[Any]) -> list[Scan]:

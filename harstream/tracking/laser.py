@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from harstream.geometry.placement import apply_planar, planar
 from harstream.observation import FloatArray, IntArray
 from harstream.perception.legs import MAX_LEG_WIDTH, pair_indices, segment, split_pairs
 from harstream.perception.people import ScoredSegments
@@ -118,14 +119,6 @@ _NO_IDS = np.zeros(0, np.int64)
 def _placed(found: ScoredSegments, placed: list[Any]) -> FloatArray:
     """(S, 2) every segment's centre in the world frame (NaN where its scan has no TF), all
     at once: each scan's planar rotation and translation gathered per segment."""
-    rot = np.full((len(placed), 2, 2), np.nan)
-    shift = np.full((len(placed), 2), np.nan)
-    for k, tr in enumerate(placed):
-        if tr is not None:
-            rot[k] = tr.rotation[:2, :2]
-            shift[k] = tr.translation[:2]
-    r, t = rot[found.scan], shift[found.scan]
-    x, y = found.centre[:, 0], found.centre[:, 1]
-    return np.column_stack(
-        [r[:, 0, 0] * x + r[:, 0, 1] * y + t[:, 0], r[:, 1, 0] * x + r[:, 1, 1] * y + t[:, 1]]
-    )
+    rot, shift = planar(placed)
+    s = found.scan
+    return np.column_stack(apply_planar(rot[s], shift[s], found.centre[:, 0], found.centre[:, 1]))
