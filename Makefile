@@ -9,14 +9,15 @@ STAMP := $(VENV)/.installed
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
-	$(BIN)/python -m pip install --quiet -e '.[dev,dask]'
+	$(BIN)/python -m pip install --quiet -e '.[dev,dask,train]'
 	touch $(STAMP)
 
 demo: $(STAMP)
 	$(BIN)/harstream demo
 
+# every core (pytest-xdist), and the 20 slowest tests listed at the end
 test: $(STAMP)
-	$(BIN)/python -m pytest -q
+	$(BIN)/python -m pytest -q -n auto --durations=20
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py

@@ -29,7 +29,7 @@ REGIONS_CHILD = """
 import json, sys, time
 from harstream.cli import build_parser
 from harstream.cli import regions as R
-from harstream.cli.common import load_inputs, presence_params_from
+from harstream.cli.common import config_of, load_inputs
 from harstream.presence.batch import find_presence
 from harstream.sinks.geojson import write_hars
 day, out = sys.argv[1], sys.argv[2]
@@ -38,7 +38,7 @@ args = build_parser(argv).parse_args(argv)
 a = time.perf_counter()
 obs, track, occupancy = load_inputs(args)
 b = time.perf_counter()
-result = find_presence(obs, presence_params_from(args), occupancy, track)
+result = find_presence(obs, config_of(args).presence, occupancy, track)
 c = time.perf_counter()
 R.write_points(out, result)
 d = time.perf_counter()

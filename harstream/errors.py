@@ -1,6 +1,7 @@
 """harstream's exceptions: one base, one per pipeline stage.
 
-The CLI turns any :class:`HarstreamError` into one line on stderr and a non-zero exit.
+The CLI turns any :class:`HarstreamError` into one line on stderr and a non-zero exit (2 for a
+:class:`UsageError`, 1 for the others).
 Third-party errors are wrapped at the stage boundary (``raise SourceError(...) from err``).
 """
 
@@ -16,6 +17,11 @@ class HarstreamError(Exception):
 
 class ParameterError(HarstreamError, ValueError):
     """A parameter has a value harstream cannot use (the message names it)."""
+
+
+class UsageError(ParameterError):
+    """A value given on the command line or in a config file that cannot be used: the CLI
+    exits 2, as for any usage error."""
 
 
 class SourceError(HarstreamError):

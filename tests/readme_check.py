@@ -1,10 +1,11 @@
-"""The README's examples, run: every code block with ``$ command`` lines is executed in a scratch
-folder and its output compared with the README's, timings aside.
+"""The examples of the README and of docs/, run: every code block with ``$ command`` lines is
+executed in a scratch folder and its output compared with the document's, timings aside; and
+``docs/commands.md``, the command reference, written from the parsers.
 
 ``python -m tests.readme_check`` checks every block (``--fast``: the ones that take seconds, as
 ``make test`` does); ``--write`` (``make readme``) rewrites the blocks with what the commands
-print now. A block the table below does not know is an error: a new example cannot go
-unchecked.
+print now, and the command reference. A block the table below does not know is an error: a new
+example cannot go unchecked.
 """
 
 from __future__ import annotations
@@ -23,6 +24,8 @@ from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
 README = ROOT / "README.md"
+COMMANDS_MD = ROOT / "docs" / "commands.md"
+DOCUMENTS = [README, *sorted(p for p in (ROOT / "docs").glob("*.md") if p != COMMANDS_MD)]
 SHARED = ROOT.parent / "shared"
 TIMING = [  # what changes from run to run: wall time and what is computed from it
     (re.compile(r"in [\d.,]+ s \([\d.,]+x real time, [\d,]+ msgs/s\)"), "in _ s (_x real time)"),
@@ -34,8 +37,9 @@ TIMING = [  # what changes from run to run: wall time and what is computed from 
 
 @dataclass(frozen=True)
 class Block:
-    """One README code block of commands: where it is, its commands and their output."""
+    """One code block of commands: the document, where in it, its commands and their output."""
 
+    document: Path
     start: int  # line index of its first line inside the fence
     end: int  # line index of the closing fence
     commands: list[str]
@@ -79,7 +83,6 @@ class Recipe:
 
 RECIPES: dict[str, Recipe] = {
     "harstream demo": Recipe(slow=True),
-    "harstream run office.bag": Recipe(_office("positions", "office.bag")),
     "harstream run office_laser.bag --quiet": Recipe(_office("laser", "office_laser.bag")),
     "harstream run floor.bag --quiet": Recipe(
         _simulate("floor.bag", "--layout", "random", "--seed", "7", "--duration", "1800"),
@@ -95,7 +98,8 @@ RECIPES: dict[str, Recipe] = {
         shared=True
     ),
     "harstream simulate office.csv --format positions --duration 3600": Recipe(),
-    "harstream simulate office.bag --duration 300 --seed 1": Recipe(),
+    "harstream simulate office.bag --duration 60 --seed 1": Recipe(),
+    "harstream simulate site.bag --duration 120 --seed 4": Recipe(),
     "head -c 1372874 demo_stationary_simple_environment.bag > half.bag": Recipe(
         _link_shared_bag, shared=True
     ),
@@ -105,9 +109,9 @@ RECIPES: dict[str, Recipe] = {
 }
 
 
-def blocks(text: str) -> list[Block]:
-    """Every fenced block whose first line is a ``$ `` command."""
-    lines = text.split("\n")
+def blocks(document: Path) -> list[Block]:
+    """Every fenced block of a document whose first line is a ``$ `` command."""
+    lines = document.read_text().split("\n")
     out, k = [], 0
     while k < len(lines):
         if lines[k].startswith("```"):
@@ -115,7 +119,7 @@ def blocks(text: str) -> list[Block]:
             body = lines[k + 1 : end]
             if body and body[0].startswith("$ "):
                 cmds = [line[2:] for line in body if line.startswith("$ ")]
-                out.append(Block(k + 1, end, cmds, body))
+                out.append(Block(document, k + 1, end, cmds, body))
             k = end
         k += 1
     return out
@@ -191,18 +195,46 @@ def check_parses(block: Block) -> list[str]:
     return bad
 
 
+def every_block() -> list[Block]:
+    """The blocks of every document, in order."""
+    return [b for doc in DOCUMENTS for b in blocks(doc)]
+
+
+def command_reference() -> str:
+    """docs/commands.md: every command's help, from the parsers (100 columns)."""
+    from harstream.cli import COMMANDS, build_parser
+
+    os.environ["COLUMNS"] = "100"  # argparse wraps to the terminal's width
+    sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
+    out = [
+        "# Commands",
+        "",
+        "Every command and option, as `harstream COMMAND --help` prints it. Written from the",
+        "parsers by `make readme`; a test fails when this file is out of date. Values are",
+        "converted once, where they enter: a bad one is one line on stderr and exit code 2. The",
+        "run options (`run`, `watch`, `batch`, and the method's on `regions` and `eval`) are also",
+        "the keys of a `--config` TOML file, with `_` for `-` (see [usage.md](usage.md)).",
+        "",
+    ]
+    for name in COMMANDS:
+        parser = sub.choices[name]
+        out += [f"## {name}", "", "```", parser.format_help().rstrip(), "```", ""]
+    return "\n".join(out)
+
+
 def main() -> int:
     p = argparse.ArgumentParser(prog="python -m tests.readme_check", description=__doc__)
-    p.add_argument("--write", action="store_true", help="rewrite the README's blocks")
+    p.add_argument("--write", action="store_true", help="rewrite the blocks and docs/commands.md")
     p.add_argument("--fast", action="store_true", help="skip the blocks that take minutes")
     p.add_argument("--only", metavar="TEXT", help="the blocks whose first command contains TEXT")
     a = p.parse_args()
-    text = README.read_text()
-    lines = text.split("\n")
-    found = blocks(text)
+    if a.write and a.only is None:
+        COMMANDS_MD.write_text(command_reference())
+    found = every_block()
+    texts = {doc: doc.read_text().split("\n") for doc in DOCUMENTS}
     unknown = [b.key for b in found if b.key not in RECIPES]
     if unknown:
-        print("README blocks without a recipe in tests/readme_check.py:", *unknown, sep="\n  ")
+        print("blocks without a recipe in tests/readme_check.py:", *unknown, sep="\n  ")
         return 1
     failed = 0
     for b in reversed(found):  # from the end, so that rewriting keeps the earlier indices
@@ -219,9 +251,10 @@ def main() -> int:
             failed += 1
             print("\n".join(diff[2:]))
             if a.write:
-                lines[b.start : b.end] = got
+                texts[b.document][b.start : b.end] = got
     if a.write:
-        README.write_text("\n".join(lines))
+        for doc, lines in texts.items():
+            doc.write_text("\n".join(lines))
         return 0
     return 1 if failed else 0
 

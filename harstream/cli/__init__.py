@@ -1,5 +1,6 @@
 """The ``harstream`` command line. Library errors become one line on stderr and exit code 1;
-usage errors exit 2; no traceback reaches the user.
+usage errors (a bad flag, a bad value on the command line or in a config file) exit 2; no
+traceback reaches the user.
 
 Start-up is paid on every call, so only the command being run is imported: the others are
 listed by name and help (``COMMANDS``) and their modules (scipy, onnxruntime, rerun, cv2
@@ -14,7 +15,7 @@ import sys
 import warnings
 from collections.abc import Sequence
 
-from harstream.errors import HarstreamError
+from harstream.errors import HarstreamError, UsageError
 
 # name -> (module under harstream.cli, one-line help); the order is the listing's
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -92,7 +93,10 @@ def _warn(message: Warning | str, category: type[Warning], *_: object, **__: obj
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the exit code."""
     argv = list(sys.argv[1:] if argv is None else argv)
-    args = build_parser(argv).parse_args(argv)
+    try:
+        args = build_parser(argv).parse_args(argv)
+    except SystemExit as done:  # --help, --version, or a usage error already said
+        return done.code if isinstance(done.code, int) else 0 if done.code is None else 2
     warnings.showwarning = _warn
     try:
         code = int(args.run(args) or 0)
@@ -100,7 +104,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         return code
     except HarstreamError as err:
         sys.stderr.write(f"harstream {args.command}: error: {err}\n")
-        return 1
+        return 2 if isinstance(err, UsageError) else 1
     except KeyboardInterrupt:
         sys.stderr.write(f"harstream {args.command}: interrupted\n")
         return 130

@@ -12,7 +12,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from harstream.cli import help_of
-from harstream.cli.common import count
+from harstream.cli.common import add_run_options
+from harstream.cli.run import add_config_option
+from harstream.engine.values import COUNT, PATH, Kind, arg
 from harstream.errors import ParameterError
 
 if TYPE_CHECKING:
@@ -20,6 +22,17 @@ if TYPE_CHECKING:
     from harstream.engine.config import RunConfig
 
 SCHEDULER_ENV = "DASK_SCHEDULER_ADDRESS"
+_SCHEMES = ("tcp://", "tls://", "ws://", "wss://")
+
+
+def _scheduler(value: object) -> str:
+    text = str(value).strip()
+    if text != "local" and not (text.startswith(_SCHEMES) and len(text) > 6):
+        raise ValueError(value)
+    return text
+
+
+SCHEDULER = Kind("'local' or the address of a scheduler (tcp://HOST:PORT)", _scheduler)
 
 
 def register(sub: Any) -> None:
@@ -33,21 +46,31 @@ def register(sub: Any) -> None:
         "D/<recording>.positions.csv per recording, D/hars.geojson and D/summary.json. "
         "Needs the dask extra (pip install 'harstream[dask]').",
     )
-    p.add_argument("recordings", nargs="+", type=Path, metavar="RECORDING")
+    p.add_argument("recordings", nargs="+", type=arg(PATH), metavar="RECORDING")
     p.add_argument(
         "--scheduler",
+        type=arg(SCHEDULER),
         default=None,
         help=f"'local' (a cluster on this machine, the default) or tcp://HOST:PORT of a "
         f"running scheduler (or ${SCHEDULER_ENV})",
     )
     p.add_argument(
-        "--workers", type=count, help="local worker processes (default: cores, at most one "
-        "per recording)"
-    )  # fmt: skip
-    p.add_argument("--out-dir", type=Path, default=Path("recordings/batch"), metavar="D")
-    p.add_argument("--config", type=Path, metavar="FILE.toml", help="options as for run")
+        "--workers",
+        type=arg(COUNT),
+        metavar="N",
+        help="local worker processes (default: cores, at most one per recording)",
+    )
+    p.add_argument(
+        "--out-dir",
+        type=arg(PATH),
+        default=Path("recordings/batch"),
+        metavar="D",
+        help="default recordings/batch",
+    )
     p.add_argument("--quiet", action="store_true", help="no progress lines")
-    p.set_defaults(run=run, topic=[])
+    add_config_option(p)
+    add_run_options(p)
+    p.set_defaults(run=run)
 
 
 @contextlib.contextmanager
@@ -69,7 +92,7 @@ def client_for(scheduler: str | None, workers: int, quiet: bool) -> Iterator[Any
         )
         client = Client(cluster)
     else:
-        if not address.startswith(("tcp://", "tls://", "ws://", "wss://")):
+        if not address.startswith(_SCHEMES):
             raise ParameterError(f"--scheduler {address!r}: give 'local' or tcp://HOST:PORT")
         cluster = None
         try:
@@ -155,8 +178,11 @@ def summary_doc(result: BatchResult, cfg: RunConfig, workers: int) -> dict[str, 
         }
         for x, t in zip(result.runs, result.tables, strict=True)
     ]
+    from harstream.cli.run import options_json
+
     return {
         "inputs": [str(x.path) for x in result.runs],
+        "options": options_json(cfg),
         "method": cfg.method,
         "params": presence_params(result.model),
         "totals": {k: round(v, 3) for k, v in result.model.totals().items()},

@@ -3,92 +3,21 @@
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from harstream.clustering.hars import Har
-from harstream.engine.config import METHODS
-from harstream.engine.regions import RegionParams, RegionsResult
+from harstream.engine.config import KEYS, OPTIONS, RunConfig, build_config, read_toml
+from harstream.engine.regions import RegionsResult
+from harstream.engine.values import FLAG, PATH, arg, choice
+from harstream.errors import ParameterError, UsageError
 from harstream.geometry.occupancy import OccupancyMap
 from harstream.observation import IntArray, Observations
-from harstream.preprocess.reject import DEFAULT_MAX_RANGE, KEPT
-from harstream.presence.dwell import MIN_S, SPEED
+from harstream.preprocess.reject import KEPT
 from harstream.presence.model import DWELL, TRANSIT, PresenceResult
-from harstream.presence.params import MIN_OBSERVED_S, RATE, SIGMA, PresenceParams
 from harstream.sources.positions import FORMATS, read_positions
-
-
-def number_or_auto(text: str) -> float | str:
-    """argparse type: a positive number or the word ``auto``."""
-    if text == "auto":
-        return text
-    try:
-        value = float(text)
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(f"expected a number or 'auto', got {text!r}") from err
-    if not (math.isfinite(value) and value > 0):
-        raise argparse.ArgumentTypeError(f"must be > 0, got {text!r}")
-    return value
-
-
-def positive(text: str) -> float:
-    """argparse type: a finite number > 0."""
-    value = number_or_auto(text)
-    if value == "auto":
-        raise argparse.ArgumentTypeError("'auto' is not allowed here")
-    return float(value)
-
-
-def fraction(text: str) -> float:
-    """argparse type: a number in [0, 1]."""
-    try:
-        value = float(text)
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from err
-    if not 0.0 <= value <= 1.0:
-        raise argparse.ArgumentTypeError(f"must be in [0, 1], got {text!r}")
-    return value
-
-
-_UNIT_S = {"s": 1.0, "m": 60.0, "h": 3600.0, "d": 86400.0, "w": 604800.0}
-
-
-def duration(text: str) -> float:
-    """Seconds from ``90``, ``90s``, ``30m``, ``12h``, ``7d`` or ``2w`` (> 0)."""
-    t = text.strip().lower()
-    unit = _UNIT_S.get(t[-1:])
-    try:
-        value = float(t[:-1] if unit is not None else t) * (unit or 1.0)
-    except ValueError:
-        value = -1.0
-    if not (value > 0 and value < float("inf")):
-        raise argparse.ArgumentTypeError(f"{text!r} is not a duration (90s, 30m, 12h, 7d)")
-    return value
-
-
-def non_negative(text: str) -> float:
-    """argparse type: a finite number >= 0."""
-    try:
-        value = float(text)
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from err
-    if not (math.isfinite(value) and value >= 0):
-        raise argparse.ArgumentTypeError(f"must be >= 0, got {text!r}")
-    return value
-
-
-def count(text: str) -> int:
-    """argparse type: an integer >= 1."""
-    try:
-        value = int(text)
-    except ValueError as err:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from err
-    if value < 1:
-        raise argparse.ArgumentTypeError(f"must be >= 1, got {text!r}")
-    return value
 
 
 def add_input_options(p: argparse.ArgumentParser, required: bool = True) -> None:
@@ -96,127 +25,79 @@ def add_input_options(p: argparse.ArgumentParser, required: bool = True) -> None
     p.add_argument(
         "positions",
         nargs="+" if required else "*",
-        type=Path,
+        type=arg(PATH),
         metavar="POSITIONS",
         help="position files (read one after another)",
     )
     p.add_argument(
         "--format",
         default="auto",
-        choices=("auto", *FORMATS),
-        help="file format (default: detect from the content)",
+        type=arg(choice(("auto", *FORMATS))),
+        help=f"file format: auto (default: detect from the content), {', '.join(FORMATS)}",
     )
 
 
-def add_method_options(p: argparse.ArgumentParser, method: str | None = "presence") -> Any:
-    """--method, the presence method's options and --sigma; returns the group of options both
-    methods share, for more to join it."""
-    p.add_argument(
-        "--method",
-        choices=METHODS,
-        default=method,
-        help="presence (default): dwell per observed second; thesis: density filter + DBSCAN",
-    )
-    g = p.add_argument_group("presence method")
-    g.add_argument(
-        "--rate-threshold",
-        type=non_negative,
-        help=f"HAR where the rate's lower bound exceeds this (person-s per observed s; {RATE:g})",
-    )
-    g.add_argument(
-        "--min-observed",
-        type=non_negative,
-        help=f"seconds a cell must be observed ({MIN_OBSERVED_S:g})",
-    )
-    g.add_argument(
-        "--view-range", type=positive, help="metres a sensor observes (default: --max-range)"
-    )
-    g.add_argument("--dwell-speed", type=positive, help=f"m/s; slower is staying ({SPEED:g})")
-    g.add_argument("--dwell-min", type=positive, help=f"seconds a stay must last ({MIN_S:g})")
-    g.add_argument(
-        "--half-life",
-        type=duration,
-        metavar="DURATION",
-        help="forget: what was learnt counts half after this much bag time (90s, 30m, 12h, "
-        "7d; default: never), so habits that ended fade out",
-    )
-    g = p.add_argument_group("both methods")
-    g.add_argument(
-        "--sigma",
-        type=number_or_auto,
-        help=f"kernel width in metres, or 'auto' (presence: {SIGMA:g}; thesis: auto, LSCV)",
-    )
-    return g
+def add_run_options(p: argparse.ArgumentParser, keys: tuple[str, ...] = KEYS) -> None:
+    """The run options of ``keys`` (:data:`harstream.engine.config.OPTIONS`), under their
+    groups' headings; each left None when not given (the config's defaults apply)."""
+    groups: dict[str, Any] = {}
+    for o in OPTIONS:
+        if o.key not in keys:
+            continue
+        if o.group not in groups:
+            groups[o.group] = p.add_argument_group(o.group)
+        g = groups[o.group]
+        if o.kind is FLAG:
+            g.add_argument(o.cli, dest=o.key, action="store_true", default=None, help=o.help)
+        else:
+            many = "append" if o.key == "topics" else "store"  # --topic once per role
+            g.add_argument(
+                o.cli, dest=o.key, action=many, type=arg(o.kind), metavar=o.metavar, help=o.help
+            )
 
 
-def add_region_options(p: argparse.ArgumentParser) -> None:
-    """The method and its parameters (None where not given: each method has its defaults)."""
-    g = add_method_options(p)
-    g.add_argument(
-        "--max-range",
-        type=positive,
-        default=DEFAULT_MAX_RANGE,
-        help="reject positions farther from the robot, where its position is known "
-        f"(default {DEFAULT_MAX_RANGE:g} m)",
-    )
-    g.add_argument("--no-range-limit", action="store_true", help="switch the range limit off")
-    g.add_argument(
-        "--map",
-        type=Path,
-        metavar="MAP.yaml",
-        help="map_server map: reject positions outside it or in occupied cells",
-    )
-    g = p.add_argument_group("thesis method")
-    g.add_argument(
-        "--theta", type=fraction, default=0.4, help="keep density > theta * peak (default 0.4)"
-    )
-    g.add_argument(
-        "--eps",
-        type=number_or_auto,
-        default=1.4,
-        help="DBSCAN radius in metres, or 'auto' (k-distance knee; default 1.4)",
-    )
-    g.add_argument(
-        "--min-pts",
-        type=count,
-        default=3,
-        help="DBSCAN MinPts, the point itself included (default 3)",
-    )
-    g.add_argument(
-        "--peak-quantile",
-        type=fraction,
-        default=1.0,
-        help="reference peak = this quantile of the densities (default 1 = max)",
-    )
+# the options of regions and eval: the method's, the range limit and the map
+REGION_KEYS = (
+    "method",
+    "rate_threshold",
+    "min_observed",
+    "view_range",
+    "dwell_speed",
+    "dwell_min",
+    "half_life",
+    "sigma",
+    "theta",
+    "eps",
+    "min_pts",
+    "peak_quantile",
+    "max_range",
+    "no_range_limit",
+    "map",
+)
 
 
-def params_from(args: argparse.Namespace) -> RegionParams:
-    """The thesis method's RegionParams from parsed options."""
-    return RegionParams(
-        sigma="auto" if args.sigma is None else args.sigma,
-        theta=args.theta,
-        eps=args.eps,
-        min_pts=args.min_pts,
-        max_range=None if args.no_range_limit else args.max_range,
-        peak_quantile=args.peak_quantile,
-    )
+def options_of(args: argparse.Namespace, config: Path | None = None) -> dict[str, Any]:
+    """The run options of parsed arguments over those of a config file (flags win)."""
+    values: dict[str, Any] = read_toml(config) if config else {}
+    for key in KEYS:
+        v = getattr(args, key, None)
+        if v is None:
+            continue
+        if key == "topics":  # one --topic per role, over the file's table
+            v = {**values.get("topics", {}), **{r: t for item in v for r, t in item.items()}}
+        values[key] = v
+    return values
 
 
-def presence_params_from(args: argparse.Namespace) -> PresenceParams:
-    """The presence method's parameters from parsed options (defaults where not given)."""
-    given = {
-        "sigma": args.sigma,
-        "rate": args.rate_threshold,
-        "min_observed_s": args.min_observed,
-        "view_range": args.view_range,
-        "dwell_speed": args.dwell_speed,
-        "dwell_min_s": args.dwell_min,
-        "half_life_s": args.half_life,
-    }
-    return PresenceParams(
-        max_range=None if args.no_range_limit else args.max_range,
-        **{k: v for k, v in given.items() if v is not None},
-    )
+def config_of(args: argparse.Namespace, config: Path | None = None) -> RunConfig:
+    """The RunConfig of parsed arguments (and a config file); a value it cannot take is a
+    usage error (exit 2), like a bad flag."""
+    try:
+        return build_config(options_of(args, config))
+    except UsageError:
+        raise
+    except ParameterError as err:
+        raise UsageError(str(err)) from err
 
 
 def load_inputs(

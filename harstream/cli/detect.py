@@ -10,7 +10,7 @@ import numpy as np
 import numpy.typing as npt
 
 from harstream.cli import help_of
-from harstream.cli.common import fraction
+from harstream.engine.values import FILE, FRACTION, PATH, Kind, arg, choice
 from harstream.errors import ParameterError, SourceError
 from harstream.perception.image import LAYOUTS
 from harstream.sinks.files import json_text
@@ -25,17 +25,17 @@ def register(sub: Any) -> None:
         "FastestDet models), depth (head and shoulders in registered depth images, no "
         "weights) or hog (OpenCV's HOG people detector).",
     )
-    p.add_argument("images", nargs="+", type=Path, metavar="IMAGE")
+    p.add_argument("images", nargs="+", type=arg(PATH), metavar="IMAGE")
     p.add_argument(
         "--detector",
-        choices=("onnx", "depth", "hog"),
+        type=arg(choice(("onnx", "depth", "hog"))),
         default=None,
         help="default: onnx with --model, else depth with --depth, else hog",
     )
     p.add_argument(
         "--depth",
         nargs="+",
-        type=Path,
+        type=arg(PATH),
         default=[],
         metavar="D",
         help="registered depth images, one per IMAGE: 16-bit PNG in mm, float TIFF in m, "
@@ -43,12 +43,17 @@ def register(sub: Any) -> None:
     )
     p.add_argument(
         "--intrinsics",
+        type=arg(INTRINSICS),
         metavar="FX,FY,CX,CY",
         help="depth camera intrinsics in pixels (default: a 58 x 45 degree Kinect-like view)",
     )
-    p.add_argument("--model", type=Path, help="ONNX detector (e.g. yolox_nano.onnx)")
-    p.add_argument("--layout", choices=LAYOUTS, help="output layout (default: from the model)")
-    p.add_argument("--score", type=fraction, help="minimum score")
+    p.add_argument(
+        "--model", type=arg(FILE), metavar="M.onnx", help="ONNX detector (e.g. yolox_nano.onnx)"
+    )
+    p.add_argument(
+        "--layout", type=arg(choice(LAYOUTS)), help="output layout (default: from the model)"
+    )
+    p.add_argument("--score", type=arg(FRACTION), help="minimum score")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(run=run)
 
@@ -134,19 +139,22 @@ def read_depth(path: Path) -> npt.NDArray[np.float32]:
     return np.asarray(out, dtype=np.float32)
 
 
-def intrinsics(text: str | None, shape: tuple[int, ...]) -> npt.NDArray[np.float64]:
-    """K from ``fx,fy,cx,cy``, or a 58 x 45 degree view centred on the image."""
+def _intrinsics(value: Any) -> tuple[float, ...]:
+    vals = tuple(float(v) for v in str(value).split(","))
+    if len(vals) != 4 or not all(np.isfinite(vals)) or vals[0] <= 0 or vals[1] <= 0:
+        raise ValueError(value)
+    return vals
+
+
+INTRINSICS = Kind("FX,FY,CX,CY in pixels (FX, FY > 0)", _intrinsics)
+
+
+def intrinsics(given: tuple[float, ...] | None, shape: tuple[int, ...]) -> npt.NDArray[np.float64]:
+    """K from ``(fx, fy, cx, cy)``, or a 58 x 45 degree view centred on the image."""
     h, w = shape[:2]
-    if text is None:
+    if given is None:
         fx = (w / 2) / np.tan(np.radians(58.0) / 2)
         fy = (h / 2) / np.tan(np.radians(45.0) / 2)
-        vals = [fx, fy, (w - 1) / 2, (h - 1) / 2]
-    else:
-        try:
-            vals = [float(v) for v in text.split(",")]
-        except ValueError:
-            vals = []
-        if len(vals) != 4 or not all(np.isfinite(vals)) or vals[0] <= 0 or vals[1] <= 0:
-            raise ParameterError(f"--intrinsics wants FX,FY,CX,CY in pixels, got {text!r}")
-    fx, fy, cx, cy = vals
+        given = (fx, fy, (w - 1) / 2, (h - 1) / 2)
+    fx, fy, cx, cy = given
     return np.array([[fx, 0.0, cx], [0.0, fy, cy], [0.0, 0.0, 1.0]])

@@ -4,11 +4,10 @@ from __future__ import annotations
 
 import argparse
 import math
-from pathlib import Path
 from typing import Any
 
 from harstream.cli import help_of
-from harstream.cli.common import count, fraction, positive
+from harstream.engine.values import COUNT, FILE, FRACTION, LEG_MODEL, PATH, POSITIVE, TOPIC, arg
 from harstream.errors import ParameterError
 from harstream.evaluation.people import MIN_BEAMS, RADIUS, STATES, MotScore
 from harstream.perception.leg_model import THRESHOLD
@@ -25,19 +24,24 @@ def register(sub: Any) -> None:
         "harstream.people-truth/1 JSON in the laser frame): MOTA, MOTP, id switches, per-scan "
         "recall and precision, recall by what people were doing.",
     )
-    p.add_argument("recording", type=Path, metavar="RECORDING")
-    p.add_argument("--truth", type=Path, required=True, metavar="T.json")
-    p.add_argument("--topic", help="LaserScan topic (default: the only one)")
-    p.add_argument("--model", type=Path, help="leg model, as for harstream legs (default auto)")
+    p.add_argument("recording", type=arg(PATH), metavar="RECORDING")
+    p.add_argument("--truth", type=arg(FILE), required=True, metavar="T.json")
+    p.add_argument("--topic", type=arg(TOPIC), help="LaserScan topic (default: the only one)")
     p.add_argument(
-        "--threshold", type=fraction, default=THRESHOLD, help=f"leg probability ({THRESHOLD})"
+        "--model",
+        type=arg(LEG_MODEL),
+        metavar="auto|real|real+sim|M.onnx",
+        help="leg model, as for harstream legs (default auto)",
     )
     p.add_argument(
-        "--radius", type=positive, default=RADIUS, help=f"match distance, metres ({RADIUS})"
+        "--threshold", type=arg(FRACTION), default=THRESHOLD, help=f"leg probability ({THRESHOLD})"
+    )
+    p.add_argument(
+        "--radius", type=arg(POSITIVE), default=RADIUS, help=f"match distance, metres ({RADIUS})"
     )
     p.add_argument(
         "--min-beams",
-        type=count,
+        type=arg(COUNT),
         default=MIN_BEAMS,
         help=f"returns on a person's better-seen leg for them to count as visible ({MIN_BEAMS})",
     )

@@ -14,14 +14,23 @@ from __future__ import annotations
 import argparse
 import math
 import sys
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from harstream.cli import help_of
-from harstream.cli.common import add_input_options, add_region_options, count, positive
+from harstream.cli.common import REGION_KEYS, add_input_options, add_run_options
 from harstream.engine.regions import RegionsResult
+from harstream.engine.values import (
+    COUNT,
+    FRACTION,
+    INTEGER,
+    PATH,
+    POSITIVE,
+    arg,
+    names_of,
+    numbers_of,
+)
 from harstream.errors import ParameterError
 from harstream.evaluation.metrics import (
     Confusion,
@@ -49,32 +58,46 @@ def register(sub: Any) -> None:
         "with --worlds N, simulate N random floors and score every method on each.",
     )
     add_input_options(p, required=False)
-    p.add_argument("--truth", type=Path, metavar="F.csv", help="CSV with a 'truth' column")
+    p.add_argument("--truth", type=arg(PATH), metavar="F.csv", help="CSV with a 'truth' column")
     p.add_argument(
         "--regions",
-        type=Path,
+        type=arg(PATH),
         metavar="F.geojson",
         help="marked places (Polygons; kind 'har' or 'passing')",
     )
-    p.add_argument("--thetas", default=DEFAULT_THETAS, help=f"theta sweep ({DEFAULT_THETAS})")
+    p.add_argument(
+        "--thetas",
+        type=arg(numbers_of(FRACTION)),
+        default=DEFAULT_THETAS,
+        help=f"theta sweep ({DEFAULT_THETAS})",
+    )
     p.add_argument("--json", action="store_true", help="print the results as JSON")
     w = p.add_argument_group("simulated worlds")
-    w.add_argument("--worlds", type=count, metavar="N", help="simulate N random floors")
-    w.add_argument("--seed", type=int, default=0, help="first world's seed (0)")
+    w.add_argument("--worlds", type=arg(COUNT), metavar="N", help="simulate N random floors")
+    w.add_argument("--seed", type=arg(INTEGER), default=0, help="first world's seed (0)")
     w.add_argument(
-        "--duration", type=positive, default=DURATION_S, help=f"seconds per world ({DURATION_S:g})"
+        "--duration",
+        type=arg(POSITIVE),
+        default=DURATION_S,
+        help=f"seconds per world ({DURATION_S:g})",
     )
-    w.add_argument("--sources", default=",".join(SOURCES), help=f"of {', '.join(SOURCES)} (both)")
+    w.add_argument(
+        "--sources",
+        type=arg(names_of(SOURCES)),
+        default=SOURCES,
+        help=f"comma-separated, of: {', '.join(SOURCES)} (both)",
+    )
     w.add_argument(
         "--methods",
-        default=",".join(METHODS),
+        type=arg(names_of(METHODS)),
+        default=tuple(METHODS),
         help=f"comma-separated, of: {', '.join(METHODS)} (all)",
     )
-    w.add_argument("--jobs", type=count, help="worker processes (default: 2 or the cores)")
+    w.add_argument("--jobs", type=arg(COUNT), help="worker processes (default: 2 or the cores)")
     w.add_argument(
-        "--keep", type=Path, metavar="DIR", help="keep (and reuse) the worlds' bags here"
+        "--keep", type=arg(PATH), metavar="DIR", help="keep (and reuse) the worlds' bags here"
     )
-    add_region_options(p)
+    add_run_options(p, REGION_KEYS)
     p.set_defaults(run=run)
 
 
@@ -93,11 +116,14 @@ def run(args: argparse.Namespace) -> int:
         for name, poly in read_regions(args.regions, kinds=(kind,))
     ]
     score = score_places(result.hars, places)
-    tables: dict[str, Any] = {"method": args.method, "places": score.as_dict()}
+    tables: dict[str, Any] = {
+        "method": "presence" if isinstance(result, PresenceResult) else "thesis",
+        "places": score.as_dict(),
+    }
     if isinstance(result, RegionsResult):
         if args.truth is None:
             raise ParameterError("the thesis's tables need --truth F.csv")
-        thetas = _thetas(args.thetas)
+        thetas = list(args.thetas)
         truth = read_truth(args.truth, len(result.obs))
         tables.update(evaluate(result, truth, read_regions(args.regions), thetas))
     else:
@@ -109,20 +135,11 @@ def run(args: argparse.Namespace) -> int:
 def run_worlds(args: argparse.Namespace) -> int:
     """``eval --worlds N``."""
     from harstream.evaluation.worlds import (
-        METHODS,
-        SOURCES,
         default_jobs,
         evaluate_worlds,
         format_summary,
         summarise,
     )
-
-    sources = tuple(s.strip() for s in args.sources.split(",") if s.strip())
-    methods = tuple(m.strip() for m in args.methods.split(",") if m.strip())
-    if not sources or set(sources) - set(SOURCES):
-        raise ParameterError(f"--sources must be some of {', '.join(SOURCES)}: {args.sources!r}")
-    if not methods or set(methods) - set(METHODS):
-        raise ParameterError(f"--methods must be some of {', '.join(METHODS)}: {args.methods!r}")
 
     def progress(done: int, total: int) -> None:
         sys.stderr.write(f"harstream eval: {done}/{total} worlds\n")
@@ -131,8 +148,8 @@ def run_worlds(args: argparse.Namespace) -> int:
         args.worlds,
         args.seed,
         args.duration,
-        sources,
-        methods,
+        args.sources,
+        args.methods,
         args.keep,
         args.jobs or default_jobs(),
         progress,
@@ -152,16 +169,6 @@ def run_worlds(args: argparse.Namespace) -> int:
     )
     print(format_summary(rows))
     return 0
-
-
-def _thetas(text: str) -> list[float]:
-    try:
-        thetas = [float(v) for v in text.split(",") if v.strip()]
-    except ValueError as err:
-        raise ParameterError(f"--thetas must be numbers separated by commas: {text!r}") from err
-    if not thetas or any(not 0 <= t <= 1 for t in thetas):
-        raise ParameterError(f"--thetas must lie in [0, 1]: {text!r}")
-    return thetas
 
 
 def evaluate(

@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from harstream.cli import help_of
+from harstream.engine.values import PATH, arg
 from harstream.sinks.files import json_text
 from harstream.sources.recording import Recording
 
@@ -20,7 +21,7 @@ def register(sub: Any) -> None:
         description="List what recordings hold (ROS1 .bag, ROS2 bag directories, "
         ".mcap, .db3); damaged files are read as far as they go.",
     )
-    p.add_argument("recordings", nargs="+", type=Path, metavar="RECORDING")
+    p.add_argument("recordings", nargs="+", type=arg(PATH), metavar="RECORDING")
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(run=run)
 

@@ -4,13 +4,23 @@ from __future__ import annotations
 
 import argparse
 from dataclasses import replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
 
 from harstream.cli import help_of
-from harstream.cli.common import count, fraction
+from harstream.engine.values import (
+    COUNT,
+    FRACTION,
+    INTEGER,
+    LEG_MODEL,
+    NATURAL,
+    NON_NEGATIVE,
+    PATH,
+    TOPIC,
+    arg,
+    choice,
+)
 from harstream.errors import ParameterError
 from harstream.evaluation.people import RADIUS
 from harstream.perception.leg_model import THRESHOLD
@@ -27,63 +37,65 @@ def register(sub: Any) -> None:
         "format bags (LaserScan + PoseArray of leg-cluster centres) "
         "and bags where every segment is negative; export ONNX.",
     )
-    t.add_argument("--positive", nargs="+", type=Path, default=[], metavar="BAG")
-    t.add_argument("--negative", nargs="*", type=Path, default=[], metavar="BAG")
+    t.add_argument("--positive", nargs="+", type=arg(PATH), default=[], metavar="BAG")
+    t.add_argument("--negative", nargs="*", type=arg(PATH), default=[], metavar="BAG")
     t.add_argument(
         "--raw",
         nargs="*",
-        type=Path,
+        type=arg(PATH),
         default=[],
         metavar="BAG",
         help="unlabelled recordings of people walking in a box (leg_tracker's raw positive "
         "bags): every segment outside the box is a negative",
     )
-    t.add_argument("--out", type=Path, required=True, metavar="legs.onnx")
+    t.add_argument("--out", type=arg(PATH), required=True, metavar="legs.onnx")
     t.add_argument(
         "--test-fraction",
-        type=fraction,
+        type=arg(FRACTION),
         default=0.3,
         help="last part of each bag held out for the in-bag score (default 0.3)",
     )
-    t.add_argument("--estimators", type=count, default=200)
+    t.add_argument(
+        "--estimators", type=arg(COUNT), default=200, help="boosting rounds or trees (200)"
+    )
     t.add_argument(
         "--classifier",
-        choices=("adaboost", "forest"),
+        type=arg(choice(("adaboost", "forest"))),
         default="adaboost",
         help="AdaBoost over small trees (the thesis's) or a random forest",
     )
-    t.add_argument("--depth", type=count, default=3, help="AdaBoost tree depth (default 3)")
+    t.add_argument("--depth", type=arg(COUNT), default=3, help="AdaBoost tree depth (default 3)")
     t.add_argument(
         "--features",
-        choices=sorted(FEATURE_SETS),
+        type=arg(choice(sorted(FEATURE_SETS))),
         default=DEFAULT_FEATURES,
         help=f"feature set (default {DEFAULT_FEATURES}; see harstream/perception/legs.py)",
     )
     t.add_argument(
         "--augment",
-        type=int,
+        type=arg(NATURAL),
         default=0,
         metavar="N",
         help="train on N perturbed copies of every scan too (range noise, half the beams, "
         "drop-outs)",
     )
     t.add_argument(
-        "--threshold", type=fraction, default=THRESHOLD, help=f"leg probability ({THRESHOLD})"
+        "--threshold", type=arg(FRACTION), default=THRESHOLD, help=f"leg probability ({THRESHOLD})"
     )
     t.add_argument(
         "--simulated",
-        type=float,
+        type=arg(NON_NEGATIVE),
         default=0.0,
         metavar="SECONDS",
         help="also train on this many seconds of simulated office scans (legs 4.5-9 cm)",
     )
     t.add_argument(
         "--sim-weight",
-        type=fraction,
+        type=arg(FRACTION),
         default=0.3,
         help="weight of a simulated segment against a real one (default 0.3)",
     )
-    t.add_argument("--seed", type=int, default=0, help="simulator seed")
+    t.add_argument("--seed", type=arg(INTEGER), default=0, help="simulator seed (0)")
     t.set_defaults(run=run_train)
     p = sub.add_parser(
         "legs",
@@ -94,16 +106,17 @@ def register(sub: Any) -> None:
         "confidence, track id]] (the confirmed tracks at that scan that were seen in it or "
         "in the 3 before).",
     )
-    p.add_argument("recording", type=Path, metavar="RECORDING")
-    p.add_argument("--topic", help="LaserScan topic (default: every scan topic)")
+    p.add_argument("recording", type=arg(PATH), metavar="RECORDING")
+    p.add_argument("--topic", type=arg(TOPIC), help="LaserScan topic (default: every scan topic)")
     p.add_argument(
         "--model",
-        type=Path,
+        type=arg(LEG_MODEL),
+        metavar="auto|real|real+sim|M.onnx",
         help="ONNX leg model from train-legs, or a shipped one: auto (default: real, or "
         "real+sim when the scans look simulated), real, real+sim (LEGS_MODEL.md)",
     )
     p.add_argument(
-        "--threshold", type=fraction, default=THRESHOLD, help=f"leg probability ({THRESHOLD})"
+        "--threshold", type=arg(FRACTION), default=THRESHOLD, help=f"leg probability ({THRESHOLD})"
     )
     p.add_argument(
         "--lone-legs",
@@ -114,6 +127,20 @@ def register(sub: Any) -> None:
     p.set_defaults(run=run_legs)
 
 
+def training_extra() -> None:
+    """Training needs scikit-learn and skl2onnx (with onnx), which only it uses: the
+    ``train`` extra. Missing, one line says how to install it."""
+    try:
+        import onnx  # noqa: F401
+        import skl2onnx  # noqa: F401
+        import sklearn  # noqa: F401
+    except ImportError as err:
+        raise ParameterError(
+            f"train-legs needs the training extra (no module {err.name}): "
+            "pip install 'harstream[train]'"
+        ) from err
+
+
 def run_train(args: argparse.Namespace) -> int:
     """Score by leave-one-bag-out (and the in-bag split), train on everything, export."""
     from harstream.perception import leg_model as L
@@ -121,8 +148,7 @@ def run_train(args: argparse.Namespace) -> int:
 
     if not args.positive and not args.simulated:
         raise ParameterError("--positive needs at least one labelled bag (or --simulated S)")
-    if args.augment < 0:
-        raise ParameterError(f"--augment must be >= 0, got {args.augment}")
+    training_extra()
     bags = T.load_bags(args.positive, args.negative, args.raw)
     if args.simulated > 0:
         from harstream.sim.labelled import simulated_labelled

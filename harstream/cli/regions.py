@@ -3,19 +3,19 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
 from harstream.cli import help_of
 from harstream.cli.common import (
+    REGION_KEYS,
     add_input_options,
-    add_region_options,
+    add_run_options,
+    config_of,
     load_inputs,
-    params_from,
-    presence_params_from,
     summary,
 )
 from harstream.engine.regions import RegionsResult, find_regions
+from harstream.engine.values import PATH, arg
 from harstream.presence.model import PresenceModel, PresenceResult
 from harstream.sinks.geojson import write_hars
 from harstream.sinks.table import write_points
@@ -31,11 +31,13 @@ def register(sub: Any) -> None:
         "density-filters and clusters them (Algorithms 1 and 2).",
     )
     add_input_options(p)
-    add_region_options(p)
-    p.add_argument("--hars-out", type=Path, metavar="F.geojson", help="write the HARs as GeoJSON")
+    add_run_options(p, REGION_KEYS)
+    p.add_argument(
+        "--hars-out", type=arg(PATH), metavar="F.geojson", help="write the HARs as GeoJSON"
+    )
     p.add_argument(
         "--points-out",
-        type=Path,
+        type=arg(PATH),
         metavar="F.csv",
         help="one row per position, input order: t,x,y,density,kept,cluster (thesis) or "
         "t,x,y,track,status,rate,cluster (presence)",
@@ -58,10 +60,11 @@ def regions_of(args: argparse.Namespace) -> RegionsResult | PresenceResult:
     """The chosen method over the position files of the parsed options."""
     from harstream.presence.batch import find_presence
 
+    cfg = config_of(args)
     obs, track, occupancy = load_inputs(args)
-    if args.method == "thesis":
-        return find_regions(obs, params_from(args), occupancy)
-    return find_presence(obs, presence_params_from(args), occupancy, track)
+    if cfg.method == "thesis":
+        return find_regions(obs, cfg.regions, occupancy)
+    return find_presence(obs, cfg.presence, occupancy, track)
 
 
 def meta_of(result: RegionsResult | PresenceResult) -> dict[str, Any]:

@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
 from harstream.cli import help_of
+from harstream.engine.values import PATH, arg
 
 
 def register(sub: Any) -> None:
@@ -20,9 +20,11 @@ def register(sub: Any) -> None:
         "viewer snapshots at the end and when each HAR appeared (where a viewer can start), "
         "each HAR's presence over time, counts by status and source, events and warnings.",
     )
-    p.add_argument("recording", type=Path, metavar="RECORDING.rrd")
-    p.add_argument("--out", type=Path, metavar="F.html", help="default <stem>.report.html")
-    p.add_argument("--summary", type=Path, metavar="F.json", help="default <stem>.summary.json")
+    p.add_argument("recording", type=arg(PATH), metavar="RECORDING.rrd")
+    p.add_argument("--out", type=arg(PATH), metavar="F.html", help="default <stem>.report.html")
+    p.add_argument(
+        "--summary", type=arg(PATH), metavar="F.json", help="default <stem>.summary.json"
+    )
     p.add_argument(
         "--no-snapshots", action="store_true", help="no viewer pictures (the plan is drawn anyway)"
     )

@@ -14,17 +14,10 @@ from typing import Any
 import numpy as np
 
 from harstream.cli import help_of
-from harstream.cli.common import (
-    add_method_options,
-    count,
-    fraction,
-    har_table,
-    number_or_auto,
-    positive,
-    presence_rule,
-)
+from harstream.cli.common import add_run_options, config_of, har_table, presence_rule
 from harstream.cli.regions import meta_of, presence_params
-from harstream.engine.config import DETECTORS, KEYS, RunConfig, build_config, read_toml
+from harstream.engine.config import RunConfig, config_options
+from harstream.engine.values import FILE, PATH, arg
 from harstream.errors import HarstreamError, ParameterError
 from harstream.presence.model import PresenceResult
 from harstream.sinks.geojson import event_json, har_json
@@ -45,59 +38,15 @@ def register(sub: Any) -> None:
         "summary JSON. Options may also come from --config FILE.toml (same names, '_' for "
         "'-'); flags win.",
     )
-    p.add_argument("recordings", nargs="+", type=Path, metavar="RECORDING")
-    p.add_argument("--out", type=Path, metavar="FILE.rrd", help="default recordings/<name>.rrd")
-    p.add_argument("--config", type=Path, metavar="FILE.toml")
-    p.add_argument("--hars-out", type=Path, metavar="F.geojson")
-    p.add_argument("--positions-out", type=Path, metavar="F.csv", help="or F.parquet")
-    p.add_argument("--summary-out", type=Path, metavar="F.json")
-    add_method_options(p, method=None)
-    g = p.add_argument_group("thesis method")
-    g.add_argument("--theta", type=fraction, help="keep density > theta * peak (0.4)")
-    g.add_argument("--eps", type=number_or_auto, help="DBSCAN radius m, or auto (1.4)")
-    g.add_argument("--min-pts", type=count, help="DBSCAN MinPts (3)")
-    g.add_argument("--peak-quantile", type=fraction, help="filter peak quantile (1 = max)")
-    g = p.add_argument_group("pre-processing and timing")
-    g.add_argument("--max-range", type=positive, help="reject farther from the robot (5 m)")
-    g.add_argument(
-        "--no-range-limit", action="store_true", default=None, help="switch the range limit off"
+    p.add_argument("recordings", nargs="+", type=arg(PATH), metavar="RECORDING")
+    p.add_argument(
+        "--out", type=arg(PATH), metavar="FILE.rrd", help="default recordings/<name>.rrd"
     )
-    g.add_argument(
-        "--no-map-limit",
-        action="store_true",
-        default=None,
-        help="do not reject positions outside the map's known area or in occupied cells",
-    )
-    g.add_argument("--map", type=Path, metavar="MAP.yaml", help="map_server map to use")
-    g.add_argument("--recluster-every", type=positive, help="seconds of bag time (30)")
-    s = p.add_argument_group("perception")
-    s.add_argument(
-        "--sources", help="comma-separated: camera,laser,positions (default: all there are)"
-    )
-    s.add_argument(
-        "--detector",
-        choices=DETECTORS,
-        help="image backend (default: onnx with --model, else depth when there is depth)",
-    )
-    s.add_argument("--model", type=Path, help="ONNX image detector")
-    s.add_argument(
-        "--leg-model",
-        type=Path,
-        help="auto (default: real, or real+sim when the scans look simulated), real, "
-        "real+sim, or an ONNX file from train-legs",
-    )
-    s.add_argument("--leg-threshold", type=fraction)
-    s.add_argument("--lone-legs", action="store_true", default=None)
-    s.add_argument("--camera-every", type=count, help="detect on every n-th frame (1)")
-    s.add_argument("--scan-every", type=count, help="detect on every n-th scan (1)")
-    s.add_argument("--image-every", type=int, help="log every n-th image to the .rrd (1; 0 = none)")
-    s.add_argument(
-        "--topic",
-        action="append",
-        default=[],
-        metavar="ROLE=TOPIC",
-        help="name a topic for a role (camera, depth, camera_info, scan, positions, map)",
-    )
+    add_config_option(p)
+    p.add_argument("--hars-out", type=arg(PATH), metavar="F.geojson")
+    p.add_argument("--positions-out", type=arg(PATH), metavar="F.csv", help="or F.parquet")
+    p.add_argument("--summary-out", type=arg(PATH), metavar="F.json")
+    add_run_options(p)
     add_report_options(p)
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(run=run)
@@ -125,29 +74,28 @@ def write_review(args: argparse.Namespace, out: dict[str, Path]) -> None:
         return
     from harstream.sinks.report import write_report
 
-    sys.stderr.write("harstream: writing the review report\n")
+    if not args.quiet:
+        sys.stderr.write("harstream: writing the review report\n")
     path, done = write_report(out["rrd"], None, out["summary"], not args.no_snapshots)
     for note in done.notes:
         sys.stderr.write(f"harstream: note: {note}\n")
     print(f"report: {path}")
 
 
+def add_config_option(p: argparse.ArgumentParser) -> None:
+    """--config FILE.toml: the run options from a file (flags win)."""
+    p.add_argument(
+        "--config",
+        type=arg(FILE),
+        metavar="FILE.toml",
+        help="run options from a TOML file: the same names with '_' for '-' (min_pts = 3, "
+        'sources = ["laser"], a [topics] table); flags given win',
+    )
+
+
 def config_from(args: argparse.Namespace) -> RunConfig:
-    """The config file's keys, overridden by the flags given."""
-    values: dict[str, Any] = read_toml(args.config) if args.config else {}
-    for key in KEYS:
-        v = getattr(args, key, None)
-        if v is not None and key != "topics":
-            values[key] = v
-    topics = dict(values.get("topics", {}))
-    for item in args.topic:
-        role, sep, topic = item.partition("=")
-        if not sep or not topic:
-            raise ParameterError(f"--topic wants ROLE=TOPIC, got {item!r}")
-        topics[role.strip()] = topic.strip()
-    if topics:
-        values["topics"] = topics
-    return build_config(values)
+    """The run's config: the --config file's options, overridden by the flags given."""
+    return config_of(args, args.config)
 
 
 def default_paths(args: argparse.Namespace) -> dict[str, Path]:
@@ -267,7 +215,7 @@ def run_to(
             put_in_place(sink.partial, out["rrd"], keep=True)
             write_hars(out["hars"], result.regions.hars, meta_of(result.regions))
             write_positions(out["positions"], result.regions)
-            doc = summary_json(result, out, recordings, said)
+            doc = summary_json(result, out, cfg, recordings, said)
             if getattr(sink, "segments", None):
                 doc["outputs"]["rrd_segments"] = [str(x) for x in [*sink.segments, sink.path]]
             write_atomic(out["summary"], json_text(doc))
@@ -301,11 +249,13 @@ def recorded_warnings() -> Iterator[list[str]]:
 def summary_json(
     result: Any,
     out: dict[str, Path],
+    cfg: RunConfig,
     recordings: list[Path] | None = None,
     said: list[str] | None = None,
 ) -> dict[str, Any]:
-    """The run's summary as JSON-ready data: the files read, the method and its parameters,
-    the counts, HARs and events, and the warnings shown during the run."""
+    """The run's summary as JSON-ready data: the files read, every run option's value (null:
+    the method's default), the method and its parameters, the counts, HARs and events, and
+    the warnings shown during the run."""
     r = result.regions
     status, n_status = np.unique(r.status, return_counts=True)
     source, n_source = np.unique(r.obs.source, return_counts=True)
@@ -337,6 +287,7 @@ def summary_json(
         "world_frame": result.stats.world_frame,
         "leg_model": result.stats.leg_model,
         "topics": result.topics,
+        "options": options_json(cfg),
         **method,
         "positions": len(r.obs),
         "by_status": {str(k): int(v) for k, v in zip(status, n_status, strict=True)},
@@ -351,6 +302,14 @@ def summary_json(
         "interrupted": result.stats.interrupted,
         "warnings": list(said or []),
         "outputs": {k: str(v) for k, v in out.items()},
+    }
+
+
+def options_json(cfg: RunConfig) -> dict[str, Any]:
+    """Every run option's value in ``cfg`` as JSON (paths as text, lists as lists)."""
+    return {
+        k: str(v) if isinstance(v, Path) else list(v) if isinstance(v, tuple) else v
+        for k, v in config_options(cfg).items()
     }
 
 

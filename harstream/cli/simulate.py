@@ -8,7 +8,8 @@ from pathlib import Path
 from typing import Any
 
 from harstream.cli import help_of
-from harstream.cli.common import positive
+from harstream.engine.values import INTEGER, PATH, POSITIVE, arg, choice, names_of
+from harstream.sim.recording import SENSORS
 
 
 def register(sub: Any) -> None:
@@ -21,33 +22,37 @@ def register(sub: Any) -> None:
         "camera; write the recording and OUT.truth.json.",
     )
     p.add_argument(
-        "out", type=Path, metavar="OUT", help="a .bag file (bag) or a ROS2 bag folder (mcap, db3)"
+        "out",
+        type=arg(PATH),
+        metavar="OUT",
+        help="a .bag file (bag) or a ROS2 bag folder (mcap, db3)",
     )
     p.add_argument(
         "--format",
         default="bag",
-        choices=("bag", "mcap", "db3", "positions"),
+        type=arg(choice(("bag", "mcap", "db3", "positions"))),
         help="a recording, or 'positions': an office's human positions as CSV (t,x,y,"
         "robot_x,robot_y,truth) plus OUT.regions.geojson, for harstream regions / eval",
     )
-    p.add_argument("--duration", type=positive, default=300.0, help="seconds (default 300)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--duration", type=arg(POSITIVE), default=300.0, help="seconds (default 300)")
+    p.add_argument("--seed", type=arg(INTEGER), default=0, help="simulator seed (0)")
     p.add_argument(
         "--layout",
-        choices=("office", "random"),
+        type=arg(choice(("office", "random"))),
         default="office",
         help="the fixed office (default) or a random floor drawn from --seed: rooms, desks, "
         "a kitchen, traffic and patrol of its own",
     )
     p.add_argument(
         "--sensors",
+        type=arg(names_of(SENSORS)),
         default="laser,camera",
         help="comma-separated, of laser, camera (RGB-D) and people (people_msgs positions "
         "as a leg tracker publishes them); default laser,camera",
     )
     p.add_argument(
         "--traffic",
-        choices=("light", "medium", "heavy"),
+        type=arg(choice(("light", "medium", "heavy"))),
         help="corridor traffic of a random floor (default: drawn from --seed)",
     )
     p.set_defaults(run=run)
@@ -60,9 +65,8 @@ def run(args: argparse.Namespace) -> int:
     if args.format == "positions":
         return write_positions(args.out, args.duration, args.seed)
     start = time.perf_counter()
-    sensors = tuple(s.strip() for s in args.sensors.split(",") if s.strip())
     sim = simulate_recording(
-        args.out, args.format, args.duration, args.seed, args.layout, sensors, args.traffic
+        args.out, args.format, args.duration, args.seed, args.layout, args.sensors, args.traffic
     )
     total = sum(sim.counts.values())
     print(

@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from harstream.cli import help_of
-from harstream.errors import ParameterError
+from harstream.engine.values import PATH, TEXT, Kind, arg
 
 
 def register(sub: Any) -> None:
@@ -19,12 +19,24 @@ def register(sub: Any) -> None:
         description="Open a recording in a headless Rerun viewer and save a picture of the "
         "whole viewer at each moment (seconds from the start, M:SS, or end).",
     )
-    p.add_argument("recording", type=Path, metavar="RECORDING.rrd")
-    p.add_argument("--at", nargs="+", required=True, metavar="T", help="moments: 95, 1:35, end")
-    p.add_argument("--out", type=Path, default=Path("."), metavar="DIR", help="where (default .)")
-    p.add_argument("--size", metavar="WxH", help="scale each whole-viewer picture to W x H")
+    p.add_argument("recording", type=arg(PATH), metavar="RECORDING.rrd")
+    p.add_argument(
+        "--at",
+        nargs="+",
+        type=arg(MOMENT),
+        required=True,
+        metavar="T",
+        help="moments: 95, 1:35, end",
+    )
+    p.add_argument(
+        "--out", type=arg(PATH), default=Path("."), metavar="DIR", help="where (default .)"
+    )
+    p.add_argument(
+        "--size", type=arg(SIZE), metavar="WxH", help="scale each whole-viewer picture to W x H"
+    )
     p.add_argument(
         "--view",
+        type=arg(TEXT),
         action="append",
         default=[],
         metavar="NAME",
@@ -34,21 +46,27 @@ def register(sub: Any) -> None:
     p.set_defaults(run=run)
 
 
-def _size(text: str | None) -> tuple[int, int] | None:
-    if text is None:
-        return None
-    m = re.fullmatch(r"(\d+)x(\d+)", text.strip().lower())
+def _size(value: Any) -> tuple[int, int]:
+    m = re.fullmatch(r"(\d+)x(\d+)", str(value).strip().lower())
     if not m or not 0 < int(m.group(1)) <= 8192 or not 0 < int(m.group(2)) <= 8192:
-        raise ParameterError(f"--size {text!r}: give WxH in pixels, e.g. 1280x720")
+        raise ValueError(value)
     return int(m.group(1)), int(m.group(2))
 
 
-def run(args: argparse.Namespace) -> int:
-    from harstream.sinks.snapshot import parse_moment, snapshot
+def _moment(value: Any) -> str:
+    from harstream.sinks.snapshot import parse_moment
 
-    size = _size(args.size)
-    for m in args.at:
-        parse_moment(m)  # a bad moment is refused before the viewer starts
-    for png in snapshot(args.recording, args.at, args.out, size, args.view):
+    parse_moment(str(value))
+    return str(value)
+
+
+SIZE = Kind("WxH in pixels, e.g. 1280x720", _size)
+MOMENT = Kind("seconds from the start, M:SS or end", _moment)
+
+
+def run(args: argparse.Namespace) -> int:
+    from harstream.sinks.snapshot import snapshot
+
+    for png in snapshot(args.recording, args.at, args.out, args.size, args.view):
         print(f"wrote {png}")
     return 0

@@ -10,10 +10,31 @@ from pathlib import Path
 from typing import Any
 
 from harstream.cli import help_of
-from harstream.cli.common import duration, non_negative, positive
+from harstream.cli.common import add_run_options
+from harstream.cli.run import add_config_option
+from harstream.engine.values import DURATION, NON_NEGATIVE, PATH, POSITIVE, Kind, arg, number
 from harstream.errors import ParameterError, SourceError
 
 NS = 1_000_000_000
+
+
+def _segment(value: Any) -> float | None:
+    return None if str(value).strip().lower() in ("none", "0") else DURATION(value)
+
+
+SEGMENT = Kind("a duration (30m, 1h, 1d) or 'none'", _segment)
+PORT = number(at_least=1, at_most=65535, integer=True)
+_VIEWER_SCHEMES = ("rerun+http://", "rerun+https://", "rerun://")
+
+
+def _viewer_url(value: Any) -> str:
+    text = str(value).strip()
+    if not text.startswith(_VIEWER_SCHEMES):
+        raise ValueError(value)
+    return text
+
+
+VIEWER_URL = Kind("a viewer's URL, like rerun+http://127.0.0.1:9876/proxy", _viewer_url)
 
 
 def register(sub: Any) -> None:
@@ -32,30 +53,26 @@ def register(sub: Any) -> None:
         "on it after a crash, the watch goes on from there (the recordings done are not read "
         "again) and ends with the same HARs as one pass.",
     )
-    p.add_argument("paths", nargs="+", type=Path, metavar="PATH")
-    p.add_argument("--state", type=Path, required=True, metavar="DIR")
-    p.add_argument("--out-dir", type=Path, metavar="D", help="default: the --state folder")
+    p.add_argument("paths", nargs="+", type=arg(PATH), metavar="PATH")
+    p.add_argument("--state", type=arg(PATH), required=True, metavar="DIR")
+    p.add_argument("--out-dir", type=arg(PATH), metavar="D", help="default: the --state folder")
     p.add_argument(
-        "--idle-exit", type=non_negative, metavar="S", help="end after S s without new data"
+        "--idle-exit", type=arg(NON_NEGATIVE), metavar="S", help="end after S s without new data"
     )
-    p.add_argument("--poll", type=positive, default=0.5, help="seconds between looks (0.5)")
-    p.add_argument("--config", type=Path, metavar="FILE.toml", help="options as for run")
     p.add_argument(
-        "--half-life",
-        type=duration,
-        metavar="DURATION",
-        help="what was learnt counts half after this much bag time (12h, 7d; default: never)",
+        "--poll", type=arg(POSITIVE), default=0.5, metavar="S", help="seconds between looks (0.5)"
     )
     live = p.add_mutually_exclusive_group()
     live.add_argument(
         "--connect",
+        type=arg(VIEWER_URL),
         metavar="URL",
         help="stream into a running viewer too (rerun+http://HOST:PORT/proxy; a viewer "
         "started with rerun --port PORT listens there)",
     )
     live.add_argument(
         "--serve",
-        type=int,
+        type=arg(PORT),
         nargs="?",
         const=9876,
         metavar="PORT",
@@ -63,7 +80,7 @@ def register(sub: Any) -> None:
     )
     p.add_argument(
         "--segment",
-        type=_segment,
+        type=arg(SEGMENT),
         default=3600.0,
         metavar="DURATION",
         help="write the .rrd in segments of this much bag time, one file each (default 1h: "
@@ -71,12 +88,9 @@ def register(sub: Any) -> None:
         "'none': one file)",
     )
     p.add_argument("--quiet", action="store_true", help="no progress lines")
-    p.set_defaults(run=run, topic=[])
-
-
-def _segment(text: str) -> float | None:
-    """--segment: a duration, or none (one file)."""
-    return None if text.strip().lower() in ("none", "0") else duration(text)
+    add_config_option(p)
+    add_run_options(p)
+    p.set_defaults(run=run)
 
 
 class _Stop:
@@ -114,15 +128,9 @@ def _live(args: argparse.Namespace) -> list[Any]:
     import rerun as rr
 
     if args.connect:
-        if not args.connect.startswith(("rerun+http://", "rerun+https://", "rerun://")):
-            raise ParameterError(
-                f"--connect {args.connect!r}: give a URL like rerun+http://127.0.0.1:9876/proxy"
-            )
         sys.stderr.write(f"harstream watch: streaming to the viewer at {args.connect}\n")
         return [rr.GrpcSink(args.connect)]
     if args.serve is not None:
-        if not 0 < args.serve < 65536:
-            raise ParameterError(f"--serve {args.serve}: give a port from 1 to 65535")
         try:
             server = rr.GrpcServerSink(bind_ip="127.0.0.1", port=args.serve)
         except (OSError, RuntimeError, ValueError) as err:

@@ -1,23 +1,46 @@
 """What ``harstream run`` is asked to do: one frozen config, from flags and/or a TOML file.
 
-The TOML file takes the same keys as the command line's long options, with ``_`` for ``-``
-(``min_pts = 3``, ``no_map_limit = true``, ``sources = ["laser"]``); flags given on the command
-line win over the file.
+Every run option is one row of :data:`OPTIONS`: its TOML key (``--`` and the key with ``-``
+for ``_`` on the command line: ``min_pts`` is ``--min-pts``), the kind of its value and its
+help. The command lines of ``run``, ``watch`` and ``batch`` (and the method options of
+``regions`` and ``eval``) are built from it, and a TOML file's values are converted by the same
+kinds (:mod:`harstream.engine.values`), so a value means the same wherever it is given. Flags
+given on the command line win over the file. :func:`config_options` gives every option's value
+in a config back (a run's summary holds them).
 """
 
 from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass, field, fields, replace
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 from harstream.engine.regions import RegionParams
-from harstream.errors import ParameterError, SourceError
+from harstream.engine.values import (
+    COUNT,
+    DURATION,
+    FILE,
+    FLAG,
+    FRACTION,
+    LEG_MODEL,
+    NATURAL,
+    NON_NEGATIVE,
+    POSITIVE,
+    POSITIVE_OR_AUTO,
+    TOPICS,
+    Kind,
+    KindError,
+    choice,
+    names_of,
+    number,
+)
+from harstream.errors import ParameterError, UsageError
 from harstream.perception.leg_model import THRESHOLD as LEG_THRESHOLD
 from harstream.preprocess.reject import DEFAULT_MAX_RANGE
-from harstream.presence.params import PresenceParams
+from harstream.presence import params as P
+from harstream.presence.dwell import MIN_S, SPEED
 
 METHODS = ("presence", "thesis")
 SOURCES = ("camera", "laser", "positions")
@@ -39,7 +62,8 @@ class RunConfig:
         sources: which detections become positions.
         detector: image backend; None = ``onnx`` with a model, else ``depth`` when the recording
             has depth, else ``hog``.
-        model: ONNX image detector; leg_model: ONNX leg classifier (None = the shipped one).
+        model: ONNX image detector; leg_model: a shipped leg classifier's name (``auto``,
+            ``real``, ``real+sim``) or an ONNX file (None = ``auto``).
         leg_threshold: leg probability for a segment to count as a leg; lone_legs: unpaired
             legs count as people.
         camera_every / scan_every: run perception on every n-th frame / scan.
@@ -54,12 +78,12 @@ class RunConfig:
 
     method: str = "presence"
     regions: RegionParams = field(default_factory=lambda: RegionParams(sigma="auto"))
-    presence: PresenceParams = field(default_factory=PresenceParams)
+    presence: P.PresenceParams = field(default_factory=P.PresenceParams)
     recluster_every: float = 30.0
     sources: tuple[str, ...] = SOURCES
     detector: str | None = None
     model: Path | None = None
-    leg_model: Path | None = None
+    leg_model: str | Path | None = None
     leg_threshold: float = LEG_THRESHOLD
     lone_legs: bool = False
     camera_every: int = 1
@@ -106,29 +130,169 @@ class RunConfig:
             )
 
 
-# option names: RegionParams fields, PresenceParams fields, RunConfig fields, switches
-_REGION_KEYS = ("sigma", "theta", "eps", "min_pts", "max_range", "peak_quantile")
-_PRESENCE_KEYS = (
-    "rate_threshold",
-    "min_observed",
-    "view_range",
-    "dwell_speed",
-    "dwell_min",
-    "half_life",
+@dataclass(frozen=True)
+class Option:
+    """One run option.
+
+    Attributes:
+        key: the TOML key; on the command line ``--`` + key with ``-`` for ``_``.
+        kind: what its value may be (a :class:`Kind`; FLAG: a switch, no value on the
+            command line).
+        group: the help's heading it is listed under.
+        help: one line for ``--help``.
+        metavar: the value's name in the help.
+        flag: the command-line flag when it is not the key's (``--topic`` for ``topics``,
+            given once per role).
+    """
+
+    key: str
+    kind: Kind
+    group: str
+    help: str
+    metavar: str | None = None
+    flag: str | None = None
+
+    @property
+    def cli(self) -> str:
+        """The command-line flag."""
+        return self.flag or "--" + self.key.replace("_", "-")
+
+
+_PRESENCE, _BOTH, _THESIS = "presence method", "both methods", "thesis method"
+_PRE, _PERCEPTION, _RRD = "pre-processing and timing", "perception", "what the .rrd holds"
+OPTIONS: tuple[Option, ...] = (
+    Option(
+        "method",
+        choice(METHODS),
+        _BOTH,
+        "presence (default): dwell per observed second; thesis: density filter + DBSCAN",
+        "presence|thesis",
+    ),
+    Option(
+        "rate_threshold",
+        NON_NEGATIVE,
+        _PRESENCE,
+        f"HAR where the rate's lower bound exceeds this (person-s per observed s; {P.RATE:g})",
+        "R",
+    ),
+    Option(
+        "min_observed",
+        NON_NEGATIVE,
+        _PRESENCE,
+        f"seconds a cell must be observed ({P.MIN_OBSERVED_S:g})",
+        "S",
+    ),
+    Option(
+        "view_range", POSITIVE, _PRESENCE, "metres a sensor observes (default: --max-range)", "M"
+    ),
+    Option("dwell_speed", POSITIVE, _PRESENCE, f"m/s; slower is staying ({SPEED:g})", "V"),
+    Option("dwell_min", POSITIVE, _PRESENCE, f"seconds a stay must last ({MIN_S:g})", "S"),
+    Option(
+        "half_life",
+        DURATION,
+        _PRESENCE,
+        "forget: what was learnt counts half after this much bag time (90s, 30m, 12h, 7d; "
+        "default: never), so habits that ended fade out",
+        "DURATION",
+    ),
+    Option(
+        "sigma",
+        POSITIVE_OR_AUTO,
+        _BOTH,
+        f"kernel width in metres, or 'auto' (presence: {P.SIGMA:g}; thesis: auto, LSCV)",
+        "M|auto",
+    ),
+    Option("theta", FRACTION, _THESIS, "keep density > theta * peak (0.4)", "T"),
+    Option("eps", POSITIVE_OR_AUTO, _THESIS, "DBSCAN radius in metres, or 'auto' (1.4)", "M|auto"),
+    Option("min_pts", COUNT, _THESIS, "DBSCAN MinPts, the point itself included (3)", "N"),
+    Option(
+        "peak_quantile",
+        number(above=0, at_most=1),
+        _THESIS,
+        "reference peak = this quantile of the densities (1 = max)",
+        "Q",
+    ),
+    Option(
+        "max_range",
+        POSITIVE,
+        _PRE,
+        f"reject positions farther from the robot, where its position is known "
+        f"({DEFAULT_MAX_RANGE:g} m)",
+        "M",
+    ),
+    Option("no_range_limit", FLAG, _PRE, "switch the range limit off"),
+    Option(
+        "no_map_limit",
+        FLAG,
+        _PRE,
+        "do not reject positions outside the map's known area or in occupied cells",
+    ),
+    Option(
+        "map",
+        FILE,
+        _PRE,
+        "map_server map: reject positions outside it or in occupied cells",
+        "MAP.yaml",
+    ),
+    Option("recluster_every", POSITIVE, _PRE, "seconds of bag time between HAR updates (30)", "S"),
+    Option(
+        "latency",
+        NON_NEGATIVE,
+        _PRE,
+        "seconds of bag time a sensor message waits for the TF that places it (1)",
+        "S",
+    ),
+    Option(
+        "sources",
+        names_of(SOURCES),
+        _PERCEPTION,
+        "comma-separated: camera,laser,positions (default: all there are)",
+        "camera,laser,positions",
+    ),
+    Option(
+        "detector",
+        choice(DETECTORS),
+        _PERCEPTION,
+        "image backend (default: onnx with --model, else depth when there is depth, else hog)",
+        "depth|onnx|hog",
+    ),
+    Option("model", FILE, _PERCEPTION, "ONNX image detector", "M.onnx"),
+    Option(
+        "leg_model",
+        LEG_MODEL,
+        _PERCEPTION,
+        "auto (default: real, or real+sim when the scans look simulated), real, real+sim, "
+        "or an ONNX file from train-legs",
+        "auto|real|real+sim|M.onnx",
+    ),
+    Option(
+        "leg_threshold",
+        FRACTION,
+        _PERCEPTION,
+        f"leg probability for a segment to be a leg ({LEG_THRESHOLD:g})",
+        "P",
+    ),
+    Option("lone_legs", FLAG, _PERCEPTION, "unpaired legs count as people"),
+    Option("camera_every", COUNT, _PERCEPTION, "detect on every n-th frame (1)", "N"),
+    Option("scan_every", COUNT, _PERCEPTION, "detect on every n-th scan (1)", "N"),
+    Option(
+        "topics",
+        TOPICS,
+        _PERCEPTION,
+        "name a topic for a role (camera, depth, camera_info, scan, positions, map); "
+        "a config file: a [topics] table",
+        "ROLE=TOPIC",
+        flag="--topic",
+    ),
+    Option("image_every", NATURAL, _RRD, "log every n-th camera image (1; 0 = none)", "N"),
+    Option(
+        "scan_log_hz", NON_NEGATIVE, _RRD, "scans logged per second of bag time (5; 0 = none)", "HZ"
+    ),
+    Option("no_heatmap", FLAG, _RRD, "no coverage, rate and density heatmaps"),
 )
-_RUN_KEYS = tuple(
-    f.name for f in fields(RunConfig) if f.name not in ("regions", "presence", "topics")
-)
-KEYS = (
-    *_REGION_KEYS,
-    *_PRESENCE_KEYS,
-    *_RUN_KEYS,
-    "no_map_limit",
-    "no_range_limit",
-    "map",
-    "topics",
-)
-# option name -> PresenceParams field
+BY_KEY = {o.key: o for o in OPTIONS}
+KEYS = tuple(BY_KEY)
+# option -> PresenceParams field
 _PRESENCE_FIELD = {
     "rate_threshold": "rate",
     "min_observed": "min_observed_s",
@@ -137,114 +301,94 @@ _PRESENCE_FIELD = {
     "dwell_min": "dwell_min_s",
     "half_life": "half_life_s",
 }
+_THESIS_KEYS = ("theta", "eps", "min_pts", "peak_quantile")
+_RUN_FIELDS = (
+    "method",
+    "recluster_every",
+    "latency",
+    "sources",
+    "detector",
+    "model",
+    "leg_model",
+    "leg_threshold",
+    "lone_legs",
+    "camera_every",
+    "scan_every",
+    "image_every",
+    "scan_log_hz",
+)
 
 
 def read_toml(path: str | Path) -> dict[str, Any]:
-    """The keys of a TOML config, checked against KEYS (``[topics]`` may name topics by role)."""
+    """A TOML config's option values, converted (a bad file or value is a UsageError)."""
     p = Path(path)
     try:
         data = tomllib.loads(p.read_text())
     except FileNotFoundError as err:
-        raise SourceError(f"{p}: no such config file") from err
+        raise UsageError(f"{p}: no such config file") from err
     except (OSError, UnicodeDecodeError) as err:
-        raise SourceError(f"{p}: cannot read ({err})") from err
+        raise UsageError(f"{p}: cannot read ({err})") from err
     except tomllib.TOMLDecodeError as err:
-        raise SourceError(f"{p}: not valid TOML ({err})") from err
-    flat = {k.replace("-", "_"): v for k, v in data.items()}
+        raise UsageError(f"{p}: not valid TOML ({err})") from err
+    return read_values(data, f"{p}: ")
+
+
+def read_values(data: dict[str, Any], where: str = "") -> dict[str, Any]:
+    """Option values as a config file gives them (keys with ``_`` or ``-``), each converted by
+    its option's kind; an unknown key or a bad value is a UsageError starting with ``where``."""
+    flat = {str(k).replace("-", "_"): v for k, v in data.items()}
     unknown = set(flat) - set(KEYS)
     if unknown:
-        raise ParameterError(
-            f"{p}: unknown key(s) {', '.join(sorted(unknown))} (known: {', '.join(KEYS)})"
+        raise UsageError(
+            f"{where}unknown key(s) {', '.join(sorted(unknown))} (known: {', '.join(KEYS)})"
         )
-    check_kinds(flat, f"{p}: ")
-    return flat
-
-
-def check_kinds(values: dict[str, Any], where: str = "") -> None:
-    """Each value of the kind its parameter takes (from the parameter classes' annotations);
-    the bounds are the parameter classes' own checks. Flags and TOML both come through here."""
-    for key, value in values.items():
-        want = _KIND.get(key)
-        if want is not None and not _is(value, want):
-            raise ParameterError(f"{where}{key} must be {want}, got {value!r}")
-
-
-def _kinds() -> dict[str, str]:
-    """TOML key -> what its value must be, from the parameter classes' annotations."""
-    out = {"no_map_limit": "true or false", "no_range_limit": "true or false", "map": "a path"}
-    out["topics"] = "a table of role = topic"
-    by_type = {
-        "float": "a number",
-        "float | None": "a number",
-        "int": "an integer",
-        "bool": "true or false",
-        "str": "a string",
-        "str | None": "a string",
-        "float | str": "a number or 'auto'",
-        "Path | None": "a path",
-        "tuple[str, ...]": "a list of strings or one comma-separated string",
-    }
-    names = {**{k: k for k in _REGION_KEYS}, **_PRESENCE_FIELD}
-    for cls in (RegionParams, PresenceParams, RunConfig):
-        ann = {f.name: str(f.type) for f in fields(cls)}
-        for key, name in names.items():
-            if name in ann and ann[name] in by_type and key not in out:
-                out[key] = by_type[ann[name]]
-        for key in _RUN_KEYS:
-            if cls is RunConfig and ann.get(key) in by_type:
-                out[key] = by_type[ann[key]]
+    out = {}
+    for key, value in flat.items():
+        try:
+            out[key] = BY_KEY[key].kind(value)
+        except KindError as err:
+            sep = " " if str(err).startswith("must") else ": "
+            raise UsageError(f"{where}{key}{sep}{err}") from None
     return out
 
 
-def _is(value: Any, kind: str) -> bool:
-    number = isinstance(value, int | float) and not isinstance(value, bool)
-    return {
-        "a number": number,
-        "an integer": isinstance(value, int) and not isinstance(value, bool),
-        "true or false": isinstance(value, bool),
-        "a string": isinstance(value, str),
-        "a path": isinstance(value, str),
-        "a number or 'auto'": number or value == "auto",
-        "a list of strings or one comma-separated string": isinstance(value, str)
-        or (isinstance(value, list) and all(isinstance(x, str) for x in value)),
-        "a table of role = topic": isinstance(value, dict)
-        and all(isinstance(x, str) for x in value.values()),
-    }[kind]
-
-
 def build_config(values: dict[str, Any]) -> RunConfig:
-    """A RunConfig from option values (the keys of KEYS; missing ones, and None, take the
-    defaults). Kinds are checked here, bounds by the parameter classes."""
+    """A RunConfig from converted option values (keys of KEYS; missing ones, and None, take
+    the defaults). The bounds are the parameter classes' own checks (ParameterError)."""
     v = {k: x for k, x in values.items() if x is not None}
-    check_kinds(v)
-    region_kw: dict[str, Any] = {k: v.pop(k) for k in _REGION_KEYS if k in v}
-    presence_kw: dict[str, Any] = {_PRESENCE_FIELD[k]: v.pop(k) for k in _PRESENCE_KEYS if k in v}
-    if v.pop("no_range_limit", False):
-        region_kw["max_range"] = None
-    region_kw.setdefault("max_range", DEFAULT_MAX_RANGE)
-    presence_kw["max_range"] = region_kw["max_range"]
-    if "sigma" in region_kw:
-        presence_kw["sigma"] = region_kw["sigma"]
-    if v.pop("no_map_limit", False):
-        v["map_limit"] = False
-    if "map" in v:
-        v["map_file"] = v.pop("map")
-    for key in ("model", "leg_model", "map_file"):
-        if v.get(key) is not None:
-            v[key] = Path(v[key])
-    if isinstance(v.get("sources"), str):
-        v["sources"] = tuple(s.strip() for s in v["sources"].split(",") if s.strip())
-    elif "sources" in v:
-        v["sources"] = tuple(v["sources"])
-    if "topics" in v and not isinstance(v["topics"], dict):
-        raise ParameterError("topics must be a table of role = topic")
-    try:
-        cfg = RunConfig(
-            regions=RegionParams(**region_kw), presence=PresenceParams(**presence_kw), **v
-        )
-    except TypeError as err:
-        raise ParameterError(f"bad configuration: {err}") from err
-    return replace(cfg)
+    unknown = set(v) - set(KEYS)
+    if unknown:
+        raise ParameterError(f"unknown option(s) {', '.join(sorted(unknown))}")
+    method = v.get("method", "presence")
+    max_range = None if v.get("no_range_limit") else v.get("max_range", DEFAULT_MAX_RANGE)
+    region_kw: dict[str, Any] = {k: v[k] for k in _THESIS_KEYS if k in v}
+    presence_kw: dict[str, Any] = {f: v[k] for k, f in _PRESENCE_FIELD.items() if k in v}
+    if "sigma" in v:  # each method has its own default
+        (region_kw if method == "thesis" else presence_kw)["sigma"] = v["sigma"]
+    run_kw: dict[str, Any] = {k: v[k] for k in _RUN_FIELDS if k in v}
+    return RunConfig(
+        regions=RegionParams(max_range=max_range, **region_kw),
+        presence=P.PresenceParams(max_range=max_range, **presence_kw),
+        map_limit=not v.get("no_map_limit", False),
+        map_file=v.get("map"),
+        topics=dict(v.get("topics", {})),
+        heatmap=not v.get("no_heatmap", False),
+        **run_kw,
+    )
 
 
-_KIND = _kinds()
+def config_options(cfg: RunConfig) -> dict[str, Any]:
+    """Every option's value in ``cfg`` (None: not set, the method's default), in KEYS order:
+    ``build_config`` of it gives ``cfg`` again."""
+    r, p = cfg.regions, cfg.presence
+    out: dict[str, Any] = {k: getattr(cfg, k) for k in _RUN_FIELDS}
+    out.update({k: getattr(p, f) for k, f in _PRESENCE_FIELD.items()})
+    out.update({k: getattr(r, k) for k in _THESIS_KEYS})
+    out["sigma"] = r.sigma if cfg.method == "thesis" else p.sigma
+    out["max_range"] = r.max_range
+    out["no_range_limit"] = r.max_range is None
+    out["no_map_limit"] = not cfg.map_limit
+    out["map"] = cfg.map_file
+    out["topics"] = dict(cfg.topics)
+    out["no_heatmap"] = not cfg.heatmap
+    return {k: out[k] for k in KEYS}

@@ -3,7 +3,8 @@ file is ever replaced.
 
 Every output goes to a name beside its target (``NAME.tmp``, or ``NAME.partial`` for an ``.rrd``
 written during a run) and is renamed into place once complete: a run killed half-way leaves the
-earlier output of the same name byte for byte as it was. A target (or its temporary name) that
+earlier output of the same name byte for byte as it was (and the next run to write that name
+says that it replaces what the killed one left). A target (or its temporary name) that
 exists and is not a regular file — a directory, a device such as ``/dev/full``, a FIFO — is
 refused with one line, never renamed over.
 
@@ -17,6 +18,7 @@ import json
 import math
 import os
 import stat
+import warnings
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
@@ -41,11 +43,17 @@ def check_target(path: str | Path) -> None:
 
 
 def side_name(path: str | Path, suffix: str) -> Path:
-    """The temporary name beside ``path`` (``NAME`` + ``suffix``), checked like the target."""
+    """The temporary name beside ``path`` (``NAME`` + ``suffix``), checked like the target; one
+    that a run which did not finish left there (killed, the machine down) is replaced, and a
+    warning says so."""
     target = Path(path)
     check_target(target)
     tmp = target.with_name(target.name + suffix)
     check_target(tmp)
+    if tmp.exists():
+        warnings.warn(
+            f"{tmp} was left by a run that did not finish (killed?): it is replaced", stacklevel=2
+        )
     return tmp
 
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import json
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -226,11 +227,11 @@ def _square_regions(folder: Path) -> Path:
     ("args", "message"),
     [
         (["regions", "missing.csv"], "no such file"),
-        (["regions", "{pos}", "--theta", "2"], "must be in [0, 1]"),
-        (["regions", "{pos}", "--sigma", "-1"], "must be > 0"),
-        (["regions", "{pos}", "--eps", "wide"], "expected a number or 'auto'"),
-        (["regions", "{pos}", "--min-pts", "0"], "must be >= 1"),
-        (["regions", "{pos}", "--format", "xml"], "invalid choice"),
+        (["regions", "{pos}", "--theta", "2"], "must be a number in [0, 1], got '2'"),
+        (["regions", "{pos}", "--sigma", "-1"], "must be a number > 0 or 'auto'"),
+        (["regions", "{pos}", "--eps", "wide"], "must be a number > 0 or 'auto', got 'wide'"),
+        (["regions", "{pos}", "--min-pts", "0"], "must be an integer >= 1"),
+        (["regions", "{pos}", "--format", "xml"], "--format: must be one of auto, "),
         (["regions", "{bad}"], "cannot tell the format"),
         (["regions", "{pos}", "--map", "none.yaml"], "no such file"),
         (
@@ -238,22 +239,21 @@ def _square_regions(folder: Path) -> Path:
             "not a GeoJSON file",
         ),
         (["eval", "{pos}"], "needs POSITIONS and --regions"),
-        (["eval", "--worlds", "1", "--sources", "sonar"], "--sources must be some of"),
-        (["regions", "{pos}", "--rate-threshold", "-1"], "must be >= 0"),
-        (["regions", "{pos}", "--method", "density"], "invalid choice"),
+        (["eval", "--worlds", "1", "--sources", "sonar"], "--sources: must be a list"),
+        (["regions", "{pos}", "--rate-threshold", "-1"], "must be a number >= 0"),
+        (["regions", "{pos}", "--method", "density"], "must be one of presence, thesis"),
         (["frobnicate"], "invalid choice"),
     ],
 )
-def test_bad_input_is_one_line_and_nonzero(tmp_path, positions, args, message):
+def test_bad_input_is_one_line_and_nonzero(tmp_path, positions, args, message, monkeypatch, capsys):
+    monkeypatch.chdir(tmp_path)
     bad = tmp_path / "bad.txt"
     bad.write_text("nonsense\n")
     argv = [a.format(pos=positions, bad=bad) for a in args]
-    proc = _run(*argv, cwd=tmp_path)
-    assert proc.returncode != 0
-    lines = proc.stderr.strip().splitlines()
-    assert len(lines) == 1, proc.stderr
+    assert main(argv) != 0  # in this process: an exception would escape here
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1, lines
     assert message in lines[0]
-    assert "Traceback" not in proc.stderr
 
 
 def test_main_returns_exit_code_in_process(positions, capsys):
@@ -286,12 +286,16 @@ def test_demo_writes_everything(tmp_path):
     assert rrd["strips"] and len(rrd["strips"][-1][1]) > 0
     assert "rerun " in proc.stdout and "HARs in the corridor: none" in proc.stdout
     # the README's table: rooms A, B, D and the kitchen are visited in 5 minutes, room C not
-    places = dict(
-        line.rsplit(None, 1)
-        for line in proc.stdout.splitlines()
-        if line.startswith(("desk ", "kitchen"))
-    )
-    found = {name.strip() for name, har in places.items() if har != "-"}
+    rows = [line for line in proc.stdout.splitlines() if line.startswith(("desk ", "kitchen"))]
+    row = re.compile(r"^(.{16})  (\S+)\s+\d+ s\s+\d+ s\s*(.*)$")
+    places = {m[1].strip(): (m[2], m[3]) for m in map(row.match, rows) if m}
+    assert len(places) == 8, rows
+    found = {name for name, (har, _) in places.items() if har != "-"}
     assert found == {"desk A1", "desk A2", "desk B1", "desk B2", "desk D1", "kitchen"}, places
-    assert {name.strip() for name, har in places.items() if har == "-"} == {"desk C1", "desk C2"}
-    assert "6 of 8 marked places have a HAR" in proc.stdout
+    assert {name: why for name, (har, why) in places.items() if har == "-"} == {
+        "desk C1": "never looked at",  # not "missed": the robot was never there
+        "desk C2": "never looked at",
+    }
+    assert "6 of 8 marked places have a HAR; never looked at: desk C1, desk C2; missed: none" in (
+        proc.stdout
+    )

@@ -51,7 +51,7 @@ def test_a_wrong_truth_scores_low(sim, tmp_path):
 
 def test_bad_input(sim, tmp_path):
     proc = _run("eval-people", str(sim.path), "--truth", str(tmp_path / "none.json"))
-    assert proc.returncode == 1 and "no such file" in proc.stderr and "Traceback" not in proc.stderr
+    assert proc.returncode == 2 and "no such file" in proc.stderr and "Traceback" not in proc.stderr
     other = tmp_path / "other.json"
     other.write_text(json.dumps({"format": "harstream.people-truth/1", "scans": [[5, []]]}))
     proc = _run("eval-people", str(sim.path), "--truth", str(other))

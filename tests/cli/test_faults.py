@@ -56,6 +56,15 @@ def test_sigkill_mid_run_leaves_every_earlier_output_byte_identical(bag, tmp_pat
     proc.wait(timeout=30)
     assert {name: (tmp_path / name).read_bytes() for name in OUTPUTS} == before
     assert partial.exists()  # what the killed run had written, clearly named
+    again = subprocess.run(_cmd(bag, rrd), capture_output=True, text=True, timeout=300)
+    assert again.returncode == 0, again.stderr
+    said = [line for line in again.stderr.splitlines() if "partial" in line]
+    assert said == [  # the next run says what it replaces, in one line
+        f"harstream: warning: {partial} was left by a run that did not finish (killed?): "
+        "it is replaced"
+    ]
+    assert not partial.exists() and rrd.stat().st_size > 0
+    assert (tmp_path / "run.hars.geojson").read_bytes() == before["run.hars.geojson"]
 
 
 def test_an_interrupted_run_completes_its_outputs(bag, tmp_path):

@@ -59,6 +59,9 @@ def test_legs_with_the_shipped_model():
 
 def test_bad_input(tmp_path):
     proc = _run("legs", str(tmp_path / "none.bag"), "--model", str(tmp_path / "m.onnx"))
+    assert proc.returncode == 2 and len(proc.stderr.strip().splitlines()) == 1
+    assert "--model: no such file" in proc.stderr
+    proc = _run("legs", str(tmp_path / "none.bag"))
     assert proc.returncode == 1 and len(proc.stderr.strip().splitlines()) == 1
     proc = _run("train-legs", "--out", str(tmp_path / "m.onnx"))
     assert proc.returncode == 1 and "--positive" in proc.stderr
@@ -100,3 +103,15 @@ def test_shipped_models_by_name(tmp_path):
         assert "shipped" in str(err)
     else:
         raise AssertionError("a missing model must fail")
+
+
+def test_training_without_its_extra_says_how_to_install_it(tmp_path, monkeypatch, capsys):
+    from harstream.cli import main
+
+    monkeypatch.setitem(sys.modules, "skl2onnx", None)  # as if not installed
+    assert main(["train-legs", "--simulated", "10", "--out", str(tmp_path / "m.onnx")]) == 1
+    assert capsys.readouterr().err.splitlines() == [
+        "harstream train-legs: error: train-legs needs the training extra (no module "
+        "skl2onnx): pip install 'harstream[train]'"
+    ]
+    assert not (tmp_path / "m.onnx").exists()

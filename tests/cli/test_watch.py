@@ -22,10 +22,10 @@ WATCH = [sys.executable, "-m", "harstream", "watch"]
 
 
 @pytest.fixture(scope="module")
-def office(tmp_path_factory):
+def office(office_75s, tmp_path_factory):
     """A 75-s office bag and what harstream run makes of it."""
     tmp = tmp_path_factory.mktemp("watch")
-    bag = simulate_recording(tmp / "office.bag", "bag", 75.0, seed=2).path
+    bag = office_75s.path
     assert main(["run", str(bag), "--out", str(tmp / "run.rrd"), "--quiet"]) == 0
     return bag, tmp
 
@@ -171,19 +171,20 @@ def test_sigterm_ends_the_watch_and_writes_everything(office, tmp_path):
 
 
 def test_half_life_makes_old_presence_fade(office, tmp_path, capsys):
-    from harstream.cli.common import duration
+    from harstream.engine.values import DURATION, KindError
 
-    assert [duration(t) for t in ("90", "90s", "30m", "12h", "7d", "2w")] == [
+    assert [DURATION(t) for t in ("90", "90s", "30m", "12h", "7d", "2w", 60)] == [
         90.0,
         90.0,
         1800.0,
         43200.0,
         604800.0,
         1209600.0,
+        60.0,
     ]
-    for bad in ("0", "-5m", "soon", "nan", "infs"):
-        with pytest.raises(Exception, match="not a duration"):
-            duration(bad)
+    for bad in ("0", "-5m", "soon", "nan", "infs", True, 0):
+        with pytest.raises(KindError, match="must be a duration"):
+            DURATION(bad)
     bag, ref = office
     out = tmp_path / "decay.rrd"
     assert main(["run", str(bag), "--out", str(out), "--half-life", "20s", "--quiet"]) == 0
@@ -192,9 +193,8 @@ def test_half_life_makes_old_presence_fade(office, tmp_path, capsys):
     assert decayed["params"]["half_life_s"] == 20.0 and whole["params"]["half_life_s"] is None
     # 75 s of bag time at a 20-s half-life: what was learnt early counts for little
     assert decayed["totals"]["dwell_person_s"] < 0.6 * whole["totals"]["dwell_person_s"]
-    with pytest.raises(SystemExit) as usage:
-        main(["run", str(bag), "--half-life", "soon"])
-    assert usage.value.code == 2 and "not a duration" in capsys.readouterr().err
+    assert main(["run", str(bag), "--half-life", "soon"]) == 2
+    assert "--half-life: must be a duration" in capsys.readouterr().err
 
 
 def _viewer(port):

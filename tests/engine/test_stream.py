@@ -73,18 +73,13 @@ def run_cli(tmp: Path, recording: Path, *extra: str) -> tuple[dict[str, Path], s
     return out, buf.getvalue()
 
 
-@pytest.fixture(scope="module")
-def sim_bag(tmp_path_factory):
-    return simulate_recording(tmp_path_factory.mktemp("simbag") / "office.bag", "bag", 75.0, seed=2)
-
-
 @pytest.fixture(scope="module", params=["presence", "thesis"])
-def sim_run(request, sim_bag, tmp_path_factory):
+def sim_run(request, office_75s, office_75s_run, tmp_path_factory):
     """The simulated office run with the defaults (presence) and with the thesis method."""
+    if request.param == "presence":
+        return office_75s, *office_75s_run
     tmp = tmp_path_factory.mktemp("simrun")
-    extra = THESIS if request.param == "thesis" else []
-    out, text = run_cli(tmp, sim_bag.path, *extra, "--recluster-every", "20")
-    return sim_bag, out, text
+    return office_75s, *run_cli(tmp, office_75s.path, *THESIS, "--recluster-every", "20")
 
 
 def test_sim_run_rrd_has_every_entity_and_spans_the_recording(sim_run):
@@ -275,8 +270,8 @@ def test_config_file_and_flags(tmp_path):
     [
         (["--topic", "scan=/nope"], "unknown topic /nope"),
         (["--sources", "camera"], "nothing to detect people in"),
-        (["--sources", "sonar"], "sources must be some of"),
-        (["--config", "missing.toml"], "no such config file"),
+        (["--sources", "sonar"], "--sources: must be a list (or comma-separated text) of camera"),
+        (["--config", "missing.toml"], "--config: no such file: missing.toml"),
         (["--detector", "onnx"], "needs --model"),
     ],
 )
@@ -292,21 +287,21 @@ def test_bad_toml_key(tmp_path, capsys):
     path = office_bag.write(tmp_path / "office.bag", "bag", duration=5.0)
     cfg = tmp_path / "run.toml"
     cfg.write_text("sigmaa = 1\n")
-    assert main(["run", str(path), "--config", str(cfg), "--quiet"]) == 1
+    assert main(["run", str(path), "--config", str(cfg), "--quiet"]) == 2
     assert "unknown key(s) sigmaa" in capsys.readouterr().err
 
 
 @pytest.mark.parametrize(
     ("toml", "needle"),
     [
-        ("topics = 5\n", "topics must be a table of role = topic"),
-        ("sources = 5\n", "sources must be a list of strings"),
+        ("topics = 5\n", "topics must be ROLE=TOPIC (a config: a table of role = topic)"),
+        ("sources = 5\n", "sources must be a list (or comma-separated text) of camera"),
         ("min_pts = 9223372036854775807\n", "min_pts must be an integer from 1 to 1,000,000"),
         ("min_pts = 2.5\n", "min_pts must be an integer"),
         ("recluster_every = 1e-9\n", "recluster_every must be >= 0.1 s"),
-        ("sigma = true\n", "sigma must be a number or 'auto'"),
+        ("sigma = true\n", "sigma must be a number > 0 or 'auto', got True"),
         ("eps = 1e300\nmethod = 'thesis'\n", "eps must be at most 1000 m"),
-        ('heatmap = "yes"\n', "heatmap must be true or false"),
+        ('no_heatmap = "yes"\n', "no_heatmap must be true or false"),
     ],
 )
 def test_bad_toml_values_are_one_line(tmp_path, capsys, toml, needle):
@@ -318,7 +313,7 @@ def test_bad_toml_values_are_one_line(tmp_path, capsys, toml, needle):
         ["run", str(path), "--config", str(cfg), "--out", str(tmp_path / "x.rrd"), "--quiet"]
     )
     err = capsys.readouterr().err.strip().splitlines()
-    assert code != 0 and len(err) == 1 and needle in err[0], err
+    assert code == 2 and len(err) == 1 and needle in err[0], err
 
 
 def test_a_stamp_from_1970_does_not_blow_up_the_robot_path(tmp_path):

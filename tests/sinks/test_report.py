@@ -26,12 +26,9 @@ IMG = re.compile(r"src='data:image/jpeg;base64,([A-Za-z0-9+/=]+)'")
 
 
 @pytest.fixture(scope="module")
-def sim_run(tmp_path_factory):
+def sim_run(office_75s, office_75s_run):
     """A 75-s simulated office run with the defaults (as the user gets them)."""
-    tmp = tmp_path_factory.mktemp("reportrun")
-    sim = simulate_recording(tmp / "office.bag", "bag", 75.0, seed=2)
-    out, _ = run_cli(tmp, sim.path, "--recluster-every", "20")
-    return sim, out
+    return office_75s, office_75s_run[0]
 
 
 def _pictures(html: str) -> list[np.ndarray]:

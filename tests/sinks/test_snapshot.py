@@ -29,10 +29,12 @@ def test_moments_are_seconds_minutes_and_seconds_or_the_end():
 def test_bad_input_is_one_line(tmp_path, capsys):
     assert main(["snapshot", str(tmp_path / "none.rrd"), "--at", "end"]) == 1
     assert capsys.readouterr().err.strip().endswith("none.rrd: no such recording")
-    assert main(["snapshot", str(tmp_path / "none.rrd"), "--at", "later"]) == 1
-    assert "--at 'later'" in capsys.readouterr().err
-    assert main(["snapshot", str(tmp_path / "x.rrd"), "--at", "1", "--size", "big"]) == 1
-    assert "--size 'big'" in capsys.readouterr().err
+    assert main(["snapshot", str(tmp_path / "none.rrd"), "--at", "later"]) == 2
+    assert "--at: must be seconds from the start, M:SS or end, got 'later'" in (
+        capsys.readouterr().err
+    )
+    assert main(["snapshot", str(tmp_path / "x.rrd"), "--at", "1", "--size", "big"]) == 2
+    assert "--size: must be WxH in pixels, e.g. 1280x720, got 'big'" in capsys.readouterr().err
 
 
 def test_snapshots_at_two_moments_are_pictures_that_differ(tmp_path):

@@ -15,7 +15,7 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from harstream.engine.config import build_config
+from harstream.engine.config import KEYS, build_config, read_values
 from harstream.errors import HarstreamError, SourceError
 from harstream.sources import mcap_raw, ros1
 from harstream.sources.positions import read_positions
@@ -221,22 +221,16 @@ config_values = st.one_of(
     st.lists(st.integers(), max_size=3),
     st.dictionaries(st.text(max_size=5), st.integers(), max_size=2),
 )
-config_keys = st.sampled_from(
-    [
-        "method", "sigma", "theta", "eps", "min_pts", "peak_quantile", "max_range",
-        "recluster_every", "sources", "scan_every", "camera_every", "image_every",
-        "leg_threshold", "rate_threshold", "min_observed", "view_range", "dwell_speed",
-        "dwell_min", "topics", "detector", "lone_legs", "no_range_limit", "what",
-    ]
-)  # fmt: skip
+config_keys = st.sampled_from([*KEYS, "what"])
 
 
 @SETTINGS
 @given(st.dictionaries(config_keys, config_values, max_size=5))
 def test_config_values_of_anything(values):
-    """Any value of any parameter: a valid configuration or one HarstreamError line."""
+    """Any value of any option, as a config file gives it: a valid configuration or one
+    HarstreamError line."""
     try:
-        cfg = build_config(values)
+        cfg = build_config(read_values(values))
     except HarstreamError as err:
         assert "\n" not in str(err)
         return
