@@ -269,6 +269,8 @@ def test_every_config_key_has_a_value_here():
 @pytest.mark.parametrize("key", KEYS)
 def test_a_config_value_is_what_its_flag_gives(key, files):
     v = VALUES[key]
+    if "{yolox}" in v.words + v.extra:
+        _needs(YOLOX)
     from_file = read_values(tomllib.loads(f"{key} = {v.toml}".format(**files)))
     words = [BY_KEY[key].cli, *_fill(v.words, files, Path())]
     from_flag = options_of(COMMANDS["run"].parse_args([files["pos"], *words]))
