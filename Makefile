@@ -17,7 +17,7 @@ demo: $(STAMP)
 
 # every core (pytest-xdist), and the 20 slowest tests listed at the end
 test: $(STAMP)
-	$(BIN)/python -m pytest -q -n auto --durations=20
+	$(BIN)/python -m pytest -q -n auto --dist worksteal --durations=20
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py

@@ -204,7 +204,6 @@ def command_reference() -> str:
     """docs/commands.md: every command's help, from the parsers (100 columns)."""
     from harstream.cli import COMMANDS, build_parser
 
-    os.environ["COLUMNS"] = "100"  # argparse wraps to the terminal's width
     sub = next(a for a in build_parser()._actions if isinstance(a, argparse._SubParsersAction))
     out = [
         "# Commands",
@@ -216,9 +215,17 @@ def command_reference() -> str:
         "the keys of a `--config` TOML file, with `_` for `-` (see [usage.md](usage.md)).",
         "",
     ]
-    for name in COMMANDS:
-        parser = sub.choices[name]
-        out += [f"## {name}", "", "```", parser.format_help().rstrip(), "```", ""]
+    columns = os.environ.get("COLUMNS")
+    os.environ["COLUMNS"] = "100"  # argparse wraps to the terminal's width
+    try:
+        for name in COMMANDS:
+            help_text = sub.choices[name].format_help().rstrip()
+            out += [f"## {name}", "", "```", help_text, "```", ""]
+    finally:
+        if columns is None:
+            del os.environ["COLUMNS"]
+        else:
+            os.environ["COLUMNS"] = columns
     return "\n".join(out)
 
 

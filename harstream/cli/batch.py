@@ -12,8 +12,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from harstream.cli import help_of
-from harstream.cli.common import add_run_options
-from harstream.cli.run import add_config_option
+from harstream.cli.common import add_config_option, add_run_options
 from harstream.engine.values import COUNT, PATH, Kind, arg
 from harstream.errors import ParameterError
 
@@ -119,11 +118,10 @@ def _has_bokeh() -> bool:
 
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand."""
-    from harstream.cli.common import har_table
-    from harstream.cli.run import config_from
+    from harstream.cli.common import config_of, har_table
     from harstream.engine.batch import run_batch
 
-    cfg = config_from(args)
+    cfg = config_of(args)
     for path in args.recordings:
         if not path.exists():
             raise ParameterError(f"{path}: no such recording")

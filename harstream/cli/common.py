@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -11,7 +10,7 @@ import numpy as np
 from harstream.clustering.hars import Har
 from harstream.engine.config import KEYS, OPTIONS, RunConfig, build_config, read_toml
 from harstream.engine.regions import RegionsResult
-from harstream.engine.values import FLAG, PATH, arg, choice
+from harstream.engine.values import FILE, FLAG, PATH, arg, choice
 from harstream.errors import ParameterError, UsageError
 from harstream.geometry.occupancy import OccupancyMap
 from harstream.observation import IntArray, Observations
@@ -33,6 +32,7 @@ def add_input_options(p: argparse.ArgumentParser, required: bool = True) -> None
         "--format",
         default="auto",
         type=arg(choice(("auto", *FORMATS))),
+        metavar="|".join(("auto", *FORMATS)),
         help=f"file format: auto (default: detect from the content), {', '.join(FORMATS)}",
     )
 
@@ -76,8 +76,20 @@ REGION_KEYS = (
 )
 
 
-def options_of(args: argparse.Namespace, config: Path | None = None) -> dict[str, Any]:
-    """The run options of parsed arguments over those of a config file (flags win)."""
+def add_config_option(p: argparse.ArgumentParser) -> None:
+    """--config FILE.toml: the run options from a file (flags win)."""
+    p.add_argument(
+        "--config",
+        type=arg(FILE),
+        metavar="FILE.toml",
+        help="run options from a TOML file: the same names with '_' for '-' (min_pts = 3, "
+        'sources = ["laser"], a [topics] table); flags given win',
+    )
+
+
+def options_of(args: argparse.Namespace) -> dict[str, Any]:
+    """The run options of parsed arguments over those of their --config file (flags win)."""
+    config = getattr(args, "config", None)
     values: dict[str, Any] = read_toml(config) if config else {}
     for key in KEYS:
         v = getattr(args, key, None)
@@ -89,11 +101,11 @@ def options_of(args: argparse.Namespace, config: Path | None = None) -> dict[str
     return values
 
 
-def config_of(args: argparse.Namespace, config: Path | None = None) -> RunConfig:
-    """The RunConfig of parsed arguments (and a config file); a value it cannot take is a
-    usage error (exit 2), like a bad flag."""
+def config_of(args: argparse.Namespace) -> RunConfig:
+    """The RunConfig of parsed arguments (and their --config file); a value it cannot take is
+    a usage error (exit 2), like a bad flag."""
     try:
-        return build_config(options_of(args, config))
+        return build_config(options_of(args))
     except UsageError:
         raise
     except ParameterError as err:

@@ -42,6 +42,7 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--format",
         type=arg(choice(("bag", "mcap", "db3"))),
+        metavar="bag|mcap|db3",
         default="bag",
         help="bag (ROS1, default), mcap or db3 (ROS2 bag folders)",
     )

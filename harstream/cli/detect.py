@@ -29,6 +29,7 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--detector",
         type=arg(choice(("onnx", "depth", "hog"))),
+        metavar="onnx|depth|hog",
         default=None,
         help="default: onnx with --model, else depth with --depth, else hog",
     )
@@ -51,7 +52,10 @@ def register(sub: Any) -> None:
         "--model", type=arg(FILE), metavar="M.onnx", help="ONNX detector (e.g. yolox_nano.onnx)"
     )
     p.add_argument(
-        "--layout", type=arg(choice(LAYOUTS)), help="output layout (default: from the model)"
+        "--layout",
+        type=arg(choice(LAYOUTS)),
+        metavar="|".join(LAYOUTS),
+        help="output layout (default: from the model)",
     )
     p.add_argument("--score", type=arg(FRACTION), help="minimum score")
     p.add_argument("--json", action="store_true", help="print JSON")

@@ -61,6 +61,7 @@ def register(sub: Any) -> None:
     t.add_argument(
         "--classifier",
         type=arg(choice(("adaboost", "forest"))),
+        metavar="adaboost|forest",
         default="adaboost",
         help="AdaBoost over small trees (the thesis's) or a random forest",
     )
@@ -68,6 +69,7 @@ def register(sub: Any) -> None:
     t.add_argument(
         "--features",
         type=arg(choice(sorted(FEATURE_SETS))),
+        metavar="|".join(sorted(FEATURE_SETS)),
         default=DEFAULT_FEATURES,
         help=f"feature set (default {DEFAULT_FEATURES}; see harstream/perception/legs.py)",
     )

@@ -14,10 +14,16 @@ from typing import Any
 import numpy as np
 
 from harstream.cli import help_of
-from harstream.cli.common import add_run_options, config_of, har_table, presence_rule
+from harstream.cli.common import (
+    add_config_option,
+    add_run_options,
+    config_of,
+    har_table,
+    presence_rule,
+)
 from harstream.cli.regions import meta_of, presence_params
 from harstream.engine.config import RunConfig, config_options
-from harstream.engine.values import FILE, PATH, arg
+from harstream.engine.values import PATH, arg
 from harstream.errors import HarstreamError, ParameterError
 from harstream.presence.model import PresenceResult
 from harstream.sinks.geojson import event_json, har_json
@@ -82,22 +88,6 @@ def write_review(args: argparse.Namespace, out: dict[str, Path]) -> None:
     print(f"report: {path}")
 
 
-def add_config_option(p: argparse.ArgumentParser) -> None:
-    """--config FILE.toml: the run options from a file (flags win)."""
-    p.add_argument(
-        "--config",
-        type=arg(FILE),
-        metavar="FILE.toml",
-        help="run options from a TOML file: the same names with '_' for '-' (min_pts = 3, "
-        'sources = ["laser"], a [topics] table); flags given win',
-    )
-
-
-def config_from(args: argparse.Namespace) -> RunConfig:
-    """The run's config: the --config file's options, overridden by the flags given."""
-    return config_of(args, args.config)
-
-
 def default_paths(args: argparse.Namespace) -> dict[str, Path]:
     """Where the outputs go: next to ``--out`` or in recordings/ under the first input's name."""
     first = args.recordings[0]
@@ -151,7 +141,7 @@ def run(args: argparse.Namespace) -> int:
     """Run the subcommand."""
     from harstream.sinks.rerun_sink import RerunSink  # rerun is slow to import
 
-    cfg = config_from(args)
+    cfg = config_of(args)
     for path in args.recordings:
         if not path.exists():
             raise ParameterError(f"{path}: no such recording")

@@ -31,6 +31,7 @@ def register(sub: Any) -> None:
         "--format",
         default="bag",
         type=arg(choice(("bag", "mcap", "db3", "positions"))),
+        metavar="bag|mcap|db3|positions",
         help="a recording, or 'positions': an office's human positions as CSV (t,x,y,"
         "robot_x,robot_y,truth) plus OUT.regions.geojson, for harstream regions / eval",
     )
@@ -39,6 +40,7 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--layout",
         type=arg(choice(("office", "random"))),
+        metavar="office|random",
         default="office",
         help="the fixed office (default) or a random floor drawn from --seed: rooms, desks, "
         "a kitchen, traffic and patrol of its own",
@@ -53,6 +55,7 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--traffic",
         type=arg(choice(("light", "medium", "heavy"))),
+        metavar="light|medium|heavy",
         help="corridor traffic of a random floor (default: drawn from --seed)",
     )
     p.set_defaults(run=run)

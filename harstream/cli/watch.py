@@ -10,8 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from harstream.cli import help_of
-from harstream.cli.common import add_run_options
-from harstream.cli.run import add_config_option
+from harstream.cli.common import add_config_option, add_run_options
 from harstream.engine.values import DURATION, NON_NEGATIVE, PATH, POSITIVE, Kind, arg, number
 from harstream.errors import ParameterError, SourceError
 
@@ -142,12 +141,13 @@ def _live(args: argparse.Namespace) -> list[Any]:
 
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand."""
-    from harstream.cli.run import config_from, report
+    from harstream.cli.common import config_of
+    from harstream.cli.run import report
     from harstream.sinks.progressive import ProgressiveSink, segment_name
     from harstream.sinks.watch_state import WatchState
     from harstream.sources.follow import Follower, check_paths
 
-    cfg = config_from(args)
+    cfg = config_of(args)
     check_paths(args.paths)
     stop = _Stop()
     follower = Follower(args.paths, args.poll, args.idle_exit, stop)

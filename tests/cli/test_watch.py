@@ -206,9 +206,8 @@ def _viewer(port):
         viewer = rx.ViewerClient.spawn(headless=True, port=port, executable_path=exe)
     except (RuntimeError, OSError, TimeoutError) as err:
         pytest.skip(f"no headless viewer here: {err}")
-    time.sleep(2.0)  # a viewer with no adapter to draw with dies at its first frame
-    try:
-        viewer.get_state()
+    try:  # a viewer with no adapter to draw with dies at its first frame: draw one
+        viewer.take_screenshot(max_size=64)
     except Exception as err:  # whatever the client raises for a viewer gone
         pytest.skip(f"no headless viewer here (it ended at once: no Vulkan adapter?): {err}")
     return viewer
@@ -256,6 +255,7 @@ def test_a_live_watch_shows_in_a_viewer_it_connects_to_or_that_connects_to_it(of
     finally:
         viewer.quit()
     serve = _free_port()  # --serve: a viewer connects to the watch (127.0.0.1 only)
+    viewer = _viewer(_free_port())  # started first: the watch ends 4 s after its data
     proc = subprocess.Popen(
         [
             *WATCH,
@@ -263,7 +263,7 @@ def test_a_live_watch_shows_in_a_viewer_it_connects_to_or_that_connects_to_it(of
             "--state",
             str(tmp_path / "b"),
             "--idle-exit",
-            "20",
+            "4",
             "--quiet",
             "--serve",
             str(serve),
@@ -272,7 +272,6 @@ def test_a_live_watch_shows_in_a_viewer_it_connects_to_or_that_connects_to_it(of
         stderr=subprocess.PIPE,
         text=True,
     )
-    viewer = _viewer(_free_port())
     try:
         assert _wait_for(lambda: _runs(tmp_path / "b") == 1), "the watch never checkpointed"
         viewer.open(f"rerun+http://127.0.0.1:{serve}/proxy")
