@@ -12,6 +12,7 @@ import argparse
 import contextlib
 import io
 import json
+import re
 import socket
 import tomllib
 from collections.abc import Callable
@@ -446,7 +447,7 @@ def _prepare(case: Case, files: dict[str, str], out: Path) -> None:
         assert _main(["run", files["pos"], "--out", str(out / "r.rrd"), "--quiet"])[0] == 0
 
 
-@pytest.mark.parametrize("case", CASES, ids=lambda c: " ".join(c.argv[:2]).replace("{", ""))
+@pytest.mark.parametrize("case", CASES, ids=lambda c: re.sub(r"[{}]", "", " ".join(c.argv[:2])))
 def test_a_command_takes_its_options(case, files, tmp_path):
     _needs(*case.needs)
     _prepare(case, files, tmp_path)
