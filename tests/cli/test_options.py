@@ -516,3 +516,15 @@ def test_a_bad_value_is_one_line_and_exit_2(command, action, tmp_path, monkeypat
     code, out, err = _main(argv)
     assert code == 2 and out == ""
     assert err.count("\n") == 1 and err.startswith(f"harstream {command}: error: argument "), err
+
+
+def test_the_program_s_own_options(capsys):
+    from harstream import __version__
+
+    top = [a for a in build_parser()._actions if a.option_strings]
+    assert {a.option_strings[-1] for a in top} == {"--help", "--version"}
+    assert _main(["--version"]) == (0, f"harstream {__version__}\n", "")
+    code, out, err = _main(["--help"])
+    assert code == 0 and all(f"    {name}" in out for name in COMMANDS) and err == ""
+    code, out, err = _main(["--version=2"])
+    assert code == 2 and out == "" and err.count("\n") == 1
