@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from harstream.cli import help_of
-from harstream.cli.common import REGION_KEYS, add_input_options, add_run_options
+from harstream.cli.common import REGION_KEYS, add_config_option, add_input_options, add_run_options
 from harstream.engine.regions import RegionsResult
 from harstream.engine.values import (
     COUNT,
@@ -98,6 +98,7 @@ def register(sub: Any) -> None:
         "--keep", type=arg(PATH), metavar="DIR", help="keep (and reuse) the worlds' bags here"
     )
     add_run_options(p, REGION_KEYS)
+    add_config_option(p)  # a run's config: the keys that are not the method's are not used
     p.set_defaults(run=run)
 
 

@@ -8,6 +8,7 @@ from typing import Any
 from harstream.cli import help_of
 from harstream.cli.common import (
     REGION_KEYS,
+    add_config_option,
     add_input_options,
     add_run_options,
     config_of,
@@ -32,6 +33,7 @@ def register(sub: Any) -> None:
     )
     add_input_options(p)
     add_run_options(p, REGION_KEYS)
+    add_config_option(p)  # a run's config: the keys that are not the method's are not used
     p.add_argument(
         "--hars-out", type=arg(PATH), metavar="F.geojson", help="write the HARs as GeoJSON"
     )

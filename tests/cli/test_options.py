@@ -375,32 +375,34 @@ CASES: list[Case] = [
         ("regions", "{out}/pos.csv", "--format", "csv", "--method", "presence",
          "--rate-threshold", "0.1", "--min-observed", "15", "--view-range", "4",
          "--dwell-speed", "0.25", "--dwell-min", "4", "--half-life", "30m", "--sigma", "0.6",
-         "--max-range", "6", "--map", "{map}", "--hars-out", "{out}/h.geojson",
-         "--points-out", "{out}/p.csv"),
+         "--theta", "0.3", "--max-range", "6", "--map", "{map}", "--hars-out",
+         "{out}/h.geojson", "--points-out", "{out}/p.csv"),
         lambda out, so: (out / "p.csv").exists() and _has(
-            out / "h.geojson", rate_threshold=0.1, min_observed_s=15.0, view_range_m=4.0,
-            dwell_speed_m_s=0.25, dwell_min_s=4.0, half_life_s=1800.0, sigma_m=0.6,
-            max_range_m=6.0,
+            out / "h.geojson", method="presence", rate_threshold=0.1, min_observed_s=15.0,
+            view_range_m=4.0, dwell_speed_m_s=0.25, dwell_min_s=4.0, half_life_s=1800.0,
+            sigma_m=0.6, max_range_m=6.0,
         ),
     ),
-    Case(
-        ("regions", "{out}/pos.csv", "--method", "thesis", "--sigma", "auto", "--theta", "0.3",
-         "--eps", "auto", "--min-pts", "4", "--peak-quantile", "0.9", "--no-range-limit",
-         "--hars-out", "{out}/h.geojson"),
+    Case(  # the method and theta from a run's config file (its other keys are not used)
+        ("regions", "{out}/pos.csv", "--config", "{out}/run.toml", "--sigma", "auto", "--eps",
+         "auto", "--min-pts", "4", "--peak-quantile", "0.9", "--no-range-limit", "--hars-out",
+         "{out}/h.geojson"),
         lambda out, so: _has(out / "h.geojson", method="thesis", theta=0.3, min_pts=4)
         and "out_of_range" not in so,
     ),
-    Case(
+    Case(  # the method from the config file
         ("eval", "{out}/pos.csv", "--format", "csv", "--truth", "{out}/pos.csv", "--regions",
-         "{out}/pos.regions.geojson", "--thetas", "0.2,0.4", "--json", "--method", "thesis",
-         "--sigma", "0.5", "--theta", "0.4", "--eps", "1.4", "--min-pts", "3",
-         "--peak-quantile", "1", "--max-range", "5", "--map", "{map}"),
-        lambda out, so: [r["theta"] for r in json.loads(so)["filter"]] == [0.2, 0.4],
+         "{out}/pos.regions.geojson", "--thetas", "0.2,0.4", "--json", "--config",
+         "{out}/run.toml", "--sigma", "0.5", "--theta", "0.4", "--eps", "1.4", "--min-pts",
+         "3", "--peak-quantile", "1", "--max-range", "5", "--map", "{map}"),
+        lambda out, so: json.loads(so)["method"] == "thesis"
+        and [r["theta"] for r in json.loads(so)["filter"]] == [0.2, 0.4],
     ),
     Case(
-        ("eval", "{out}/pos.csv", "--regions", "{out}/pos.regions.geojson", "--rate-threshold",
-         "0.1", "--min-observed", "15", "--view-range", "4", "--dwell-speed", "0.25",
-         "--dwell-min", "4", "--half-life", "1h", "--no-range-limit", "--json"),
+        ("eval", "{out}/pos.csv", "--regions", "{out}/pos.regions.geojson", "--method",
+         "presence", "--rate-threshold", "0.1", "--min-observed", "15", "--view-range", "4",
+         "--dwell-speed", "0.25", "--dwell-min", "4", "--half-life", "1h", "--no-range-limit",
+         "--json"),
         lambda out, so: json.loads(so)["method"] == "presence",
     ),
     Case(
@@ -443,6 +445,8 @@ def _prepare(case: Case, files: dict[str, str], out: Path) -> None:
 
         cv2.imwrite(str(out / "rgb.png"), np.zeros((480, 640, 3), np.uint8))
         cv2.imwrite(str(out / "depth.png"), np.full((480, 640), 3000, np.uint16))
+    if "{out}/run.toml" in words:  # a run's config: the method's keys are used, and no other
+        (out / "run.toml").write_text('method = "thesis"\nsources = ["laser"]\ntheta = 0.3\n')
     if "{out}/r.rrd" in words:
         assert _main(["run", files["pos"], "--out", str(out / "r.rrd"), "--quiet"])[0] == 0
 
