@@ -15,7 +15,7 @@ from harstream.errors import ParameterError, UsageError
 from harstream.geometry.occupancy import OccupancyMap
 from harstream.observation import IntArray, Observations
 from harstream.preprocess.reject import KEPT
-from harstream.presence.model import DWELL, TRANSIT, PresenceResult
+from harstream.presence.model import DWELL, TRANSIT, UNKNOWN, PresenceResult
 from harstream.sources.positions import FORMATS, read_positions
 
 
@@ -134,7 +134,7 @@ def _peak_at(result: RegionsResult) -> str:
 
 def rejected_counts(status: np.ndarray) -> str:
     """``reason count, ...`` of the rejected positions ("none" when there are none)."""
-    decided = (KEPT, "filtered", DWELL, TRANSIT)
+    decided = (KEPT, "filtered", DWELL, TRANSIT, UNKNOWN)
     names, counts = np.unique(status[~np.isin(status, decided)], return_counts=True)
     return (
         ", ".join(f"{k} {v:,}" for k, v in zip(names.tolist(), counts.tolist(), strict=True))
@@ -151,7 +151,8 @@ def summary(result: RegionsResult | PresenceResult) -> str:
         lines = [
             f"positions {n:>10,}   rejected: {why}",
             f"dwell     {int((result.status == DWELL).sum()):>10,}   transit "
-            f"{int((result.status == TRANSIT).sum()):,}; "
+            f"{int((result.status == TRANSIT).sum()):,}, unknown "
+            f"{int((result.status == UNKNOWN).sum()):,}; "
             f"{len(np.unique(result.track[result.track >= 0])):,} tracks",
             f"HARs      {len(result.hars):>10,}   {presence_rule(result)}",
             f"seconds   {secs:>10.2f}",

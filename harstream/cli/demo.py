@@ -72,8 +72,7 @@ def run(args: argparse.Namespace) -> int:
         "positions": out / "demo.positions.csv",
         "summary": out / "demo.summary.json",
     }
-    # the defaults, as a user gets them; the simulator's legs are smooth cylinders: the leg
-    # model picks itself (auto) and says that the scans look simulated
+    # the defaults, as a user gets them
     cfg = RunConfig()
     result, sink = run_to([sim.path], cfg, paths, Progress(args.quiet), RerunSink)
     print(report(result, paths, sink.counts, where=False))

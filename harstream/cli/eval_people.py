@@ -58,7 +58,7 @@ def run(args: argparse.Namespace) -> int:
     from harstream.tracking.laser import people_per_scan
 
     truth = read_people_truth(args.truth)
-    clf = leg_classifier(args.model, args.threshold)
+    clf = leg_classifier(args.model)
     with Recording([args.recording]) as rec:
         topics = [args.topic] if args.topic else [t.topic for t in rec.topics if t.role == "scan"]
         if not topics:

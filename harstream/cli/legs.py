@@ -114,8 +114,8 @@ def register(sub: Any) -> None:
         "--model",
         type=arg(LEG_MODEL),
         metavar="auto|real|real+sim|M.onnx",
-        help="ONNX leg model from train-legs, or a shipped one: auto (default: real, or "
-        "real+sim when the scans look simulated), real, real+sim (LEGS_MODEL.md)",
+        help="ONNX leg model from train-legs, or a shipped one: real+sim (the default, also "
+        "'auto'), real (real scans only) (LEGS_MODEL.md)",
     )
     p.add_argument(
         "--threshold", type=arg(FRACTION), default=THRESHOLD, help=f"leg probability ({THRESHOLD})"
@@ -331,7 +331,7 @@ def run_legs(args: argparse.Namespace) -> int:
     from harstream.sources.recording import Recording
     from harstream.tracking.laser import people_per_scan
 
-    clf = leg_classifier(args.model, args.threshold)
+    clf = leg_classifier(args.model)
     with Recording([args.recording]) as rec:
         topics = [args.topic] if args.topic else [t.topic for t in rec.topics if t.role == "scan"]
         if not topics:

@@ -183,7 +183,11 @@ OPTIONS: tuple[Option, ...] = (
         "S",
     ),
     Option(
-        "view_range", POSITIVE, _PRESENCE, "metres a sensor observes (default: --max-range)", "M"
+        "view_range",
+        POSITIVE,
+        _PRESENCE,
+        "metres a sensor observes (default: --max-range, or each sensor's own reach)",
+        "M",
     ),
     Option("dwell_speed", POSITIVE, _PRESENCE, f"m/s; slower is staying ({SPEED:g})", "V"),
     Option("dwell_min", POSITIVE, _PRESENCE, f"seconds a stay must last ({MIN_S:g})", "S"),
@@ -214,11 +218,13 @@ OPTIONS: tuple[Option, ...] = (
     ),
     Option(
         "max_range",
-        POSITIVE,
+        POSITIVE_OR_AUTO,
         _PRE,
-        f"reject positions farther from the robot, where its position is known "
-        f"({DEFAULT_MAX_RANGE:g} m)",
-        "M",
+        "reject positions farther from the robot, where its position is known, in metres; "
+        "auto (the default): presence takes each sensor's own reach (a laser's from its "
+        "beams and range_max, a given detector's from its detections), thesis "
+        f"{DEFAULT_MAX_RANGE:g} m",
+        "M|auto",
     ),
     Option("no_range_limit", FLAG, _PRE, "switch the range limit off"),
     Option(
@@ -261,8 +267,8 @@ OPTIONS: tuple[Option, ...] = (
         "leg_model",
         LEG_MODEL,
         _PERCEPTION,
-        "auto (default: real, or real+sim when the scans look simulated), real, real+sim, "
-        "or an ONNX file from train-legs",
+        "real+sim (the default, also 'auto': real and simulated scans), real (real scans "
+        "only), or an ONNX file from train-legs",
         "auto|real|real+sim|M.onnx",
     ),
     Option(
@@ -360,14 +366,16 @@ def build_config(values: dict[str, Any]) -> RunConfig:
     if unknown:
         raise ParameterError(f"unknown option(s) {', '.join(sorted(unknown))}")
     method = v.get("method", "presence")
-    max_range = None if v.get("no_range_limit") else v.get("max_range", DEFAULT_MAX_RANGE)
+    max_range = None if v.get("no_range_limit") else v.get("max_range", "auto")
     region_kw: dict[str, Any] = {k: v[k] for k in _THESIS_KEYS if k in v}
     presence_kw: dict[str, Any] = {f: v[k] for k, f in _PRESENCE_FIELD.items() if k in v}
     if "sigma" in v:  # each method has its own default
         (region_kw if method == "thesis" else presence_kw)["sigma"] = v["sigma"]
     run_kw: dict[str, Any] = {k: v[k] for k in _RUN_FIELDS if k in v}
     return RunConfig(
-        regions=RegionParams(max_range=max_range, **region_kw),
+        regions=RegionParams(
+            max_range=DEFAULT_MAX_RANGE if max_range == "auto" else max_range, **region_kw
+        ),
         presence=P.PresenceParams(max_range=max_range, **presence_kw),
         map_limit=not v.get("no_map_limit", False),
         map_file=v.get("map"),
@@ -385,8 +393,8 @@ def config_options(cfg: RunConfig) -> dict[str, Any]:
     out.update({k: getattr(p, f) for k, f in _PRESENCE_FIELD.items()})
     out.update({k: getattr(r, k) for k in _THESIS_KEYS})
     out["sigma"] = r.sigma if cfg.method == "thesis" else p.sigma
-    out["max_range"] = r.max_range
-    out["no_range_limit"] = r.max_range is None
+    out["max_range"] = p.max_range
+    out["no_range_limit"] = p.max_range is None
     out["no_map_limit"] = not cfg.map_limit
     out["map"] = cfg.map_file
     out["topics"] = dict(cfg.topics)

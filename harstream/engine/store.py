@@ -17,8 +17,8 @@ from harstream.preprocess.reject import KEPT, REASONS
 SOURCE_NAMES = ("camera", "laser", "positions")
 # status codes: what the pipeline decided about a position; rejections keep their reason.
 # "kept" is also what a valid position is until its region model decides (kept / filtered for
-# the thesis method, dwell / transit for presence).
-STATUS_NAMES = ("kept", "filtered", *REASONS, "no_depth", "no_tf", "dwell", "transit")
+# the thesis method, dwell / transit / unknown for presence).
+STATUS_NAMES = ("kept", "filtered", *REASONS, "no_depth", "no_tf", "dwell", "transit", "unknown")
 KEPT_CODE = 0
 FILTERED_CODE = 1
 STATUS_CODE = {name: k for k, name in enumerate(STATUS_NAMES)}

@@ -115,12 +115,14 @@ class Engine:
         self._images_seen = 0
         self._next_robot: int | None = None
         self._laser = LaserPeople(config.leg_model, config.leg_threshold, config.lone_legs)
+        # presence with max_range auto: each sensor's reach is its own (presence/reach.py)
+        self._sensor_reach = isinstance(self.model, PresenceModel) and config.presence.sensor_reach
         gap = int(NS / config.scan_log_hz) if config.scan_log_hz > 0 else 1 << 62
         self._laser_stage = LaserStage(
             self._laser,
             tracked=isinstance(self.model, PresenceModel),
             scan_every=config.scan_every,
-            reach=config.presence.reach,
+            reach=None if self._sensor_reach else config.presence.reach,
             views=self.model.wants_views,
             log_gap_ns=gap if sink is not None else None,
             periods=self._period,
@@ -306,10 +308,12 @@ class Engine:
         seconds: FloatArray,
         robot: FloatArray | None = None,
         known: IntArray | None = None,
+        limit: FloatArray | None = None,
     ) -> npt.NDArray[np.bool_]:
         """Pre-process a batch of world positions (the robot's place at each: TF's when not
         given), store it, give the valid ones to the model (with their track ids, when
-        ``known``); returns which were valid."""
+        ``known``); returns which were valid. ``limit``: each one's range limit where the
+        sensor sets it."""
         if len(t_ns) == 0:
             return np.zeros(0, bool)
         if robot is None:
@@ -317,7 +321,7 @@ class Engine:
         obs = Observations.create(t_ns, xy, source, robot, score)
         status = preprocess(
             obs,
-            max_range=self.cfg.regions.max_range,
+            max_range=self._range_limit(source, limit),
             occupancy=self.occupancy if self.cfg.map_limit else None,
         )
         codes = status_codes(status)
@@ -351,9 +355,30 @@ class Engine:
             self.model.observe(got.views, np.array(got.view_s), np.array(got.view_t, np.int64))
         if len(got.t_ns):
             reason = np.where(got.unplaced, STATUS_CODE["no_tf"], -1).astype(np.int8)
-            self._add("laser", got.t_ns, got.xy, got.score, reason, got.seconds, known=got.track)
+            self._add(
+                "laser",
+                got.t_ns,
+                got.xy,
+                got.score,
+                reason,
+                got.seconds,
+                known=got.track,
+                limit=got.reach,
+            )
         if self.sink and got.drawn_t:
             self.sink.scans(np.array(got.drawn_t, np.int64), got.drawn)
+
+    def _range_limit(self, source: str, limit: FloatArray | None) -> Any:
+        """The range limit of a batch of positions: the method's, or each sensor's own (a
+        laser's reach per scan, none for a detector harstream does not run, 5 m for a
+        camera)."""
+        if not isinstance(self.model, PresenceModel):
+            return self.cfg.regions.max_range
+        if not self._sensor_reach:
+            return self.cfg.presence.range_limit
+        if source == "laser" and limit is not None and len(limit):
+            return limit
+        return None if source == "positions" else self.cfg.presence.reach
 
     def _sample_robot(self, until: int) -> None:
         """Robot poses from TF every ROBOT_NS of bag time up to ``until``, to the sink."""

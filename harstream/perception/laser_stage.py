@@ -53,6 +53,7 @@ class LaserBatch:
     unplaced: np.ndarray
     seconds: FloatArray
     track: IntArray | None
+    reach: FloatArray = field(default_factory=lambda: np.zeros(0))  # per position: its scan's
     views: list[View] = field(default_factory=list)
     view_s: list[float] = field(default_factory=list)
     view_t: list[int] = field(default_factory=list)
@@ -65,7 +66,8 @@ class LaserStage:
 
     Args:
         laser: the leg classifier; tracked: track people (presence method) or not (thesis).
-        scan_every: use every n-th scan; reach: how far a laser's view counts (m).
+        scan_every: use every n-th scan; reach: how far a laser's view counts (m; None: as
+            far as the scanner finds legs, :func:`harstream.presence.reach.laser_reach`).
         views: whether views are wanted; log_gap_ns: bag time between drawn scans (None:
             no scan is drawn).
     """
@@ -75,7 +77,7 @@ class LaserStage:
         laser: LaserPeople,
         tracked: bool,
         scan_every: int,
-        reach: float,
+        reach: float | None,
         views: bool,
         log_gap_ns: int | None,
         periods: Periods,
@@ -88,6 +90,21 @@ class LaserStage:
         self._seen = 0
         self._next_view: dict[str, int] = {}
         self._next_log = -(1 << 62)
+        self._reaches: dict[tuple[float, ...], float] = {}
+
+    def _reach(self, scan: Any) -> float:
+        """Metres this scan observes people: the reach given, else its scanner's."""
+        if self.reach is not None:
+            return self.reach
+        from harstream.presence.reach import laser_reach
+
+        a = scan.angles
+        key = (len(a), float(a[0]) if len(a) else 0.0, float(a[-1]) if len(a) else 0.0)
+        key += (scan.range_max,)
+        got = self._reaches.get(key)
+        if got is None:  # one per laser
+            got = self._reaches[key] = laser_reach(a, scan.range_max)
+        return got
 
     def __call__(self, msgs: list[Any], place: Placement) -> LaserBatch | None:
         """A batch of LaserScan messages, in order; None when none of them is used."""
@@ -110,10 +127,11 @@ class LaserStage:
             for (people, pscore), tr in zip(self.laser(scans), placed, strict=True):
                 found.append((_in_world(tr, people), pscore, None))
         out = LaserBatch(len(scans), *_NONE)
-        ts, xys, scs, reasons, secs, ids = [], [], [], [], [], []
+        ts, xys, scs, reasons, secs, ids, reaches = [], [], [], [], [], [], []
         viewed: list[tuple[Any, Any]] = []
         for (xy, pscore, track), s, tr in zip(found, scans, placed, strict=True):
             period = self.periods("scan:" + s.frame, s.t_ns)
+            reach = self._reach(s)
             if tr is not None and self.log_gap_ns is not None and s.t_ns >= self._next_log:
                 self._next_log = s.t_ns + self.log_gap_ns
                 out.drawn_t.append(s.t_ns)
@@ -122,7 +140,7 @@ class LaserStage:
                 self._next_view[s.frame] = s.t_ns + VIEW_NS  # what the laser looked at
                 seconds = self.periods("view:" + s.frame, s.t_ns)
                 if seconds > 0:
-                    viewed.append((tr, s))
+                    viewed.append((tr, s, reach))
                     out.view_s.append(seconds)
                     out.view_t.append(s.t_ns)
             if len(xy) == 0:
@@ -134,8 +152,14 @@ class LaserStage:
                 ids.append(track)
             xys.append(xy)
             reasons.append(np.full(len(xy), tr is None))
-        if viewed:
-            out.views = list(scan_views([v[0] for v in viewed], [v[1] for v in viewed], self.reach))
+            reaches.append(np.full(len(xy), reach))
+        views: list[View | None] = [None] * len(viewed)
+        for r in {v[2] for v in viewed}:  # one call per reach (one per laser), in scan order
+            ks = [k for k, v in enumerate(viewed) if v[2] == r]
+            got = scan_views([viewed[k][0] for k in ks], [viewed[k][1] for k in ks], r)
+            for k, view in zip(ks, got, strict=True):
+                views[k] = view
+        out.views = [v for v in views if v is not None]
         if ts:
             out.t_ns, out.xy, out.score = (
                 np.concatenate(ts),
@@ -143,6 +167,7 @@ class LaserStage:
                 np.concatenate(scs),
             )
             out.unplaced, out.seconds = np.concatenate(reasons), np.concatenate(secs)
+            out.reach = np.concatenate(reaches)
             out.track = np.concatenate(ids) if ids else None
         return out
 

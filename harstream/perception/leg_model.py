@@ -31,17 +31,24 @@ THRESHOLD = 0.49
 
 
 SHIPPED = {"real": "legs.onnx", "real+sim": "legs_sim.onnx"}  # see models/LEGS_MODEL.md
+# The default for every recording, real or simulated (no switch on what the scans look like):
+# by leave one bag out on the real bags as good on legs as ``real`` (precision / recall
+# 0.705 / 0.755 against 0.694 / 0.711; people 0.886 / 0.787 against 0.934 / 0.746, the same
+# F1), and it finds the smooth cylinder legs of simulated scans that ``real`` takes for
+# furniture (models/LEGS_MODEL.md).
+DEFAULT = "real+sim"
 
 
-def default_model_path(name: str = "real") -> Path:
-    """A model that ships inside the package: ``real`` (the default, real scans only) or
-    ``real+sim`` (real and simulated scans; see models/LEGS_MODEL.md)."""
+def default_model_path(name: str = DEFAULT) -> Path:
+    """A model that ships inside the package: ``real+sim`` (the default: real and simulated
+    scans) or ``real`` (real scans only; see models/LEGS_MODEL.md)."""
     return Path(str(resources.files("harstream.perception") / "models" / SHIPPED[name]))
 
 
 def model_path(spec: str | Path | None) -> Path:
-    """A shipped model's name (``real``, ``real+sim``) or a path; None = the default."""
-    if spec is None:
+    """A shipped model's name (``real``, ``real+sim``) or a path; None or ``auto`` = the
+    default."""
+    if spec is None or str(spec) == "auto":
         return default_model_path()
     if str(spec) in SHIPPED:
         return default_model_path(str(spec))
@@ -94,64 +101,9 @@ class LegClassifier:
         return np.asarray(out, dtype=np.float64)[:, 1]
 
 
-class AutoLegClassifier:
-    """The ``real`` model, unless the scans look simulated: then ``real+sim``.
-
-    A simulated leg is a smooth cylinder, which the real-scan model takes for furniture; the
-    model that has also seen simulated scans finds it. On the first 300 scans of every real bag
-    in ``../shared`` the second model finds 0.4-1.5x the legs the first finds; on simulated
-    recordings (harstream's and an independent ray-cast one) 5.6-43x, but on some random floors
-    (seeds 4000-4009, 300 s) only 2.1-2.9x: their furniture has leg-sized corners the real-scan
-    model takes for legs. So both score the first
-    segments and once either has found ``DECIDE_AFTER`` legs, the recording is taken to be
-    simulated when the second found more than ``RATIO`` x the first (a warning says so); until
-    then, the provisional choice follows the same rule.
-    """
-
-    DECIDE_AFTER = 60
-    RATIO = 1.8  # between the real bags' 1.5 and the random floors' 2.1
-
-    def __init__(self, threshold: float = THRESHOLD, threads: int | None = None) -> None:
-        self.threshold = threshold
-        self.real = LegClassifier("real", threads)
-        self.sim = LegClassifier("real+sim", threads)
-        self.n_real = self.n_sim = 0
-        self.chosen: str | None = None
-
-    @property
-    def name(self) -> str:
-        """The model in use (provisional until decided)."""
-        return self.chosen or self._lean()
-
-    def _lean(self) -> str:
-        return "real+sim" if self.n_sim > self.RATIO * max(self.n_real, 5) else "real"
-
-    def scores(self, features: npt.NDArray[np.float32]) -> FloatArray:
-        """(S,) leg probability from the model chosen so far."""
-        if self.chosen is not None:
-            return (self.real if self.chosen == "real" else self.sim).scores(features)
-        a, b = self.real.scores(features), self.sim.scores(features)
-        self.n_real += int((a >= self.threshold).sum())
-        self.n_sim += int((b >= self.threshold).sum())
-        if max(self.n_real, self.n_sim) >= self.DECIDE_AFTER:
-            self.chosen = self._lean()
-            if self.chosen == "real+sim":
-                import warnings
-
-                warnings.warn(
-                    f"the scans look simulated (the real-scan leg model found {self.n_real} "
-                    f"legs, the one trained on simulated scans too {self.n_sim}): using the "
-                    "real+sim leg model",
-                    stacklevel=2,
-                )
-        return b if self.name == "real+sim" else a
-
-
-def leg_classifier(spec: str | Path | None, threshold: float = THRESHOLD) -> Any:
-    """``auto`` (or None): :class:`AutoLegClassifier`; else a shipped name or an ONNX path."""
-    if spec is None or str(spec) == "auto":
-        return AutoLegClassifier(threshold)
-    return LegClassifier(spec)
+def leg_classifier(spec: str | Path | None) -> LegClassifier:
+    """The default (None or ``auto``: :data:`DEFAULT`), a shipped name or an ONNX path."""
+    return LegClassifier(DEFAULT if spec is None or str(spec) == "auto" else spec)
 
 
 @dataclass

@@ -46,9 +46,9 @@ class LaserPeople:
 
     @property
     def settled(self) -> bool:
-        """Whether the leg model is chosen for good (``auto`` chooses on the first legs, batch
-        by batch, so until then the size of the batches matters)."""
-        return self._clf is not None and getattr(self._clf, "chosen", True) is not None
+        """Whether the leg model is loaded (after the first batch: the first is short, so that
+        the first positions come soon)."""
+        return self._clf is not None
 
     def __call__(self, scans: list[convert.Scan]) -> list[tuple[FloatArray, FloatArray]]:
         """Per scan: (P, 2) people in the scan's frame and their (P,) scores (lone legs too
@@ -96,7 +96,7 @@ class LaserPeople:
         from harstream.perception.legs import MAX_LEG_WIDTH, segment
 
         if self._clf is None:
-            self._clf = leg_classifier(self.model, self.threshold)
+            self._clf = leg_classifier(self.model)
         seg = segment(scans, max_width=MAX_LEG_WIDTH)
         scores = np.asarray(self._clf.scores(seg.features), np.float64)
         return ScoredSegments(

@@ -7,8 +7,6 @@ unknown cell), ``occupied`` (in an occupied cell). Kept positions have status ``
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 import numpy.typing as npt
 
@@ -24,18 +22,20 @@ DEFAULT_MAX_RANGE = 5.0  # metres: the width of the smallest room (thesis 3.1)
 def preprocess(
     obs: Observations,
     *,
-    max_range: float | None = DEFAULT_MAX_RANGE,
+    max_range: float | npt.ArrayLike | None = DEFAULT_MAX_RANGE,
     occupancy: OccupancyMap | None = None,
 ) -> npt.NDArray[np.str_]:
     """(N,) status of each observation: ``kept`` or the reason it was rejected.
 
     Args:
         obs: the observations (map frame).
-        max_range: metres; None switches the range limit off.
+        max_range: metres (one, or one per observation); None switches the range limit off.
         occupancy: the map; None switches the map limit off.
     """
-    if max_range is not None and not (math.isfinite(max_range) and max_range > 0):
-        raise ParameterError(f"max_range must be a finite number > 0, got {max_range!r}")
+    if max_range is not None:
+        limit = np.asarray(max_range, np.float64)
+        if not (np.isfinite(limit).all() and (limit > 0).all()):
+            raise ParameterError(f"max_range must be a finite number > 0, got {max_range!r}")
     status = np.full(len(obs), KEPT, dtype="<U12")
     finite = np.isfinite(obs.xy).all(axis=1)
     status[~finite] = "non_finite"
@@ -43,7 +43,7 @@ def preprocess(
     if max_range is not None:
         known = np.isfinite(obs.robot_xy).all(axis=1)
         dist = np.hypot(*(obs.xy - obs.robot_xy).T)
-        far = open_ & known & (dist > max_range)
+        far = open_ & known & (dist > limit)
         status[far] = "out_of_range"
         open_ &= ~far
     if occupancy is not None and open_.any():

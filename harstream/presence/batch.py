@@ -19,7 +19,7 @@ from harstream.errors import SourceError
 from harstream.geometry.occupancy import OccupancyMap
 from harstream.observation import IntArray, Observations
 from harstream.preprocess.reject import KEPT, preprocess
-from harstream.presence.model import DWELL, TRANSIT, PresenceModel, PresenceResult
+from harstream.presence.model import DWELL, TRANSIT, UNKNOWN, PresenceModel, PresenceResult
 from harstream.presence.params import MAX_PERIOD_S, PresenceParams
 
 NS = 1_000_000_000
@@ -35,7 +35,7 @@ def find_presence(
 ) -> PresenceResult:
     """Run pre-processing, coverage, tracks, dwell and regions over ``obs`` (input order kept)."""
     clock = time.perf_counter()
-    status = preprocess(obs, max_range=params.max_range, occupancy=occupancy).astype("<U12")
+    status = preprocess(obs, max_range=params.range_limit, occupancy=occupancy).astype("<U12")
     n = len(obs)
     known = np.full(n, -1, np.int64) if track is None else np.asarray(track, np.int64)
     model = PresenceModel(params)
@@ -63,7 +63,7 @@ def find_presence(
     tracks = np.full(n, -1, np.int64)
     if up.track is not None:
         tracks[up.rows] = up.track
-    assert set(np.unique(status[valid]).tolist()) <= {DWELL, TRANSIT}
+    assert set(np.unique(status[valid]).tolist()) <= {DWELL, TRANSIT, UNKNOWN}
     result = model.result(obs, status, tracks)
     result.seconds = {"presence": time.perf_counter() - clock}
     return result

@@ -2,10 +2,23 @@
 
 A track's speed at each detection is the least-squares slope of its positions over a window
 of ``window_s`` seconds centred on it (with fewer than 3 detections there: over the 4
-detections of the track nearest in time). A detection is **slow** below ``speed`` m/s. Slow
-detections in a row form a run; a run that lasts ``min_s`` seconds or more (first to last
-detection, gaps included: a track re-found where it was is still the same run) is **dwell**,
-the rest is **transit**. Only dwell makes HARs; transit is kept and logged.
+detections of the track nearest in time), with its standard error (the fit's own residual
+scatter, never under ``NOISE_FLOOR``, over the window's spread in time). A detection is
+**slow** below ``speed`` m/s. Slow detections in a row form a run.
+
+* A run that lasts ``min_s`` seconds or more (first to last detection, gaps included: a track
+  re-found where it was is still the same run) is **dwell**.
+* A shorter run with motion seen on both sides (walk, pause, walk on) is **transit**: the pause
+  of someone passing.
+* A shorter run at an end of its track (the track starts or ends slow: it is a glimpse, cut by
+  what the sensor saw, not by the person walking off) is evidence of someone staying, weighted
+  by how sure its speed is: each detection counts as dwell with the probability that its speed
+  is below ``speed`` (normal on the estimate and its error); a robot that never stops sees a
+  desk's sitter this way, a few seconds per pass.
+* A fast detection is **transit**: motion seen.
+* A detection whose speed cannot be told (a track of one instant) is **unknown**: neither.
+
+Only dwell makes HARs (each detection's seconds times its weight); transit is kept and logged.
 
 Online: a detection is settled once the track's future it needs is known (``window_s / 2``
 seconds for its speed, up to ``min_s`` more for its run), or when the track ends, or at the end.
@@ -17,6 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
+from scipy.special import ndtr
 
 from harstream.errors import ParameterError
 from harstream.observation import FloatArray, IntArray
@@ -29,24 +43,36 @@ WINDOW_S = 4.0  # seconds of track the speed is measured over
 MIN_S = 5.0  # seconds a slow run must last to be dwell
 TRACK_GONE_S = 60.0  # a track not seen for this long has ended (the chainer's still gap)
 _KEEP = 4  # settled detections kept per track for later speeds
+NOISE_FLOOR = 0.02  # metres: the least position scatter a speed's error assumes
 
 
 @dataclass(frozen=True)
 class Settled:
     """Detections whose motion is decided: their keys (store rows), tracks, bag times, (N, 2)
-    positions, the seconds each represents, and whether each is dwell."""
+    positions, the seconds each represents, the share of them that is dwell (0..1; NaN:
+    unknown, the speed could not be told)."""
 
     key: IntArray
     track: IntArray
     t_ns: IntArray
     xy: FloatArray
     seconds: FloatArray
-    dwell: npt.NDArray[np.bool_]
+    weight: FloatArray
+
+    @property
+    def dwell(self) -> BoolArray:
+        """Detections labelled dwell: at least half of them is."""
+        return np.asarray(self.weight >= 0.5)
+
+    @property
+    def known(self) -> BoolArray:
+        """Detections whose speed could be told (dwell or transit, not unknown)."""
+        return np.asarray(np.isfinite(self.weight))
 
     @staticmethod
     def empty() -> Settled:
         z = np.zeros(0, np.int64)
-        return Settled(z, z, z, np.zeros((0, 2)), np.zeros(0), np.zeros(0, bool))
+        return Settled(z, z, z, np.zeros((0, 2)), np.zeros(0), np.zeros(0))
 
 
 @dataclass
@@ -55,9 +81,11 @@ class _Track:
     xy: FloatArray = field(default_factory=lambda: np.zeros((0, 2)))
     key: IntArray = field(default_factory=lambda: np.zeros(0, np.int64))
     seconds: FloatArray = field(default_factory=lambda: np.zeros(0))
+    p: FloatArray = field(default_factory=lambda: np.zeros(0))  # P(slow) once speed is known
     done: int = 0  # detections [0, done) are settled
     run_start: int | None = None  # bag time of the current slow run's first detection
     run_dwell: bool = False
+    run_edge: bool = False  # the current slow run began with the track (nothing fast before)
     run: IntArray = field(default_factory=lambda: np.zeros(0, np.int64))  # its unsettled ones
 
 
@@ -98,49 +126,53 @@ class DwellClassifier:
         for tid, a, b in zip(ids.tolist(), lo, hi, strict=True):
             rec = self._tracks.get(tid)
             if rec is None:
-                self._tracks[tid] = _Track(times[a:b], pts[a:b], keys[a:b], secs[a:b])
+                nan = np.full(b - a, np.nan)
+                self._tracks[tid] = _Track(times[a:b], pts[a:b], keys[a:b], secs[a:b], nan)
                 continue
             rec.t = np.concatenate([rec.t, times[a:b]])
             rec.xy = np.concatenate([rec.xy, pts[a:b]])
             rec.key = np.concatenate([rec.key, keys[a:b]])
             rec.seconds = np.concatenate([rec.seconds, secs[a:b]])
+            rec.p = np.concatenate([rec.p, np.full(b - a, np.nan)])
 
     def settle(self, now_ns: int | None) -> Settled:
         """Decide every detection whose future is known at bag time ``now_ns`` (None: all)."""
-        got: list[tuple[IntArray, IntArray, IntArray, FloatArray, FloatArray, BoolArray]] = []
+        got: list[tuple[IntArray, IntArray, IntArray, FloatArray, FloatArray, FloatArray]] = []
         # every track at once where none has a past (a position file read at once)
         fresh = self._settle_fresh() if now_ns is None else {}
         for tid in list(self._tracks):
             rec = self._tracks[tid]
             ended = now_ns is None or now_ns - int(rec.t[-1]) > TRACK_GONE_S * NS
-            i, dwell = fresh[tid] if tid in fresh else self._decide(rec, now_ns, ended)
+            i, weight = fresh[tid] if tid in fresh else self._decide(rec, now_ns, ended)
             if len(i):
                 tracks = np.full(len(i), tid, np.int64)
-                got.append((rec.key[i], tracks, rec.t[i], rec.xy[i], rec.seconds[i], dwell))
+                got.append((rec.key[i], tracks, rec.t[i], rec.xy[i], rec.seconds[i], weight))
             if ended:
                 del self._tracks[tid]
             else:
                 self._trim(rec)
         if not got:
             return Settled.empty()
-        key, track, t, xy, seconds, dwell = (np.concatenate(c) for c in zip(*got, strict=True))
-        return Settled(key, track, t, xy.reshape(-1, 2), seconds, dwell)
+        key, track, t, xy, seconds, weight = (np.concatenate(c) for c in zip(*got, strict=True))
+        return Settled(key, track, t, xy.reshape(-1, 2), seconds, weight)
 
     # ------------------------------------------------------------------------------------
-    def _decide(
-        self, rec: _Track, now_ns: int | None, ended: bool
-    ) -> tuple[IntArray, npt.NDArray[np.bool_]]:
+    def _decide(self, rec: _Track, now_ns: int | None, ended: bool) -> tuple[IntArray, FloatArray]:
         """The slow-run state machine over the detections whose speed is known, a run at a
         time: the slow detections between two fast ones are one run, dwell when it lasts
-        ``min_s`` (the first of them continues the run the track was in). Returns the indices
-        decided (ascending) and whether each is dwell; the last run, still open, waits."""
+        ``min_s`` (the first of them continues the run the track was in); a shorter one is
+        transit between two fast detections and weighted dwell at an end of the track.
+        Returns the indices decided (ascending) and each one's dwell weight (NaN: unknown);
+        the last run, still open, waits."""
         t = rec.t
         a = rec.done
         if ended or now_ns is None:
             ready = len(t)
         else:
             ready = max(a, int(np.searchsorted(t, now_ns - self.window_s / 2 * NS, "right")))
-        slow = self._speeds(t, rec.xy, a, ready) < self.speed
+        speed, error = self._speeds(t, rec.xy, a, ready)
+        rec.p[a:ready] = p_slow(speed, error, self.speed)
+        slow = speed < self.speed
         fast = np.flatnonzero(~slow)
         starts = np.concatenate([[0], fast + 1])  # run j: positions starts[j] .. ends[j] - 1
         ends = np.concatenate([fast, [len(slow)]])
@@ -149,32 +181,39 @@ class DwellClassifier:
         last_t = np.zeros(len(starts), np.int64)
         run_t0[has], last_t[has] = t[a + starts[has]], t[a + ends[has] - 1]
         full = has.copy()  # runs with a start: the open one the track was in, and any new one
+        edge = np.zeros(len(starts), bool)  # runs that began with the track
         if rec.run_start is not None:
-            run_t0[0], full[0] = rec.run_start, True
+            run_t0[0], full[0], edge[0] = rec.run_start, True, rec.run_edge
+        else:
+            edge[0] = a == 0 and bool(has[0])
         reached = has & (last_t - run_t0 >= self.min_s * NS)
         reached[0] |= rec.run_dwell
         seg: IntArray = np.cumsum(~slow) - ~slow  # the run each position is in (or closes)
         n_runs = len(fast)  # runs [0, n_runs) are closed by a fast detection
-        flags = np.where(slow, reached[seg], False)
+        p = rec.p[a:ready]
+        weight = np.where(slow, np.where(reached[seg], 1.0, np.where(edge[seg], p, 0.0)), 0.0)
+        weight[~np.isfinite(speed)] = np.nan
         decided = ~slow | (seg < n_runs) | reached[n_runs]
         idx = np.flatnonzero(decided) + a
-        dwell = flags[decided]
+        out = weight[decided]
         if n_runs > 0 or reached[0]:  # the open run the track was in is decided
+            carried = 1.0 if reached[0] else (rec.p[rec.run] if edge[0] else 0.0)
             idx = np.concatenate([rec.run, idx])
-            dwell = np.concatenate([np.full(len(rec.run), bool(reached[0])), dwell])
+            out = np.concatenate([np.broadcast_to(carried, rec.run.shape), out])
             rec.run = np.zeros(0, np.int64)
         waiting = np.flatnonzero(slow & (seg == n_runs) & ~reached[n_runs]) + a
         rec.run = np.concatenate([rec.run, waiting])
         if full[n_runs]:
             rec.run_start, rec.run_dwell = int(run_t0[n_runs]), bool(reached[n_runs])
+            rec.run_edge = bool(edge[n_runs])
         else:
-            rec.run_start, rec.run_dwell = None, False
+            rec.run_start, rec.run_dwell, rec.run_edge = None, False, False
         rec.done = ready
-        if ended and len(rec.run):
+        if ended and len(rec.run):  # the track ended slow: nobody saw them leave
             idx = np.concatenate([idx, rec.run])
-            dwell = np.concatenate([dwell, np.full(len(rec.run), rec.run_dwell)])
+            out = np.concatenate([out, np.ones(len(rec.run)) if rec.run_dwell else rec.p[rec.run]])
             rec.run = np.zeros(0, np.int64)
-        return idx.astype(np.int64), dwell.astype(bool)
+        return idx.astype(np.int64), out.astype(np.float64)
 
     def _trim(self, rec: _Track) -> None:
         """Forget settled detections no later speed needs."""
@@ -187,14 +226,14 @@ class DwellClassifier:
         if cut <= 0:
             return
         rec.t, rec.xy, rec.key = rec.t[cut:], rec.xy[cut:], rec.key[cut:]
-        rec.seconds = rec.seconds[cut:]
+        rec.seconds, rec.p = rec.seconds[cut:], rec.p[cut:]
         rec.done -= cut
         rec.run = rec.run - cut
 
-    def _settle_fresh(self) -> dict[int, tuple[IntArray, BoolArray]]:
+    def _settle_fresh(self) -> dict[int, tuple[IntArray, FloatArray]]:
         """:meth:`_decide` of every ended track with nothing settled yet, all in one pass
         (the same speeds, bit for bit: each track's sums are its own cumulative sums; the same
-        runs). Returns the tracks' decided indices and dwell flags."""
+        runs and weights). Returns the tracks' decided indices and dwell weights."""
         tids = [k for k, r in self._tracks.items() if r.done == 0 and r.run_start is None]
         if len(tids) < 2:
             return {}
@@ -202,27 +241,36 @@ class DwellClassifier:
         got = self._speeds_of(recs)
         if got is None:
             return {}
-        speed, g, start, sizes, t = got
+        speed, error, g, start, sizes, t = got
         slow = speed < self.speed
-        # runs: slow detections in a row within a track; dwell when one lasts min_s
-        first = slow & (np.r_[True, ~slow[:-1]] | (np.arange(len(t)) == start[g]))
+        # runs: slow detections in a row within a track; dwell when one lasts min_s, weighted
+        # dwell when a shorter one begins or ends its track, transit otherwise
+        at = np.arange(len(t))
+        first = slow & (np.r_[True, ~slow[:-1]] | (at == start[g]))
         run = np.cumsum(first) - 1
         run_t0 = t[first]
         run_t1 = np.zeros(len(run_t0), np.int64)
         np.maximum.at(run_t1, run[slow], t[slow])
-        dwell = np.zeros(len(t), bool)
-        dwell[slow] = (run_t1 - run_t0 >= self.min_s * NS)[run[slow]]
+        edge = np.zeros(len(run_t0), bool)
+        np.logical_or.at(edge, run[slow], (at == start[g])[slow])
+        np.logical_or.at(edge, run[slow], (at == (start + sizes - 1)[g])[slow])
+        long = run_t1 - run_t0 >= self.min_s * NS
+        p = p_slow(speed, error, self.speed)
+        weight = np.zeros(len(t))
+        r = run[slow]
+        weight[slow] = np.where(long[r], 1.0, np.where(edge[r], p[slow], 0.0))
+        weight[~np.isfinite(speed)] = np.nan
         return {  # every detection of each (the tracks end: settle lets them go)
-            k: (np.arange(m, dtype=np.int64), dwell[a : a + m])
+            k: (np.arange(m, dtype=np.int64), weight[a : a + m])
             for k, a, m in zip(tids, start.tolist(), sizes.tolist(), strict=True)
         }
 
     def _speeds_of(
         self, recs: list[_Track]
-    ) -> tuple[FloatArray, IntArray, IntArray, IntArray, IntArray] | None:
-        """The speeds of whole tracks laid end to end (each track's bit for bit what
-        :meth:`_speeds` gives it alone), each detection's track, the tracks' starts and
-        sizes, and the times; None when the tracks span too long to lay out in int64."""
+    ) -> tuple[FloatArray, FloatArray, IntArray, IntArray, IntArray, IntArray] | None:
+        """The speeds and their errors of whole tracks laid end to end (each track's bit for
+        bit what :meth:`_speeds` gives it alone), each detection's track, the tracks' starts
+        and sizes, and the times; None when the tracks span too long to lay out in int64."""
         sizes = np.array([len(r.t) for r in recs], np.int64)
         start = np.concatenate([[0], np.cumsum(sizes)[:-1]])
         g = np.repeat(np.arange(len(recs)), sizes)  # each detection's track
@@ -238,20 +286,22 @@ class DwellClassifier:
         hi = np.searchsorted(placed, placed + half_ns, "right")
         ts = rel / NS
         xy = np.concatenate([r.xy for r in recs])
-        cums = [_own_cumsums(v, start, sizes) for v in (ts, ts * ts, xy, ts[:, None] * xy)]
+        values = (ts, ts * ts, xy, ts[:, None] * xy, (xy * xy).sum(axis=1))
+        cums = [_own_cumsums(v, start, sizes) for v in values]
         li, hi_ = lo + g, hi + g  # the cumulative sums carry a leading 0 per track
-        st, stt, sx, stx = (c[hi_] - c[li] for c in cums)
+        st, stt, sx, stx, sqq = (c[hi_] - c[li] for c in cums)
         span = ts[np.maximum(hi - 1, lo)] - ts[lo]
-        speed, good = _fit(hi - lo, st, stt, sx, stx, span, half)
+        speed, error, good = _fit(hi - lo, st, stt, sx, stx, sqq, span, half)
         for i in np.flatnonzero(~good).tolist():
             r = recs[g[i]]
-            speed[i] = _sparse_speed(r.t, r.xy, i - int(start[g[i]]))
-        return speed, g, start, sizes, t
+            speed[i], error[i] = _sparse_speed(r.t, r.xy, i - int(start[g[i]]))
+        return speed, error, g, start, sizes, t
 
-    def _speeds(self, t: IntArray, xy: FloatArray, a: int, b: int) -> FloatArray:
-        """(b - a,) speeds (m/s) of detections a..b-1; inf where unknowable."""
+    def _speeds(self, t: IntArray, xy: FloatArray, a: int, b: int) -> tuple[FloatArray, FloatArray]:
+        """(b - a,) speeds (m/s) of detections a..b-1 (inf where unknowable) and their
+        standard errors."""
         if b <= a:
-            return np.zeros(0)
+            return np.zeros(0), np.zeros(0)
         # Windows in integer nanoseconds and sums from the first detection a window reaches,
         # in seconds from detection a: the same speeds whatever came before (so forgetting
         # settled detections changes nothing) and no precision lost far into a long track.
@@ -266,12 +316,21 @@ class DwellClassifier:
         cx = np.concatenate([[[0.0, 0.0]], np.cumsum(p, axis=0)])
         ctt = np.concatenate([[0.0], np.cumsum(ts * ts)])
         ctx = np.concatenate([[[0.0, 0.0]], np.cumsum(ts[:, None] * p, axis=0)])
-        st, stt, sx, stx = (v[hi] - v[lo] for v in (c, ctt, cx, ctx))
+        cqq = np.concatenate([[0.0], np.cumsum((p * p).sum(axis=1))])
+        st, stt, sx, stx, sqq = (v[hi] - v[lo] for v in (c, ctt, cx, ctx, cqq))
         span = ts[np.maximum(hi - 1, lo)] - ts[lo]
-        speed, good = _fit(hi - lo, st, stt, sx, stx, span, half)
+        speed, error, good = _fit(hi - lo, st, stt, sx, stx, sqq, span, half)
         for k in np.flatnonzero(~good).tolist():  # a sparse stretch
-            speed[k] = _sparse_speed(t, xy, a + k)
-        return np.asarray(speed)
+            speed[k], error[k] = _sparse_speed(t, xy, a + k)
+        return np.asarray(speed), np.asarray(error)
+
+
+def p_slow(speed: FloatArray, error: FloatArray, limit: float) -> FloatArray:
+    """Probability that each true speed is below ``limit``: normal on the estimate and its
+    standard error (0 where the speed is unknowable)."""
+    with np.errstate(invalid="ignore", divide="ignore"):
+        z = (limit - np.asarray(speed, np.float64)) / np.asarray(error, np.float64)
+    return np.asarray(np.where(np.isfinite(speed), ndtr(np.nan_to_num(z, nan=0.0)), 0.0))
 
 
 def _fit(
@@ -280,29 +339,48 @@ def _fit(
     stt: FloatArray,
     sx: FloatArray,
     stx: FloatArray,
+    sqq: FloatArray,
     span: FloatArray,
     half: float,
-) -> tuple[FloatArray, BoolArray]:
-    """Least-squares speeds from each window's count and sums of t, t², x and t·x (NaN where
-    the window is too sparse), and which windows were good (3 detections over half of it)."""
+) -> tuple[FloatArray, FloatArray, BoolArray]:
+    """Least-squares speeds and their standard errors from each window's count and sums of
+    t, t², x, t·x and |x|² (NaN where the window is too sparse), and which windows were good
+    (3 detections over half of it). The error is the fit's residual scatter (both axes,
+    never under NOISE_FLOOR) over the root of the window's spread in time."""
     n = count.astype(np.float64)
     denom = n * stt - st * st  # n^2 var(t): > 0 wherever good
     good = (n >= 3) & (span >= half / 2)
     with np.errstate(divide="ignore", invalid="ignore"):
         slope = (n[:, None] * stx - st[:, None] * sx) / denom[:, None]
-    return np.where(good, np.hypot(slope[:, 0], slope[:, 1]), np.nan), good
+        stt_c = denom / n  # sum of (t - mean t)^2
+        sxt_c = stx - st[:, None] * sx / n[:, None]
+        rss = sqq - (sx * sx).sum(axis=1) / n - (sxt_c * sxt_c).sum(axis=1) / stt_c
+        scatter = np.sqrt(np.maximum(rss, 0.0) / (2 * (n - 2)))
+        error = np.maximum(scatter, NOISE_FLOOR) / np.sqrt(stt_c)
+    speed = np.where(good, np.hypot(slope[:, 0], slope[:, 1]), np.nan)
+    return speed, np.where(good, error, np.nan), good
 
 
-def _sparse_speed(t: IntArray, xy: FloatArray, i: int) -> float:
+SPARSE_SCATTER = 0.1  # metres: the scatter assumed where too few detections show their own
+
+
+def _sparse_speed(t: IntArray, xy: FloatArray, i: int) -> tuple[float, float]:
     """Speed at detection i of a track from the _KEEP detections nearest in time (in integer
-    ns: a tie takes the earlier detection, exactly); inf when they share one time."""
+    ns: a tie takes the earlier detection, exactly), and its standard error; inf when they
+    share one time."""
     near = np.argsort(np.abs(t - t[i]), kind="stable")[:_KEEP]
     tt, pp = (t[near] - t[i]) / NS, xy[near]
     if np.ptp(tt) <= 0:
-        return float("inf")
+        return float("inf"), float("inf")
     tc = tt - tt.mean()  # sums to 0: the positions need no centring
-    v = (tc[:, None] * pp).sum(axis=0) / (tc * tc).sum()
-    return float(np.hypot(*v))
+    stt = float((tc * tc).sum())
+    v = (tc[:, None] * pp).sum(axis=0) / stt
+    if len(near) > 2:
+        res = pp - pp.mean(axis=0) - tc[:, None] * v
+        scatter = max(float(np.sqrt((res * res).sum() / (2 * (len(near) - 2)))), NOISE_FLOOR)
+    else:
+        scatter = SPARSE_SCATTER
+    return float(np.hypot(*v)), scatter / float(np.sqrt(stt))
 
 
 def _own_cumsums(v: FloatArray, start: IntArray, sizes: IntArray) -> FloatArray:

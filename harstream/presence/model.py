@@ -28,6 +28,7 @@ from harstream.presence.coverage import DISC_RAYS, Coverage, View, footprints
 from harstream.presence.dwell import WINDOW_S, DwellClassifier, Settled
 from harstream.presence.fov import MIN_SEEN, FieldOfView, rays_in_view
 from harstream.presence.params import NOISE, PresenceParams
+from harstream.presence.reach import DetectorReach
 from harstream.presence.regions import Field, outline, regions, smooth
 from harstream.presence.tiles import TileGrid
 from harstream.tracking.chain import TrackChainer
@@ -36,7 +37,7 @@ NS = 1_000_000_000
 ID_FORGET_NS = 3600 * NS  # a track id not seen for an hour of bag time is a new track after
 MIN_AUTO_SIGMA = 30  # thinned dwell positions needed before sigma=auto is chosen
 DISC_VIEW_NS = 500_000_000  # given positions: messages this close share one view
-DWELL, TRANSIT = "dwell", "transit"
+DWELL, TRANSIT, UNKNOWN = "dwell", "transit", "unknown"
 
 
 @dataclass
@@ -105,6 +106,7 @@ class PresenceModel:
         self.field: Field | None = None
         self.observer = "sensors"
         self.fov = FieldOfView()
+        self.detector_reach = DetectorReach()  # a given detector's, when the sensor says
         self._sectors: npt.NDArray[np.bool_] | None = None
         self._chains: dict[str, TrackChainer] = {}
         # the run's track id of each (source, chained or given, id there), with the bag time
@@ -142,6 +144,9 @@ class PresenceModel:
         for (x, y, yaw), pts in zip(poses.tolist(), seen, strict=True):
             if len(pts) and math.isfinite(yaw):
                 self.fov.add(np.arctan2(pts[:, 1] - y, pts[:, 0] - x) - yaw)
+            if len(pts) and self.params.sensor_reach:
+                self.detector_reach.add(np.hypot(pts[:, 0] - x, pts[:, 1] - y))
+        reach = self.given_reach
         if self._sectors is None and self.fov.seen >= MIN_SEEN:
             self._sectors = self.fov.sectors()
         # messages within DISC_VIEW_NS of each other share one view (the robot barely moved)
@@ -177,7 +182,7 @@ class PresenceModel:
                 times[alone[key]] = stamp
                 continue
             rays = None if sectors is None else rays_in_view(sectors, float(pose[2]), DISC_RAYS)
-            disc = self.coverage.disc(pose[:2], self.params.reach, occupancy, rays)
+            disc = self.coverage.disc(pose[:2], reach, occupancy, rays)
             if len(seen[k]) == 0:
                 alone[key] = len(views)
                 views.append(disc)
@@ -187,6 +192,11 @@ class PresenceModel:
             times.append(stamp)
         if views:
             self.coverage.add(views, np.array(secs), np.array(times, np.int64))
+
+    @property
+    def given_reach(self) -> float:
+        """Metres the given positions' detector observes (:mod:`harstream.presence.reach`)."""
+        return self.detector_reach.value if self.params.sensor_reach else self.params.reach
 
     @property
     def field_of_view_deg(self) -> float:
@@ -248,18 +258,24 @@ class PresenceModel:
         s = self.motion.settle(now_ns)
         if len(s.key) == 0:
             return s
+        w = np.nan_to_num(s.weight, nan=0.0)  # unknown: neither dwell nor transit
+        some = w > 0
+        if some.any():  # each detection's seconds times the share of it that is dwell
+            self.dwell.add_points(s.xy[some], s.seconds[some] * w[some], s.t_ns[some])
+            self.count.add_points(s.xy[some], w[some], s.t_ns[some])
         d = s.dwell
         if d.any():
             xy, t = s.xy[d], s.t_ns[d]
-            self.dwell.add_points(xy, s.seconds[d], t)
-            self.count.add_points(xy, np.ones(len(xy)), t)
             self.first.add_points(xy, t)
             self.last.add_points(xy, t)
             self._n_dwell += int(d.sum())
             if math.isnan(self.sigma):
                 self._thin(s.track[d], t, xy)
-        if (~d).any():
-            self.transit.add_points(s.xy[~d], s.seconds[~d], s.t_ns[~d])
+        moving = s.known & (w < 1)
+        if moving.any():
+            self.transit.add_points(
+                s.xy[moving], s.seconds[moving] * (1 - w[moving]), s.t_ns[moving]
+            )
         return s
 
     def _thin(self, track: IntArray, t: IntArray, xy: FloatArray) -> None:
@@ -314,7 +330,7 @@ class PresenceModel:
             f.centres(members), np.zeros(len(members), np.int64), labels, t_ns, fresh
         )
         self.field, self._regions, self._hars = f, regs, hars
-        status = np.where(settled.dwell, DWELL, TRANSIT)
+        status = np.where(settled.dwell, DWELL, np.where(settled.known, TRANSIT, UNKNOWN))
         return RegionUpdate(
             t_ns,
             hars,
@@ -440,7 +456,7 @@ class CellTable:
     ) -> tuple[FloatArray, IntArray]:
         """:meth:`lookup` for a positions table: rejected positions get NaN and -1."""
         rate, har = self.lookup(xy)
-        ok = np.isin(status, (DWELL, TRANSIT))
+        ok = np.isin(status, (DWELL, TRANSIT, UNKNOWN))
         rate[~ok], har[~ok] = np.nan, -1
         return rate, har
 

@@ -42,7 +42,10 @@ class PresenceParams:
         dwell_speed: m/s; slower detections are someone staying ...
         dwell_min_s: ... when it lasts this long (seconds).
         view_range: metres a sensor observes (coverage); None = the pre-processing max_range.
-        max_range: pre-processing range limit (None: off).
+        max_range: pre-processing range limit (None: off), or ``auto``: each sensor's own
+            reach (:mod:`harstream.presence.reach`: a laser's from its beams and range_max, a
+            given detector's from where it reports people, a camera's 5 m), for coverage and
+            rejection alike, unless view_range is given.
         half_life_s: bag-time half-life of everything learnt (None: no forgetting).
     """
 
@@ -56,7 +59,7 @@ class PresenceParams:
     dwell_speed: float = _dwell.SPEED
     dwell_min_s: float = _dwell.MIN_S
     view_range: float | None = None
-    max_range: float | None = DEFAULT_MAX_RANGE
+    max_range: float | str | None = "auto"
     half_life_s: float | None = None
 
     def __post_init__(self) -> None:
@@ -81,6 +84,8 @@ class PresenceParams:
             raise ParameterError(f"min_observed_s must be >= 0, got {self.min_observed_s!r}")
         for name in ("view_range", "max_range", "half_life_s"):
             v = getattr(self, name)
+            if name == "max_range" and v == "auto":
+                continue
             if v is not None and not _positive(v):
                 raise ParameterError(f"{name} must be a finite number > 0, got {v!r}")
         if self.sigma != "auto" and float(self.sigma) < self.cell / 2:
@@ -89,9 +94,22 @@ class PresenceParams:
             )
 
     @property
+    def sensor_reach(self) -> bool:
+        """Whether each sensor's reach comes from the sensor (max_range auto, no view_range)."""
+        return self.max_range == "auto" and self.view_range is None
+
+    @property
+    def range_limit(self) -> float | None:
+        """The pre-processing range limit when one holds for every sensor: max_range, or with
+        ``auto`` the view_range given (None: no limit, or each sensor's own)."""
+        if self.max_range == "auto":
+            return self.view_range
+        return self.max_range  # type: ignore[return-value]
+
+    @property
     def reach(self) -> float:
-        """Metres a sensor observes: view_range, else max_range, else 5 m."""
-        return float(self.view_range or self.max_range or DEFAULT_MAX_RANGE)
+        """Metres a sensor observes when not its own: view_range, else max_range, else 5 m."""
+        return float(self.view_range or self.range_limit or DEFAULT_MAX_RANGE)
 
     @property
     def half_life_ns(self) -> int | None:

@@ -103,6 +103,7 @@ def legend(heatmaps: dict[str, Heatmap]) -> str:
         "dwell": "green",
         "kept": "green",
         "transit": "blue",
+        "unknown": "pale yellow",
         "filtered": "orange",
         "rejected (out of range, outside the map, occupied…)": "grey",
     }

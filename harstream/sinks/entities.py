@@ -16,6 +16,7 @@ POSITIONS_FILTERED = "world/positions/filtered"
 POSITIONS_REJECTED = "world/positions/rejected"
 POSITIONS_DWELL = "world/positions/dwell"  # presence method: someone staying
 POSITIONS_TRANSIT = "world/positions/transit"  # presence method: someone passing
+POSITIONS_UNKNOWN = "world/positions/unknown"  # presence method: speed not known
 HARS = "world/hars"  # LineStrips3D outlines
 HAR_LABELS = "world/hars/labels"  # Points3D beside each outline: "HAR <id> · <area> m² · <dwell>"
 CAMERA = "camera"

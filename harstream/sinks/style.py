@@ -17,6 +17,7 @@ STATUS_COLORS = {
     "no_tf": (90, 90, 90),
     "dwell": (40, 170, 70),
     "transit": (70, 140, 230),
+    "unknown": (200, 200, 120),
 }
 HAR_COLOR = (220, 40, 40)
 SCAN_COLOR = (170, 90, 210)  # violet: apart from the transit blue and the HAR red
@@ -31,6 +32,7 @@ DECIDED = {  # positions by the status the region model gave them; the rest are 
     "filtered": E.POSITIONS_FILTERED,
     "dwell": E.POSITIONS_DWELL,
     "transit": E.POSITIONS_TRANSIT,
+    "unknown": E.POSITIONS_UNKNOWN,
 }
 POSITION_PATHS = (*DECIDED.values(), E.POSITIONS_REJECTED)
 

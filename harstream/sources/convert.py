@@ -114,6 +114,7 @@ class Scan:
     angles: FloatArray
     ranges: FloatArray
     no_return: npt.NDArray[np.bool_] = field(default_factory=lambda: np.zeros(0, bool))
+    range_max: float = math.inf
 
     @property
     def points(self) -> FloatArray:
@@ -173,7 +174,7 @@ def laser_scans(msgs: list[Any]) -> list[Scan]:
         r[bad] = np.nan
         for k, ranges, no_return in zip(ks, r, far, strict=True):
             h = msgs[k].header
-            out[k] = Scan(stamp_ns(h), frame(h.frame_id), angles, ranges, no_return)
+            out[k] = Scan(stamp_ns(h), frame(h.frame_id), angles, ranges, no_return, float(hi))
     return [out[k] for k in range(len(msgs))]
 
 

@@ -95,7 +95,8 @@ def test_shipped_models_by_name(tmp_path):
     from harstream.errors import SourceError
     from harstream.perception.leg_model import LegClassifier, model_path
 
-    assert model_path("real+sim").name == "legs_sim.onnx" and model_path(None).name == "legs.onnx"
+    assert model_path("real+sim").name == model_path(None).name == "legs_sim.onnx"
+    assert model_path("auto").name == "legs_sim.onnx" and model_path("real").name == "legs.onnx"
     assert LegClassifier("real+sim").scores(np.zeros((3, 18), np.float32)).shape == (3,)
     try:
         LegClassifier(tmp_path / "none.onnx")

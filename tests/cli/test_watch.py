@@ -112,9 +112,7 @@ def test_killed_between_parts_and_restarted_it_ends_as_one_run(office, tmp_path)
         fh.write(data[cuts[1] :])
     _watch_to_the_end(args)
     _same_as_the_run(state, ref)
-    # the leg model was chosen (and said so) before the restarts: the summary still says it
-    said = json.loads((state / "summary.json").read_text())["warnings"]
-    assert any("scans look simulated" in w for w in said), said
+    assert json.loads((state / "summary.json").read_text())["leg_model"] == "real+sim"
     doc = json.loads((state / "state.json").read_text())
     assert doc["finished"] and doc["runs"] == 3
     assert doc["inputs"] == [{"path": str(growing), "bytes_read": len(data), "done": True}]

@@ -122,7 +122,8 @@ def test_sim_run_positions_agree_between_rrd_table_and_geojson(sim_run):
         if thesis
         else (E.POSITIONS_DWELL, E.POSITIONS_TRANSIT)
     )
-    n_rrd = sum(rrd["rows"]["/" + p] for p in (*paths, E.POSITIONS_REJECTED))
+    extra = () if thesis else (E.POSITIONS_UNKNOWN,)
+    n_rrd = sum(rrd["rows"].get("/" + p, 0) for p in (*paths, *extra, E.POSITIONS_REJECTED))
     assert n_rrd == len(drawable) > 0
     assert all(rrd["rows"]["/" + p] > 0 for p in paths)
     clustered = [r for r in table if int(r["cluster"]) >= 0]
@@ -173,10 +174,10 @@ def test_independent_office_recording_finds_the_desks_not_the_corridor(tmp_path,
 
 def test_independent_raw_laser_recording(tmp_path, capsys):
     """Not written by harstream: a ray-cast LaserScan in base_laser, TF map -> odom ->
-    base_link; the leg model picks itself (the scans look simulated)."""
+    base_link; the one default leg model, without a word about it."""
     path = office_bag.write(tmp_path / "laser.bag", "bag", sensor="laser")
     out, _ = run_cli(tmp_path, path)
-    assert "the scans look simulated" in capsys.readouterr().err
+    assert "leg model" not in capsys.readouterr().err
     summary = json.loads(out["summary"].read_text())
     assert summary["leg_model"] == "real+sim" and summary["by_source"]["laser"] > 200
     centroids = np.array([h["centroid"] for h in summary["hars"]])
@@ -453,15 +454,15 @@ def test_positions_spilled_to_disk_give_the_same_run(tmp_path, with_sink):
     assert [h.cells.tolist() for h in a.hars] == [h.cells.tolist() for h in b.hars]
 
 
-def test_scans_come_in_batches_of_6_s_once_the_leg_model_is_chosen(tmp_path):
+def test_scans_come_in_batches_of_6_s_once_the_leg_model_is_loaded(tmp_path):
     """Without images, scans are processed 6 s of bag time at a time once the leg model is
-    settled (a re-clustering cuts one short): at once for a named model, after the first 2-s
-    batches for ``auto`` (which chooses on the legs of those); the batches cover every scan."""
+    loaded (a re-clustering cuts one short), a named model or the default alike; the batches
+    cover every scan."""
     from harstream.engine.stream import SCAN_TICK_NS, TICK_NS
 
     path = office_bag.write(tmp_path / "laser.bag", "bag", duration=60.0, sensor="laser")
     sizes: dict[str, list[int]] = {}
-    for model in ("real+sim", None):
+    for model in ("real", None):
         eng = Engine(RunConfig(leg_model=model))
         stage, seen = eng._laser_stage, []
 
@@ -477,8 +478,7 @@ def test_scans_come_in_batches_of_6_s_once_the_leg_model_is_chosen(tmp_path):
         sizes[str(model)] = seen
     hz = sum(sizes["None"]) / 60.0
     assert SCAN_TICK_NS == 3 * TICK_NS
-    named = sizes["real+sim"]
-    assert max(named) <= 6 * hz + 2
-    assert sum(abs(n - 6 * hz) <= 2 for n in named) >= len(named) / 2
-    auto = sizes["None"]
-    assert abs(auto[1] - 2 * hz) <= 2 and abs(max(auto) - 6 * hz) <= 2  # 2 s, then 6 s
+    for named in sizes.values():
+        assert max(named) <= 6 * hz + 2
+        assert sum(abs(n - 6 * hz) <= 2 for n in named) >= len(named) / 2
+        assert abs(named[1] - 6 * hz) <= 2

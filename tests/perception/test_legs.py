@@ -167,7 +167,7 @@ def test_extra_features_of_a_leg_and_a_wall():
 
 def test_the_shipped_model_on_held_out_real_scans():
     """LEGS_MODEL.md's numbers: the last 30 % of each labelled bag, which training never saw."""
-    clf = L.LegClassifier()  # harstream/perception/models/legs.onnx
+    clf = L.LegClassifier("real")  # harstream/perception/models/legs.onnx
     assert clf.path.name == "legs.onnx"
     parts = [
         L.split(L.read_labelled(shared(f"laser/leg_tracker/positive_{k}_extracted.bag")), 0.3)[1]
@@ -199,7 +199,7 @@ def test_the_width_gate_keeps_every_detection():
     from harstream.perception.legs import MAX_LEG_WIDTH
 
     data = L.read_labelled(shared("laser/leg_tracker/negative_2.bag"), negative=True)
-    clf = L.LegClassifier()
+    clf = L.LegClassifier("real")
     full = segment(data.scans)
     gated = segment(data.scans, max_width=MAX_LEG_WIDTH)
     assert len(gated.scan) < 0.95 * len(full.scan)
@@ -207,26 +207,29 @@ def test_the_width_gate_keeps_every_detection():
     assert np.array_equal(full.centre[a], gated.centre[b])
 
 
-def test_auto_picks_the_real_model_on_real_scans_and_the_other_on_simulated_ones():
+def test_one_default_leg_model_for_real_and_simulated_scans():
+    """No switch on what the scans look like: the default (None, ``auto``) is real+sim on
+    real scans and on simulated ones, and says nothing; it finds the simulated legs that the
+    real-scan model takes for furniture."""
     import warnings
 
     from harstream.perception.legs import MAX_LEG_WIDTH
     from harstream.sim.labelled import simulated_labelled
 
     real = L.read_labelled(shared("laser/leg_tracker/positive_4_extracted.bag"))
-    auto = L.leg_classifier(None)
     seg = segment(real.scans, max_width=MAX_LEG_WIDTH)
-    with warnings.catch_warnings():
-        warnings.simplefilter("error")  # no "look simulated" warning here
-        scores = auto.scores(seg.features)
-    assert auto.chosen == "real"
-    assert np.array_equal(scores, L.LegClassifier("real").scores(seg.features))
+    want = L.LegClassifier("real+sim").scores(seg.features)
     sim_scans, _ = simulated_labelled(60.0, seed=4)
-    auto = L.leg_classifier("auto")
-    with pytest.warns(UserWarning, match="look simulated"):
-        for k in range(0, len(sim_scans), 20):  # in batches, as the engine does
-            auto.scores(segment(sim_scans[k : k + 20], max_width=MAX_LEG_WIDTH).features)
-    assert auto.chosen == "real+sim"
+    sim = segment(sim_scans, max_width=MAX_LEG_WIDTH)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        for spec in (None, "auto"):
+            clf = L.leg_classifier(spec)
+            assert clf.name == "real+sim"
+            assert np.array_equal(clf.scores(seg.features), want)
+    found = (L.leg_classifier(None).scores(sim.features) >= L.THRESHOLD).sum()
+    real_only = (L.LegClassifier("real").scores(sim.features) >= L.THRESHOLD).sum()
+    assert found > 3 * real_only
 
 
 def test_legs_pair_nearest_first_each_once_within_the_gap():

@@ -56,6 +56,25 @@ def test_a_short_stop_is_transit_and_a_long_one_dwell():
     assert not flags[t < 9].any()
 
 
+def test_a_glimpse_of_someone_still_is_dwell_and_a_pause_between_walks_transit():
+    """A 3 s track that never moves (a robot driving past a desk) is someone staying, as
+    sure as its speed is; the same 3 s still inside a walk is the pause of someone passing."""
+    rng = np.random.default_rng(1)
+    t = np.arange(0, 3, 0.1)
+    glimpse, _ = _run(_track(t, rng.normal((2, 2), 0.05, (len(t), 2)), 1, 0))
+    assert all(glimpse.values()) and len(glimpse) == len(t)
+    walker, _ = _run(_track(t, np.column_stack([1.2 * t, np.zeros_like(t)]), 2, 0))
+    assert not any(walker.values())
+    clf = DwellClassifier(speed=0.3, window_s=4.0, min_s=5.0)  # noisy and slow-ish: unsure
+    clf.add(
+        *_track(
+            t, np.column_stack([0.25 * t, np.zeros_like(t)]) + rng.normal(0, 0.3, (len(t), 2)), 3, 0
+        )
+    )
+    w = clf.settle(None).weight
+    assert 0.05 < w.mean() < 0.95
+
+
 def test_a_sitter_seen_in_glimpses_is_one_run():
     """Three 2-second looks a minute apart (the track is found again where it was)."""
     t = np.concatenate([np.arange(a, a + 2, 0.1) for a in (0, 25, 50)])
@@ -134,24 +153,34 @@ def test_nothing_settled_is_empty_arrays_of_the_right_kinds():
         assert s.xy.shape == (0, 2) and s.dwell.dtype == np.bool_
 
 
-def _reference_speeds(t: np.ndarray, xy: np.ndarray, window_s: float) -> np.ndarray:
+def _reference_speeds(t: np.ndarray, xy: np.ndarray, window_s: float):
     """The module docstring's speeds, one detection at a time: the least-squares slope over
     the detections within window_s / 2 (3 or more, spanning window_s / 4), else over the 4
-    nearest in time (earlier first on ties); inf when those share one time."""
+    nearest in time (earlier first on ties); inf when those share one time. And their
+    standard errors: the residual scatter (both axes, n - 2 degrees of freedom each, at
+    least NOISE_FLOOR; SPARSE_SCATTER with 2 detections) over the root of sum (t - mean)^2."""
+    from harstream.presence.dwell import NOISE_FLOOR, SPARSE_SCATTER
+
     half = round(window_s / 2 * NS)
-    out = np.empty(len(t))
+    out, err = np.empty(len(t)), np.empty(len(t))
     for i in range(len(t)):
         w = np.flatnonzero(np.abs(t - t[i]) <= half)
         if len(w) < 3 or (t[w].max() - t[w].min()) < half / 2:
             w = np.argsort(np.abs(t - t[i]), kind="stable")[:4]
         s = (t[w] - t[i]) / NS
         if np.ptp(s) == 0:
-            out[i] = np.inf
+            out[i] = err[i] = np.inf
             continue
         a = np.vstack([s, np.ones(len(s))]).T
-        slope = np.linalg.lstsq(a, xy[w], rcond=None)[0][0]
-        out[i] = np.hypot(*slope)
-    return out
+        coef = np.linalg.lstsq(a, xy[w], rcond=None)[0]
+        out[i] = np.hypot(*coef[0])
+        res = xy[w] - a @ coef
+        n = len(w)
+        scatter = (
+            max(np.sqrt((res**2).sum() / (2 * (n - 2))), NOISE_FLOOR) if n > 2 else SPARSE_SCATTER
+        )
+        err[i] = scatter / np.sqrt(((s - s.mean()) ** 2).sum())
+    return out, err
 
 
 def test_speeds_are_least_squares_slopes_over_the_window_or_the_nearest_four(rng):
@@ -164,13 +193,15 @@ def test_speeds_are_least_squares_slopes_over_the_window_or_the_nearest_four(rng
     for window_s in (4.0, 1.0):
         clf = DwellClassifier(window_s=window_s)
         with np.errstate(all="raise"):
-            got = clf._speeds(t, xy, 0, len(t))
-        want = _reference_speeds(t, xy, window_s)
+            got, error = clf._speeds(t, xy, 0, len(t))
+        want, want_error = _reference_speeds(t, xy, window_s)
         assert np.array_equal(np.isinf(got), np.isinf(want))
         fin = np.isfinite(want)
         assert np.allclose(got[fin], want[fin], rtol=1e-6, atol=1e-9)
-        part = clf._speeds(t, xy, 150, 170)  # a stretch: the same speeds as in one pass
+        assert np.allclose(error[fin], want_error[fin], rtol=1e-5, atol=1e-9)
+        part, part_error = clf._speeds(t, xy, 150, 170)  # a stretch: as in one pass
         assert np.allclose(part, got[150:170], rtol=1e-7, atol=1e-9)
+        assert np.allclose(part_error, error[150:170], rtol=1e-4, atol=1e-9)
 
 
 def test_a_detection_settles_once_half_a_window_of_its_future_is_known():
@@ -193,7 +224,9 @@ def test_a_slow_run_not_yet_long_enough_waits_for_its_end():
     clf.add(*_track(t, np.column_stack([x, 0 * x]), 1, 0))
     got = clf.settle(int(4.6 * NS))
     assert got.key.tolist() == list(range(9)) and not got.dwell.any()  # the walk, to 2.0 s
-    assert clf.settle(None).dwell.sum() == 0  # ended now: the 2.75 s run was not long enough
+    # ended now: the 2.75 s run was not long enough, but nobody saw them leave: weighted dwell
+    end = clf.settle(None)
+    assert end.dwell.sum() == len(end.key) > 0 and (end.weight > 0.8).all()
 
 
 def test_settling_forgets_exactly_what_no_later_speed_needs():
@@ -262,12 +295,17 @@ def test_a_track_gone_for_more_than_a_minute_is_settled_whole_and_forgotten():
 
 
 def test_the_end_of_a_track_settles_its_walk_and_its_short_stop_together():
+    """Walks 4 s, then stands 4 s (shorter than min_s) until the track ends: the walk is
+    transit, the stop at the track's end weighted dwell (nobody saw them walk off)."""
     t = np.arange(0.0, 8.0, 0.25)
-    x = np.minimum(t, 4.0)  # walks 4 s, then stands 4 s (shorter than min_s)
+    x = np.minimum(t, 4.0)
     clf = DwellClassifier(window_s=1.0)
     clf.add(*_track(t, np.column_stack([x, 0 * x]), 1, 0))
     got = clf.settle(None)
-    assert sorted(got.key.tolist()) == list(range(len(t))) and not got.dwell.any()
+    assert sorted(got.key.tolist()) == list(range(len(t)))
+    by_key = dict(zip(got.key.tolist(), got.dwell.tolist(), strict=True))
+    assert not any(by_key[k] for k in range(len(t)) if t[k] < 3.5)
+    assert all(by_key[k] for k in range(len(t)) if t[k] > 4.5)
     assert len(got.dwell) == len(got.key) == len(got.t_ns)
 
 
@@ -284,10 +322,15 @@ def test_speeds_of_isolated_triplets_and_of_one_instant():
     clf = DwellClassifier(window_s=4.0)
     t = np.array([0, 250, 750, 6000, 12000, 12000, 12000, 12000, 12000], np.int64) * 10**6
     xy = np.column_stack([[0.0, 0.1, 0.3, 3.0, 5.0, 5.0, 5.0, 5.0, 5.0], np.zeros(9)])
-    got = clf._speeds(t, xy, 0, len(t))
-    want = _reference_speeds(t, xy, 4.0)
-    assert np.isinf(got[4:]).all() and np.isinf(want[4:]).all()
+    got, error = clf._speeds(t, xy, 0, len(t))
+    want, want_error = _reference_speeds(t, xy, 4.0)
+    assert np.isinf(got[4:]).all() and np.isinf(want[4:]).all() and np.isinf(error[4:]).all()
     assert np.allclose(got[:4], want[:4], rtol=1e-9)
+    assert np.allclose(error[:4], want_error[:4], rtol=1e-9)
+    settled = DwellClassifier(window_s=4.0)
+    settled.add(np.arange(9), np.r_[[1] * 4, [2] * 5], t, xy, np.full(9, 0.1))
+    s = settled.settle(None)
+    assert np.isnan(s.weight[s.track == 2]).all() and not s.known[s.track == 2].any()
 
 
 def test_a_pending_run_does_not_shorten_what_the_window_needs():
@@ -330,11 +373,15 @@ def test_tracks_settled_all_at_once_are_decided_bit_for_bit_as_one_by_one():
         recs = list(together._tracks.values())
         laid = together._speeds_of(recs)
         assert laid is not None
-        each = np.concatenate([alone._speeds(r.t, r.xy, 0, len(r.t)) for r in recs])
-        assert np.array_equal(laid[0], each, equal_nan=True), seed
+        each = [alone._speeds(r.t, r.xy, 0, len(r.t)) for r in recs]
+        assert np.array_equal(laid[0], np.concatenate([e[0] for e in each]), equal_nan=True)
+        assert np.array_equal(laid[1], np.concatenate([e[1] for e in each]), equal_nan=True)
         alone._settle_fresh = dict  # type: ignore[method-assign]  # track by track
         got, want = together.settle(None), alone.settle(None)
-        for name in ("key", "track", "t_ns", "xy", "seconds", "dwell"):
-            assert np.array_equal(getattr(got, name), getattr(want, name)), (seed, name)
+        for name in ("key", "track", "t_ns", "xy", "seconds", "weight"):
+            assert np.array_equal(getattr(got, name), getattr(want, name), equal_nan=True), (
+                seed,
+                name,
+            )
         kinds |= set(got.dwell.tolist())
     assert kinds == {True, False}  # both dwell and transit were decided

@@ -62,10 +62,11 @@ def test_sigma_auto_never_collapses_below_the_noise_and_says_how_it_chose():
 def test_field_of_view_is_learnt_from_where_people_were_seen():
     fov = FieldOfView()
     fov.add(np.radians(np.random.default_rng(0).uniform(-30, 30, 1000)))  # a camera
+    # (a 5 m reach given: the detector's own, learnt from these sightings at 2 m, is 2.1 m)
     rays = fov.rays(yaw=math.pi / 2, n_rays=36)  # robot facing +y: rays near 90 degrees
     seen = np.flatnonzero(rays) * 10
     assert seen.min() >= 50 and seen.max() <= 130
-    model = PresenceModel(PresenceParams())
+    model = PresenceModel(PresenceParams(max_range=5.0))
     rng = np.random.default_rng(1)
     poses = np.tile([0.0, 0.0, 0.0], (400, 1))
     seen_pts = [np.array([[2.0, rng.uniform(-0.5, 0.5)]]) for _ in range(400)]  # all ahead
@@ -151,7 +152,7 @@ def test_the_learnt_field_of_view_turns_with_the_robot():
     from harstream.presence.model import PresenceModel
     from harstream.presence.params import PresenceParams
 
-    m = PresenceModel(PresenceParams())
+    m = PresenceModel(PresenceParams(max_range=5.0))
     n = MIN_SEEN
     yaw = np.linspace(0, 6 * np.pi, n)
     xy = np.column_stack([10.0 + np.cos(yaw), -3.0 + np.sin(yaw)])  # 1 m ahead, as it turns
@@ -172,7 +173,7 @@ def test_detections_get_track_ids_chained_or_given():
     from harstream.presence.model import ID_FORGET_NS, PresenceModel
     from harstream.presence.params import PresenceParams
 
-    m = PresenceModel(PresenceParams())
+    m = PresenceModel(PresenceParams(max_range=5.0))
     t = np.array([1, 1, 2, 2, 3], np.int64) * 10**9
     xy = np.array([[0.0, 0.0], [5.0, 5.0], [0.05, 0.0], [5.0, 5.05], [0.1, 0.0]])
     known = np.array([-1, 0, -1, 0, 7])
@@ -221,7 +222,7 @@ def test_find_presence_over_a_file_counts_every_second_once():
     xy = np.array([2.0, 2.0]) + rng.normal(0, 0.02, (n, 2))
     order = rng.permutation(n)  # the file is not in time order
     obs = Observations.create(t[order], xy[order])
-    p = PresenceParams()
+    p = PresenceParams(max_range=5.0)
     r = find_presence(obs, p, track=np.full(n, 3))
     periods = np.r_[np.ones(29), min(41.0, MAX_PERIOD_S), np.ones(29), 1.0]
     assert r.totals["dwell_person_s"] == pytest.approx(periods.sum())
@@ -298,7 +299,7 @@ def test_views_are_shared_only_by_messages_that_saw_nobody_at_one_place_and_head
     from harstream.presence.model import PresenceModel
     from harstream.presence.params import PresenceParams
 
-    m = PresenceModel(PresenceParams())
+    m = PresenceModel(PresenceParams(max_range=5.0))
     far_person = np.array([[4.0 + 9.0, 5.0]])  # 9 m east: only its footprint is observed
     poses = np.array([[4.0, 5.0, np.nan], [4.0, 5.0, np.nan], [4.0, 5.0, np.nan]])
     t = np.array([1, 3, 5], np.int64) * 10**9  # separate windows
@@ -308,7 +309,7 @@ def test_views_are_shared_only_by_messages_that_saw_nobody_at_one_place_and_head
     assert _observed(m, [4.0, 5.0])[0] == pytest.approx(7.0)
     assert _observed(m, far_person[0])[0] == pytest.approx(2.0)
     # a learnt field of view straight ahead; then one cell, two headings, nobody seen
-    h = PresenceModel(PresenceParams())
+    h = PresenceModel(PresenceParams(max_range=5.0))
     n = MIN_SEEN
     yaw = np.linspace(0, 4 * np.pi, n)
     ahead = np.column_stack([10.0 + np.cos(yaw), 10.0 + np.sin(yaw)])
@@ -512,8 +513,10 @@ def test_one_detection_counts_and_sources_keep_their_own_tracks():
     assert m._n_valid == 1 and m.motion.n_pending == 1
     alone = PresenceModel(PresenceParams())
     alone.detect("camera", np.array([0]), np.array([10**9]), np.array([[1.0, 1.0]]), np.ones(1))
-    assert alone.update(10**9, final=True).rows.tolist() == [0]
-    assert alone.totals()["transit_person_s"] == 1.0  # one detection, settled and counted
+    one = alone.update(10**9, final=True)
+    assert one.rows.tolist() == [0] and one.status.tolist() == ["unknown"]  # settled
+    totals = alone.totals()  # one instant shows no speed: neither dwell nor transit
+    assert totals["transit_person_s"] == totals["dwell_person_s"] == 0.0
     t = np.repeat(np.arange(2, 6, dtype=np.int64) * 10**9, 2)
     xy = np.tile([[1.0, 1.0], [4.0, 4.0]], (4, 1))
     m.detect("camera", np.arange(1, 9), t, xy, np.ones(8))
@@ -566,7 +569,7 @@ def test_the_classifier_and_a_headless_message_after_the_view_is_learnt():
     from harstream.presence.model import PresenceModel
     from harstream.presence.params import PresenceParams
 
-    m = PresenceModel(PresenceParams(dwell_speed=0.2, dwell_min_s=7.0))
+    m = PresenceModel(PresenceParams(dwell_speed=0.2, dwell_min_s=7.0, max_range=5.0))
     assert (m.motion.speed, m.motion.window_s, m.motion.min_s) == (0.2, WINDOW_S, 7.0)
     n = MIN_SEEN
     ahead = [np.array([[11.0, 10.0]])] * n

@@ -44,8 +44,8 @@ def test_the_summary_says_what_was_read_and_what_was_warned(sim_run):
     sim, out = sim_run
     summary = json.loads(out["summary"].read_text())
     assert summary["inputs"] == [{"path": str(sim.path), "bytes": sim.path.stat().st_size}]
-    # the simulator's legs are smooth cylinders: the run warns that it picked real+sim
-    assert any("scans look simulated" in w for w in summary["warnings"]), summary["warnings"]
+    assert summary["leg_model"] == "real+sim"  # the one default, on simulated scans too
+    assert isinstance(summary["warnings"], list)
 
 
 def test_report_names_every_har_embeds_its_plan_and_needs_no_network(sim_run, capsys):
