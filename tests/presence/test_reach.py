@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 
 from harstream.cli import main
-from harstream.presence.reach import LASER_CAP_M, DetectorReach, laser_reach
 from harstream.preprocess.reject import DEFAULT_MAX_RANGE
+from harstream.presence.reach import LASER_CAP_M, DetectorReach, laser_reach
 
 
 def test_a_laser_finds_legs_as_far_as_its_beams_and_range_allow():
