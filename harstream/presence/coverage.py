@@ -15,7 +15,9 @@ Each sensor message observes a region of the floor, as a polygon in the map fram
 :class:`Coverage` rasterises the polygons onto the cells of a :class:`TileGrid` (a cell is
 observed when OpenCV's fill of the polygon takes it: its centre inside, or within about half a
 cell of the outline) and adds the seconds each message stands for; a view covers the same
-cells whichever views it is drawn with.
+cells whichever views it is drawn with. It also sums the seconds of every view, whatever it
+covered: the time the sensors looked in all, of which a cell's coverage is its share (the
+rate's bound, :mod:`harstream.presence.rate`).
 """
 
 from __future__ import annotations
@@ -206,16 +208,34 @@ def _extent(p: FloatArray) -> tuple[float, float, float, float]:
 
 
 class Coverage:
-    """Seconds observed per cell, from view polygons (see the module docstring)."""
+    """Seconds observed per cell, from view polygons (see the module docstring), and the
+    seconds looked in all (``looked``: every view's seconds, summed, observed or not, in one
+    cell of a grid like ``grid``: it decays, merges and is saved the same way)."""
 
-    def __init__(self, grid: TileGrid) -> None:
+    def __init__(self, grid: TileGrid, looked: TileGrid | None = None) -> None:
         self.grid = grid
+        if looked is None:
+            looked = TileGrid(grid.cell, half_life_ns=grid.half_life_ns)
+        self.looked = looked
         self._discs: dict[tuple[int, int], FloatArray] = {}
         self._discs_map: OccupancyMap | None = None
 
     def __getstate__(self) -> dict[str, Any]:
-        """A run's saved state holds the grid, not the ray-cast cache (made again as needed)."""
-        return {"grid": self.grid, "_discs": {}, "_discs_map": None}
+        """A run's saved state holds the grids, not the ray-cast cache (made again as needed)."""
+        return {"grid": self.grid, "looked": self.looked, "_discs": {}, "_discs_map": None}
+
+    @property
+    def looked_s(self) -> float:
+        """Seconds looked in all (decayed like the grid): the sensors' time, summed."""
+        return self.looked.total()
+
+    def look(self, seconds: FloatArray, t_ns: npt.ArrayLike) -> None:
+        """Count views' seconds (> 0) as looked, at their bag times."""
+        s = np.asarray(seconds, np.float64).reshape(-1)
+        t = np.broadcast_to(np.asarray(t_ns, np.int64), s.shape)
+        keep = s > 0
+        if keep.any():
+            self.looked.add_points(np.zeros((int(keep.sum()), 2)), s[keep], t[keep])
 
     def add(self, views: list[View], seconds: FloatArray, t_ns: IntArray) -> None:
         """Each view (a polygon, or a list of polygons: their union; map-frame metres) observed
@@ -228,9 +248,11 @@ class Coverage:
         x0, y0, x1, y1 = _extent(allp)
         if max(x1 - x0, y1 - y0) <= GROUP_CELLS:
             self._draw(groups, secs, int(np.max(t_ns)), allp)
+            self.look(secs, int(np.max(t_ns)))
             return
         for g, s, t in zip(groups, secs.tolist(), np.asarray(t_ns).tolist(), strict=True):
             self._draw([g], np.array([s]), int(t), np.vstack(g) / self.grid.cell)
+        self.look(secs, t_ns)
 
     def _draw(
         self, groups: list[list[FloatArray]], seconds: FloatArray, t_ns: int, allp: FloatArray

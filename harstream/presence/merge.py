@@ -1,12 +1,12 @@
 """The presence grids of many runs as one: ``harstream batch``.
 
 Each recording is an independent robot run: its own tracks, dwell decisions and grids. What the
-regions need from a run is only its grids (seconds observed, dwell and transit person-seconds,
-dwell counts, first and last dwell per cell), a few counters and, for ``sigma=auto``, the
-thinned dwell positions LSCV chooses from. The grids merge by addition (first / last by min /
-max), so the regions of a fleet are found once, from the sum, exactly as if one model had seen
-every run; a fixed merge order (the inputs' order) makes the sums, hence the HARs, the same
-whatever the number of workers.
+regions need from a run is only its grids (seconds observed and looked, dwell and transit
+person-seconds, dwell counts, first and last dwell per cell), a few counters and, for
+``sigma=auto``, the thinned dwell positions LSCV chooses from. The grids merge by addition
+(first / last by min / max), so the regions of a fleet are found once, from the sum, exactly as
+if one model had seen every run; a fixed merge order (the inputs' order) makes the sums, hence
+the HARs, the same whatever the number of workers.
 
 >>> from harstream.presence.params import PresenceParams
 >>> a, b = PresenceModel(PresenceParams()), PresenceModel(PresenceParams())
@@ -36,7 +36,7 @@ GRIDS = ("dwell", "transit", "count", "first", "last")  # besides the coverage's
 class Part:
     """What one run contributes to the merged regions."""
 
-    grids: dict[str, TileGrid]  # GRIDS and "coverage"
+    grids: dict[str, TileGrid]  # GRIDS, "coverage" and "looked" (the coverage's total)
     n_valid: int
     n_dwell: int
     sources: set[str]
@@ -49,6 +49,7 @@ def part_of(model: PresenceModel) -> Part:
     """A run's share (copies nothing: the model is done with)."""
     grids = {name: getattr(model, name) for name in GRIDS}
     grids["coverage"] = model.coverage.grid
+    grids["looked"] = model.coverage.looked
     return Part(
         grids,
         model._n_valid,
@@ -66,12 +67,14 @@ def merged(parts: list[Part], params: PresenceParams) -> PresenceModel:
     if not parts:
         raise ParameterError("nothing to merge: no run gave any grid")
     model = PresenceModel(params)
-    for name in (*GRIDS, "coverage"):
+    for name in (*GRIDS, "coverage", "looked"):
         total = parts[0].grids[name]
         for p in parts[1:]:
             total = total.merge(p.grids[name])
         if name == "coverage":
             model.coverage.grid = total
+        elif name == "looked":
+            model.coverage.looked = total
         else:
             setattr(model, name, total)
     model._n_valid = sum(p.n_valid for p in parts)

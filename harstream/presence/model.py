@@ -201,6 +201,7 @@ class PresenceModel:
         i0, j0 = np.floor(np.asarray(lo) / c).astype(np.int64).tolist()
         i1, j1 = np.floor(np.asarray(hi) / c).astype(np.int64).tolist()
         self.coverage.grid.add_raster(i0, j0, np.full((i1 - i0 + 1, j1 - j0 + 1), seconds), t_ns)
+        self.coverage.look(np.array([seconds]), t_ns)
         self.observer = "fixed"
 
     def detect(
@@ -301,11 +302,16 @@ class PresenceModel:
         old = [k for k, (_, last) in self._ids.items() if t_ns - last > ID_FORGET_NS]
         for k in old:
             del self._ids[k]
-        for g in (self.coverage.grid, self.dwell, self.transit, self.count):
+        cov = self.coverage
+        for g in (cov.grid, cov.looked, self.dwell, self.transit, self.count):
             g.decay_to(t_ns)
         p = self.params
         sigma = self._resolve_sigma(final)
-        f = smooth(self.coverage.grid, self.dwell, sigma, tau_s=p.tau_s, credible=p.credible)
+        # a fixed observer watched all its time: the bound knows that (presence.rate); moving
+        # sensors keep the endless-recording bound, lower by about f (rate - bound), f their
+        # share of the looking, on which the defaults were tuned
+        looked = cov.looked_s if self.observer == "fixed" else None
+        f = smooth(cov.grid, self.dwell, sigma, tau_s=p.tau_s, credible=p.credible, looked_s=looked)
         regs = regions(f, rate_min=p.rate, min_observed_s=p.min_observed_s, outline=p.outline)
         fresh = [self._har(f, idx, k) for k, idx in enumerate(regs)]
         members = np.concatenate(regs) if regs else np.zeros(0, np.int64)
@@ -383,9 +389,11 @@ class PresenceModel:
         return CellTable(self.params.cell, key[order], f.rate[order], cell_har[order])
 
     def totals(self) -> dict[str, float]:
-        """Seconds observed x area (m2 s), dwell and transit person-seconds, tiles held."""
+        """Seconds observed x area (m2 s), seconds looked, dwell and transit person-seconds,
+        tiles held."""
         return {
             "observed_m2_s": self.coverage.grid.total() * self.params.cell**2,
+            "looked_s": self.coverage.looked_s,
             "dwell_person_s": self.dwell.total(),
             "transit_person_s": self.transit.total(),
             "tiles": float(self.coverage.grid.n_tiles),

@@ -6,7 +6,8 @@ With a Gaussian kernel K of width σ (K(0) = 1), at every observed cell c:
   (a normalised convolution: walls and furniture, never observed, do not dilute it);
 * dwell(c) = Σ K·dwell: person-seconds of dwell within about σ (a person staying exactly at c
   for the whole time counts 1 per second: rate 1);
-* rate(c) = dwell / observed, and its lower credible bound (:mod:`harstream.presence.rate`).
+* rate(c) = dwell / observed, and its lower credible bound (:mod:`harstream.presence.rate`:
+  what was not seen of the time the sensors looked is what is uncertain).
 
 Smoothing runs on the block of occupied tiles with a halo of 3σ (tile by tile where that block
 would be mostly empty), so its cost and memory follow the occupied tiles.
@@ -63,9 +64,16 @@ class Field:
 
 
 def smooth(
-    coverage: TileGrid, dwell: TileGrid, sigma: float, *, tau_s: float, credible: float
+    coverage: TileGrid,
+    dwell: TileGrid,
+    sigma: float,
+    *,
+    tau_s: float,
+    credible: float,
+    looked_s: float | None = None,
 ) -> Field:
-    """The rate field of the observed cells (see the module docstring)."""
+    """The rate field of the observed cells (see the module docstring); ``looked_s``: the
+    seconds the sensors looked in all (None: endless), of which the bound knows a cell's share."""
     s = sigma / coverage.cell
     h = max(1, math.ceil(3.0 * s))
     norm = 2.0 * math.pi * s * s  # sum of the unnormalised kernel over the lattice
@@ -93,7 +101,7 @@ def smooth(
     observed = np.concatenate([p[1] for p in parts])
     dw = np.maximum(np.concatenate([p[2] for p in parts]), 0.0)
     rate = dw / np.maximum(observed, 1e-12)
-    low = lower_bound(dw, observed, tau_s=tau_s, credible=credible)
+    low = lower_bound(dw, observed, looked_s=looked_s, tau_s=tau_s, credible=credible)
     return Field(coverage.cell, ij, observed, dw, rate, low)
 
 
