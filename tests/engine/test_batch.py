@@ -77,6 +77,8 @@ def test_the_merged_grids_are_the_sums_of_the_runs(bags):
         assert getattr(both, name).total() == pytest.approx(want, rel=1e-12)
     covered = sum(m.coverage.grid.total() for m in models)
     assert both.coverage.grid.total() == pytest.approx(covered, rel=1e-12)
+    looked = [m.coverage.looked_s for m in models]
+    assert min(looked) > 100.0 and both.coverage.looked_s == pytest.approx(sum(looked), rel=1e-12)
     assert both._n_valid == sum(m._n_valid for m in models)
     cells = np.array([[i, j] for i in range(-10, 140) for j in range(-10, 80)])  # the office
     a, b = models

@@ -231,6 +231,7 @@ def test_find_presence_over_a_file_counts_every_second_once():
     cells = np.prod(np.floor(hi / p.cell) - np.floor(lo / p.cell) + 1)
     span = (t[-1] - t[0]) / 1e9 + 1.0  # the span and one median period
     assert r.totals["observed_m2_s"] == pytest.approx(cells * p.cell**2 * span)
+    assert r.totals["looked_s"] == pytest.approx(span)  # one fixed observer: looked = the span
     assert r.obs.t_ns.tolist() == t[order].tolist()  # rows in input order
     # a robot 6 m away (beyond the 5 m range) for the first ten rows, in a map's wall for two
     robot = np.tile([2.0, 2.0], (n, 1))
@@ -464,6 +465,7 @@ def test_each_har_reports_its_cells_positions_times_and_peak():
         )
     assert set(m.totals()) == {
         "observed_m2_s",
+        "looked_s",
         "dwell_person_s",
         "transit_person_s",
         "tiles",
@@ -630,6 +632,7 @@ def test_coverage_forgets_with_the_half_life_too():
     cells = 10 * 5  # 0.2 m cells over 2 m x 1 m
     assert m.params.cell == 0.2
     assert m.totals()["observed_m2_s"] == pytest.approx(8.0 * cells * 0.04 / 4)  # two half-lives
+    assert m.totals()["looked_s"] == pytest.approx(8.0 / 4)  # the seconds looked as well
 
 
 def test_a_final_update_chooses_sigma_from_few_positions_and_heatmaps_are_off_by_default():
@@ -646,3 +649,33 @@ def test_a_final_update_chooses_sigma_from_few_positions_and_heatmaps_are_off_by
     assert len(m._thin_xy) < MIN_AUTO_SIGMA  # not enough to choose before the end
     up = m.update(int(t[-1]), final=True)
     assert math.isfinite(m.sigma) and up.heatmaps == {}
+
+
+def test_a_fixed_observers_seconds_looked_are_saved_and_merged_like_its_grids():
+    """Two fixed cameras' runs of one square (5 minutes each; someone stands 40 s in each):
+    merged, the seconds looked add up like the coverage, so every cell was still watched all the
+    time looked and the bound is the rate, as from one run of both; a saved state keeps them."""
+    from harstream.engine.checkpoint import dumps, loads
+    from harstream.presence.merge import merged, part_of
+    from harstream.presence.model import PresenceModel
+    from harstream.presence.params import PresenceParams
+
+    p = PresenceParams()
+    models = []
+    for k in range(2):
+        m = PresenceModel(p)
+        t0 = k * 400 * 10**9
+        m.observe_everything(np.array([0.0, 0.0]), np.array([6.0, 6.0]), 300.0, t0 + 300 * 10**9)
+        t = t0 + np.arange(100, dtype=np.int64) * 400_000_000
+        xy = np.array([3.0, 3.0]) + np.random.default_rng(k).normal(0, 0.02, (100, 2))
+        m.detect("positions", np.arange(100), t, xy, np.full(100, 0.4), np.full(100, k))
+        m.update(t0 + 300 * 10**9, final=True)
+        models.append(m)
+    both = merged([part_of(m) for m in models], p)
+    both.update(800 * 10**9, final=True)
+    assert both.coverage.looked_s == 600.0 and both.observer == "fixed"
+    f = both.field
+    assert np.allclose(f.observed, 600.0) and np.allclose(f.low, f.rate)
+    assert len(both._hars) == 1 and both._hars[0].rate_low == pytest.approx(40.0 / 600.0 * 2, 0.2)
+    back = loads(dumps(models[0], {}), {})
+    assert back.coverage.looked_s == models[0].coverage.looked_s == 300.0

@@ -50,3 +50,47 @@ def test_the_bound_at_short_times_and_the_edges_of_its_parameters():
         lower_bound(1.0, 1.0, credible=0.0)
     with pytest.raises(ParameterError, match=r"^tau_s must be a finite number > 0, got inf$"):
         lower_bound(1.0, 1.0, tau_s=float("inf"))
+
+
+# ---------------------------------------------------------------- the seconds looked in all
+def test_an_endless_recording_is_the_bound_without_looked_seconds():
+    d, e = np.array([0.0, 5.0, 90.0, 300.0]), np.array([0.0, 5.0, 300.0, 300.0])
+    assert lower_bound(d, e, looked_s=float("inf")).tolist() == lower_bound(d, e).tolist()
+
+
+def test_a_place_watched_all_the_time_looked_has_its_rate_as_the_bound():
+    """A fixed camera's 12 minutes: nothing unseen, nothing to infer (ETH's tram stop: 13 %
+    of 722 s, whose endless bound is 0.073 < 0.08)."""
+    d = np.array([0.0, 94.0, 5.0, 600.0])
+    e = np.array([722.0, 722.0, 722.0, 722.0])
+    assert lower_bound(d, e, looked_s=722.0).tolist() == (d / 722.0).tolist()
+    assert lower_bound(94.0, 722.0) < 0.08 < lower_bound(94.0, 722.0, looked_s=722.0)
+
+
+def test_the_unseen_share_is_the_gamma_of_the_negative_binomials_mean_and_variance():
+    d, e, looked, tau = 60.0, 200.0, 900.0, 10.0
+    a, b = PRIOR_SHAPE + d / tau, PRIOR_LOOKS + e / tau
+    m = (looked - e) / tau
+    mean, var = a / b, a / b**2 + a / (b * m)  # Poisson(lambda m) / m, lambda ~ Gamma(a, b)
+    q = gamma.ppf(0.05, mean**2 / var, scale=var / mean)
+    want = d / looked + (looked - e) / looked * q
+    got = lower_bound(d, e, looked_s=looked, tau_s=tau, credible=0.95)
+    assert got == pytest.approx(want, rel=1e-9)
+
+
+@pytest.mark.parametrize("rate", [0.05, 0.13, 0.6])
+def test_the_more_unseen_the_lower_the_bound_down_to_the_endless_one(rate):
+    e = 722.0
+    looked = np.geomspace(e, 1e9, 40)
+    low = np.array([float(lower_bound(rate * e, e, looked_s=s)) for s in looked])
+    endless = float(lower_bound(rate * e, e))
+    assert low[0] == pytest.approx(rate) and np.all(np.diff(low) < 0)
+    assert low[-1] == pytest.approx(endless, rel=1e-4) and np.all(low > endless)
+
+
+def test_looked_seconds_below_the_observed_count_as_the_observed_and_bad_ones_are_refused():
+    assert lower_bound(30.0, 100.0, looked_s=50.0) == pytest.approx(0.3)
+    assert lower_bound(0.0, 0.0, looked_s=0.0) == 0.0
+    for bad in (-1.0, float("nan")):
+        with pytest.raises(ParameterError, match="looked_s must be a number >= 0 or None"):
+            lower_bound(1.0, 1.0, looked_s=bad)
