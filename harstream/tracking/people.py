@@ -14,16 +14,20 @@ midpoint) and its unpaired legs, and
 3. updates the matched tracks, and their confidence c ← 0.95 c + 0.05 d (d: the detection's
    leg probability, 0 when missed; leg_tracker's rule);
 4. starts a tentative track at every pair and every unpaired leg left over, unless the spot is
-   *static clutter*: a cell (``clutter_cell``) where segments that are not legs keep being seen
-   (a decaying count of them against the count of legs seen there) — a chair or table leg the
-   classifier sometimes takes for a leg;
+   *static clutter* (:mod:`harstream.tracking.clutter`): a cell where segments that are not
+   legs keep being seen (a decaying count of them against the count of legs seen there) — a
+   chair or table leg the classifier sometimes takes for a leg;
 5. confirms a track after ``confirm_hits`` hits with c ≥ CONFIRM_C — and, for a track that never
-   took a pair, once it has moved LONE_MOVE_M from where it started (a lone leg that stays put
-   is far more often a chair's than a person's: on the real leg_tracker bags, confirming them
-   unmoved halves the precision). A track started from a pair needs no motion: seated people
-   do not move. A confirmed track is reported while it missed at most SHOW_MISSES scans in a
-   row, and kept (its id with it) until it is not seen for ``drop_s`` (a still one for
-   ``drop_still_s``).
+   took a pair, once it has moved LONE_MOVE_M from where it started, or once it has stayed put
+   for STILL_S seconds, taking a leg in STILL_SHARE of its scans, with its detections spread
+   STILL_JITTER_M or more (per axis, rms) and its spot not static clutter: a person seated
+   side-on shows the laser one leg and never moves, but fidgets; a chair's leg the classifier
+   keeps taking for a leg is as still as the laser's noise (on the real leg_tracker bags, such
+   legs spread 1-8 mm; confirming every unmoved lone leg halves the precision there, this rule
+   leaves it as it was). A track started from a pair needs no motion: seated people do not
+   move. A confirmed track is reported while it missed at most SHOW_MISSES scans in a row, and
+   kept (its id with it) until it is not seen for ``drop_s`` (a still one for
+   ``drop_still_s``); ``still=False`` turns the still rule off.
 
 Ids are 1, 2, ... in order of creation; a confirmed track keeps its id until dropped.
 """
@@ -49,7 +53,10 @@ GATE_M = 0.8  # and never farther than this
 ALPHA = 0.95  # confidence smoothing (leg_tracker)
 CONFIRM_HITS = 3
 CONFIRM_C = 0.1
-LONE_MOVE_M = 0.5  # a track only lone legs fed is confirmed once it moved this far
+LONE_MOVE_M = 0.5  # a track only lone legs fed is confirmed once it moved this far ...
+STILL_S = 5.0  # ... or once it stayed put this long,
+STILL_SHARE = 0.7  # seen in this share of its scans,
+STILL_JITTER_M = 0.01  # its detections spread this much (furniture is still), off clutter
 SHOW_MISSES = 3  # a confirmed track is reported while it missed at most this many scans
 DROP_S = 1.0
 DROP_STILL_S = 4.0  # a person standing or sitting still may vanish behind someone for longer
@@ -88,9 +95,27 @@ class _Track:
     seen: int  # bag time of the last hit
     speed: float = 0.0  # m/s at the last hit
     confirmed: bool = False
-    paired: bool = True  # took a leg pair once (else it moved LONE_MOVE_M to be confirmed)
+    paired: bool = True  # took a leg pair once (else it moved, or stayed still long enough)
     origin: tuple[float, float] = (0.0, 0.0)  # where it started
     missed: int = 0  # scans in a row without a hit
+    born: int = 0  # bag time it started
+    scans: int = 1  # scans since it started (its first included)
+    sums: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)  # n, x, y, x², y²
+
+    def took(self, z: tuple[float, float]) -> None:
+        """Count a detection it took in the sums of its positions."""
+        n, sx, sy, sxx, syy = self.sums
+        self.sums = (n + 1, sx + z[0], sy + z[1], sxx + z[0] * z[0], syy + z[1] * z[1])
+
+    @property
+    def spread(self) -> float:
+        """Metres: the standard deviation (per axis, root mean square) of the detections it
+        took, its first one included."""
+        n, sx, sy, sxx, syy = self.sums
+        if n < 2:
+            return 0.0
+        var = (sxx - sx * sx / n) + (syy - sy * sy / n)
+        return math.sqrt(max(0.0, var / (2 * n)))
 
 
 class PeopleTracker:
@@ -105,6 +130,7 @@ class PeopleTracker:
         drop_s: float = DROP_S,
         drop_still_s: float = DROP_STILL_S,
         clutter: bool = True,
+        still: bool = True,
     ) -> None:
         require_positive(
             gate_chi2=gate_chi2, gate_m=gate_m, drop_s=drop_s, drop_still_s=drop_still_s
@@ -113,7 +139,7 @@ class PeopleTracker:
             raise ParameterError(f"confirm_hits must be >= 1, got {confirm_hits}")
         self.gate_chi2, self.gate_m = gate_chi2, gate_m
         self.confirm_hits, self.drop_s, self.drop_still_s = confirm_hits, drop_s, drop_still_s
-        self.clutter = clutter
+        self.clutter, self.still = clutter, still
         self.next_id = 1
         self._t_ns: int | None = None
         self.tracks: list[_Track] = []
@@ -168,6 +194,7 @@ class PeopleTracker:
                     t.paired = True
                 _correct(t, obs[i], noise)
                 d[id(t)] = score[i]
+                t.took(obs[i])
                 out[i] = t
             taken = {id(t) for t in out if t is not None}
             free = [t for t in free if id(t) not in taken]
@@ -180,10 +207,9 @@ class PeopleTracker:
                 t.hits += 1
                 t.seen = t_ns
                 t.speed = math.hypot(t.x[2], t.x[3])
+            t.scans += 1
             if not t.confirmed and t.hits >= self.confirm_hits and t.c >= CONFIRM_C:
-                ox, oy = t.origin
-                if t.paired or math.hypot(t.x[0] - ox, t.x[1] - oy) >= LONE_MOVE_M:
-                    t.confirmed = True
+                t.confirmed = self._confirms(t, t_ns)
         pair_ids = np.array([t.id if t and t.confirmed else 0 for t in took_pair], np.int64)
         leg_ids = np.array([t.id if t and t.confirmed else 0 for t in took_leg], np.int64)
         new = [k for k, t in enumerate(took_pair) if t is None]
@@ -208,6 +234,21 @@ class PeopleTracker:
             np.array([t.x[:2] for t in shown], np.float64).reshape(-1, 2),
             np.array([t.c for t in shown], np.float64),
         )
+
+    def _confirms(self, t: _Track, t_ns: int) -> bool:
+        """Whether a tentative track with enough hits and confidence is a person: it took a
+        pair, or it moved LONE_MOVE_M, or it stayed put for STILL_S seconds or more, seen in
+        STILL_SHARE of its scans, its detections spread STILL_JITTER_M, off static clutter."""
+        if t.paired:
+            return True
+        ox, oy = t.origin
+        if math.hypot(t.x[0] - ox, t.x[1] - oy) >= LONE_MOVE_M:
+            return True
+        if not self.still or t_ns - t.born < STILL_S * NS:
+            return False
+        if t.hits < STILL_SHARE * t.scans or t.spread < STILL_JITTER_M:
+            return False
+        return not (self.clutter and self._clutter.at(np.array([t.x[:2]]), t_ns)[0])
 
     # ---------------------------------------------------------------- the filter
     def _predict(self, t_ns: int) -> None:
@@ -279,6 +320,8 @@ class PeopleTracker:
                 confirmed=self.confirm_hits <= 1 and paired,
                 paired=paired,
                 origin=xy,
+                born=t_ns,
+                sums=(1.0, xy[0], xy[1], xy[0] * xy[0], xy[1] * xy[1]),
             )
         )
         self.next_id += 1
