@@ -100,12 +100,14 @@ class _Track:
     missed: int = 0  # scans in a row without a hit
     born: int = 0  # bag time it started
     scans: int = 1  # scans since it started (its first included)
-    sums: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)  # n, x, y, x², y²
+    sums: tuple[float, float, float, float, float] = (1.0, 0.0, 0.0, 0.0, 0.0)  # n, x, y, x², y²
 
     def took(self, z: tuple[float, float]) -> None:
-        """Count a detection it took in the sums of its positions."""
+        """Count a detection it took in the sums of its positions (from its origin: no
+        cancellation far from the frame's)."""
         n, sx, sy, sxx, syy = self.sums
-        self.sums = (n + 1, sx + z[0], sy + z[1], sxx + z[0] * z[0], syy + z[1] * z[1])
+        x, y = z[0] - self.origin[0], z[1] - self.origin[1]
+        self.sums = (n + 1, sx + x, sy + y, sxx + x * x, syy + y * y)
 
     @property
     def spread(self) -> float:
@@ -321,7 +323,6 @@ class PeopleTracker:
                 paired=paired,
                 origin=xy,
                 born=t_ns,
-                sums=(1.0, xy[0], xy[1], xy[0] * xy[0], xy[1] * xy[1]),
             )
         )
         self.next_id += 1
