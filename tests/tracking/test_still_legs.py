@@ -118,7 +118,8 @@ def test_a_post_as_still_as_furniture_is_not_a_person():
 
 def test_still_lone_legs_need_jitter_hits_and_time():
     """The rule on scripted legs: furniture-still (2 mm, laser noise) never; a person's jitter
-    (1.5 cm) after STILL_S seconds; seen in too few scans never; still=False never."""
+    (1.5 cm) after STILL_S seconds, when seen in half the scans too; seen in a third of them
+    never; still=False never."""
     rng = np.random.default_rng(5)
 
     def run(jitter: float, every: int = 1, still: bool = True) -> int | None:
@@ -135,7 +136,8 @@ def test_still_lone_legs_need_jitter_hits_and_time():
     assert run(0.002) is None
     k = run(0.015)
     assert k is not None and tp.STILL_S * 10 <= k <= tp.STILL_S * 10 + 2
-    assert run(0.015, every=2) is None  # seen in half the scans: under STILL_SHARE
+    assert run(0.015, every=2) is not None  # seen in half the scans: enough
+    assert run(0.015, every=3) is None  # in a third: under STILL_SHARE
     assert run(0.015, still=False) is None
 
 
