@@ -23,7 +23,7 @@ midpoint) and its unpaired legs, and
    STILL_JITTER_M or more (per axis, rms) and its spot not static clutter: a person seated
    side-on shows the laser one leg and never moves, but fidgets; a chair's leg the classifier
    keeps taking for a leg is as still as the laser's noise (on the real leg_tracker bags, such
-   legs spread 1-8 mm; confirming every unmoved lone leg halves the precision there, this rule
+   legs spread 1-4 mm; confirming every unmoved lone leg halves the precision there, this rule
    leaves it as it was). A track started from a pair needs no motion: seated people do not
    move. A confirmed track is reported while it missed at most SHOW_MISSES scans in a row, and
    kept (its id with it) until it is not seen for ``drop_s`` (a still one for
@@ -100,7 +100,7 @@ class _Track:
     missed: int = 0  # scans in a row without a hit
     born: int = 0  # bag time it started
     scans: int = 1  # scans since it started (its first included)
-    sums: tuple[float, float, float, float, float] = (1.0, 0.0, 0.0, 0.0, 0.0)  # n, x, y, x², y²
+    sums: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)  # n x y x² y²
 
     def took(self, z: tuple[float, float]) -> None:
         """Count a detection it took in the sums of its positions (from its origin: no
@@ -112,7 +112,7 @@ class _Track:
     @property
     def spread(self) -> float:
         """Metres: the standard deviation (per axis, root mean square) of the detections it
-        took, its first one included."""
+        took after the one it started from (which may be another object's)."""
         n, sx, sy, sxx, syy = self.sums
         if n < 2:
             return 0.0
