@@ -14,16 +14,20 @@ midpoint) and its unpaired legs, and
 3. updates the matched tracks, and their confidence c ← 0.95 c + 0.05 d (d: the detection's
    leg probability, 0 when missed; leg_tracker's rule);
 4. starts a tentative track at every pair and every unpaired leg left over, unless the spot is
-   *static clutter*: a cell (``clutter_cell``) where segments that are not legs keep being seen
-   (a decaying count of them against the count of legs seen there) — a chair or table leg the
-   classifier sometimes takes for a leg;
+   *static clutter* (:mod:`harstream.tracking.clutter`): a cell where segments that are not
+   legs keep being seen (a decaying count of them against the count of legs seen there) — a
+   chair or table leg the classifier sometimes takes for a leg;
 5. confirms a track after ``confirm_hits`` hits with c ≥ CONFIRM_C — and, for a track that never
-   took a pair, once it has moved LONE_MOVE_M from where it started (a lone leg that stays put
-   is far more often a chair's than a person's: on the real leg_tracker bags, confirming them
-   unmoved halves the precision). A track started from a pair needs no motion: seated people
-   do not move. A confirmed track is reported while it missed at most SHOW_MISSES scans in a
-   row, and kept (its id with it) until it is not seen for ``drop_s`` (a still one for
-   ``drop_still_s``).
+   took a pair, once it has moved LONE_MOVE_M from where it started, or once it has stayed put
+   for STILL_S seconds, taking a leg in STILL_SHARE of its scans, with its detections spread
+   STILL_JITTER_M or more (per axis, rms) and its spot not static clutter: a person seated
+   side-on shows the laser one leg and never moves, but fidgets; a chair's leg the classifier
+   keeps taking for a leg is as still as the laser's noise (on the real leg_tracker bags, such
+   legs spread 1-4 mm; confirming every unmoved lone leg halves the precision there, this rule
+   leaves it as it was). A track started from a pair needs no motion: seated people do not
+   move. A confirmed track is reported while it missed at most SHOW_MISSES scans in a row, and
+   kept (its id with it) until it is not seen for ``drop_s`` (a still one for
+   ``drop_still_s``); ``still=False`` turns the still rule off.
 
 Ids are 1, 2, ... in order of creation; a confirmed track keeps its id until dropped.
 """
@@ -34,11 +38,11 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-import numpy.typing as npt
 
 from harstream.errors import ParameterError, require_positive
 from harstream.observation import FloatArray, IntArray
 from harstream.tracking.chain import assign
+from harstream.tracking.clutter import ClutterMap
 
 NS = 1_000_000_000
 ACCEL = 2.0  # m/s^2: spectral density of the white-noise acceleration (walking people)
@@ -49,22 +53,20 @@ GATE_M = 0.8  # and never farther than this
 ALPHA = 0.95  # confidence smoothing (leg_tracker)
 CONFIRM_HITS = 3
 CONFIRM_C = 0.1
-LONE_MOVE_M = 0.5  # a track only lone legs fed is confirmed once it moved this far
+LONE_MOVE_M = 0.5  # a track only lone legs fed is confirmed once it moved this far ...
+STILL_S = 5.0  # ... or once it stayed put this long,
+STILL_SHARE = 0.4  # seen in this share of its scans,
+STILL_JITTER_M = 0.01  # its detections spread this much (furniture is still), off clutter
 SHOW_MISSES = 3  # a confirmed track is reported while it missed at most this many scans
 DROP_S = 1.0
 DROP_STILL_S = 4.0  # a person standing or sitting still may vanish behind someone for longer
 STILL_SPEED = 0.3  # m/s
 COAST_S = 0.5  # velocity decay time constant while unseen
-CLUTTER_CELL = 0.15  # metres
-CLUTTER_HALF_LIFE_S = 30.0
-CLUTTER_MIN = 5.0  # non-leg sightings (decayed) that make a cell clutter ...
-CLUTTER_SHARE = 0.5  # ... when they are at least this share of all sightings there
 _FAR = 1e9
 _NO_IDS = np.zeros(0, np.int64)
 _NO_XY = np.zeros((0, 2))
 _NO_SCORES = np.zeros(0)
 COAST_AFTER_NS = 200_000_000
-FLUSH_NS = 1_000_000_000  # the clutter map learns once per second of bag time
 
 
 @dataclass
@@ -93,9 +95,29 @@ class _Track:
     seen: int  # bag time of the last hit
     speed: float = 0.0  # m/s at the last hit
     confirmed: bool = False
-    paired: bool = True  # took a leg pair once (else it moved LONE_MOVE_M to be confirmed)
+    paired: bool = True  # took a leg pair once (else it moved, or stayed still long enough)
     origin: tuple[float, float] = (0.0, 0.0)  # where it started
     missed: int = 0  # scans in a row without a hit
+    born: int = 0  # bag time it started
+    scans: int = 1  # scans since it started (its first included)
+    sums: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)  # n x y x² y²
+
+    def took(self, z: tuple[float, float]) -> None:
+        """Count a detection it took in the sums of its positions (from its origin: no
+        cancellation far from the frame's)."""
+        n, sx, sy, sxx, syy = self.sums
+        x, y = z[0] - self.origin[0], z[1] - self.origin[1]
+        self.sums = (n + 1, sx + x, sy + y, sxx + x * x, syy + y * y)
+
+    @property
+    def spread(self) -> float:
+        """Metres: the standard deviation (per axis, root mean square) of the detections it
+        took after the one it started from (which may be another object's)."""
+        n, sx, sy, sxx, syy = self.sums
+        if n < 2:
+            return 0.0
+        var = (sxx - sx * sx / n) + (syy - sy * sy / n)
+        return math.sqrt(max(0.0, var / (2 * n)))
 
 
 class PeopleTracker:
@@ -110,6 +132,7 @@ class PeopleTracker:
         drop_s: float = DROP_S,
         drop_still_s: float = DROP_STILL_S,
         clutter: bool = True,
+        still: bool = True,
     ) -> None:
         require_positive(
             gate_chi2=gate_chi2, gate_m=gate_m, drop_s=drop_s, drop_still_s=drop_still_s
@@ -118,7 +141,7 @@ class PeopleTracker:
             raise ParameterError(f"confirm_hits must be >= 1, got {confirm_hits}")
         self.gate_chi2, self.gate_m = gate_chi2, gate_m
         self.confirm_hits, self.drop_s, self.drop_still_s = confirm_hits, drop_s, drop_still_s
-        self.clutter = clutter
+        self.clutter, self.still = clutter, still
         self.next_id = 1
         self._t_ns: int | None = None
         self.tracks: list[_Track] = []
@@ -173,6 +196,7 @@ class PeopleTracker:
                     t.paired = True
                 _correct(t, obs[i], noise)
                 d[id(t)] = score[i]
+                t.took(obs[i])
                 out[i] = t
             taken = {id(t) for t in out if t is not None}
             free = [t for t in free if id(t) not in taken]
@@ -185,10 +209,9 @@ class PeopleTracker:
                 t.hits += 1
                 t.seen = t_ns
                 t.speed = math.hypot(t.x[2], t.x[3])
+            t.scans += 1
             if not t.confirmed and t.hits >= self.confirm_hits and t.c >= CONFIRM_C:
-                ox, oy = t.origin
-                if t.paired or math.hypot(t.x[0] - ox, t.x[1] - oy) >= LONE_MOVE_M:
-                    t.confirmed = True
+                t.confirmed = self._confirms(t, t_ns)
         pair_ids = np.array([t.id if t and t.confirmed else 0 for t in took_pair], np.int64)
         leg_ids = np.array([t.id if t and t.confirmed else 0 for t in took_leg], np.int64)
         new = [k for k, t in enumerate(took_pair) if t is None]
@@ -213,6 +236,21 @@ class PeopleTracker:
             np.array([t.x[:2] for t in shown], np.float64).reshape(-1, 2),
             np.array([t.c for t in shown], np.float64),
         )
+
+    def _confirms(self, t: _Track, t_ns: int) -> bool:
+        """Whether a tentative track with enough hits and confidence is a person: it took a
+        pair, or it moved LONE_MOVE_M, or it stayed put for STILL_S seconds or more, seen in
+        STILL_SHARE of its scans, its detections spread STILL_JITTER_M, off static clutter."""
+        if t.paired:
+            return True
+        ox, oy = t.origin
+        if math.hypot(t.x[0] - ox, t.x[1] - oy) >= LONE_MOVE_M:
+            return True
+        if not self.still or t_ns - t.born < STILL_S * NS:
+            return False
+        if t.hits < STILL_SHARE * t.scans or t.spread < STILL_JITTER_M:
+            return False
+        return not (self.clutter and self._clutter.at(np.array([t.x[:2]]), t_ns)[0])
 
     # ---------------------------------------------------------------- the filter
     def _predict(self, t_ns: int) -> None:
@@ -284,6 +322,7 @@ class PeopleTracker:
                 confirmed=self.confirm_hits <= 1 and paired,
                 paired=paired,
                 origin=xy,
+                born=t_ns,
             )
         )
         self.next_id += 1
@@ -316,84 +355,3 @@ def _correct(t: _Track, z: tuple[float, float], noise: float) -> None:
         p[4 * i + j] - k[i][0] * top[0][j] - k[i][1] * top[1][j] for i in range(4) for j in range(4)
     ]
     p[:] = new
-
-
-class ClutterMap:
-    """Where segments that are not legs keep being seen: per cell, decaying counts of non-leg
-    and of leg sightings. Sightings are learnt once per FLUSH_NS of bag time, in one batch."""
-
-    def __init__(self) -> None:
-        self._cells: dict[tuple[int, int], list[float]] = {}  # [non-leg, leg, t_s]
-        self._pending: list[tuple[int, FloatArray, FloatArray]] = []
-        self._since: int | None = None
-
-    def add(self, t_ns: int, legs: FloatArray, others: FloatArray | None) -> None:
-        """One scan's legs and other segments (centres, the tracker's frame)."""
-        o = np.zeros((0, 2)) if others is None else np.asarray(others, np.float64).reshape(-1, 2)
-        if len(legs) == 0 and len(o) == 0:
-            return
-        self._pending.append((t_ns, legs, o))
-        if self._since is None:
-            self._since = t_ns
-        elif t_ns - self._since >= FLUSH_NS:
-            self._flush()
-
-    def _flush(self) -> None:
-        if not self._pending:
-            return
-        for column in (0, 1):  # non-leg sightings (the scans' others), then legs
-            seen = [(t, o if column == 0 else lg) for t, lg, o in self._pending]
-            seen = [(t, q) for t, q in seen if len(q)]
-            if not seen:
-                continue
-            pts = [q for _, q in seen]
-            times = np.concatenate([np.full(len(q), t, np.int64) for t, q in seen])
-            ij = np.floor(np.vstack(pts) / CLUTTER_CELL).astype(np.int64)
-            key = (ij[:, 0] << 32) + (ij[:, 1] & 0xFFFFFFFF)  # one int64 per cell: a fast unique
-            keys, first, inv, n = np.unique(
-                key, return_index=True, return_inverse=True, return_counts=True
-            )
-            last = np.zeros(len(keys), np.int64)
-            np.maximum.at(last, inv.reshape(-1), times)
-            cells = ij[first]
-            for (i, j), count, t in zip(
-                cells.tolist(), n.tolist(), (last / NS).tolist(), strict=True
-            ):
-                cell = self._cells.get((i, j))
-                if cell is None:
-                    self._cells[(i, j)] = cell = [0.0, 0.0, t]
-                f = 0.5 ** (max(0.0, t - cell[2]) / CLUTTER_HALF_LIFE_S)
-                cell[0] *= f
-                cell[1] *= f
-                cell[2] = max(cell[2], t)
-                cell[column] += count
-        t_now = self._pending[-1][0] / NS
-        self._pending.clear()
-        self._since = None
-        if len(self._cells) > 200_000:  # forget cells not seen for many half-lives
-            old = [k for k, c in self._cells.items() if t_now - c[2] > 10 * CLUTTER_HALF_LIFE_S]
-            for cell_key in old:
-                del self._cells[cell_key]
-
-    def at(self, xy: FloatArray, t_ns: int) -> npt.NDArray[np.bool_]:
-        """(N,) which points lie on clutter at bag time ``t_ns`` (the learnt cells plus the
-        sightings still waiting for their batch)."""
-        pts = np.asarray(xy, np.float64).reshape(-1, 2)
-        if len(pts) == 0 or (not self._cells and not self._pending):
-            return np.zeros(len(pts), bool)
-        ij = np.floor(pts / CLUTTER_CELL).astype(np.int64)
-        non = np.zeros(len(pts))
-        leg = np.zeros(len(pts))
-        for column, counts in ((1, non), (2, leg)):
-            waiting = [p[2] if column == 1 else p[1] for p in self._pending]  # others, legs
-            if any(len(w) for w in waiting):
-                cells = np.floor(np.vstack(waiting) / CLUTTER_CELL).astype(np.int64)
-                counts += (ij[:, None, :] == cells[None, :, :]).all(axis=2).sum(axis=1)
-        t = t_ns / NS
-        for k, (i, j) in enumerate(ij.tolist()):
-            cell = self._cells.get((i, j))
-            if cell is not None:
-                f = 0.5 ** (max(0.0, t - cell[2]) / CLUTTER_HALF_LIFE_S)
-                non[k] += cell[0] * f
-                leg[k] += cell[1] * f
-        return np.asarray((non >= CLUTTER_MIN) & (non >= CLUTTER_SHARE * (non + leg)))
