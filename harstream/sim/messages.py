@@ -75,14 +75,23 @@ class MessageFactory:
         )
 
     def scan(
-        self, t: int, ranges: FloatArray, fov: float, range_min: float, range_max: float
+        self,
+        t: int,
+        ranges: FloatArray,
+        fov: float,
+        range_min: float,
+        range_max: float,
+        increment: float | None = None,
     ) -> Any:
+        """sensor_msgs/LaserScan from -fov / 2, ``increment`` apart (default: the last beam at
+        +fov / 2; a full circle's is fov / beams, so its last beam does not repeat its first)."""
         n = len(ranges)
+        inc = fov / (n - 1) if increment is None else increment
         return self.T["sensor_msgs/msg/LaserScan"](
             header=self.header(t, "laser"),
             angle_min=-fov / 2,
-            angle_max=fov / 2,
-            angle_increment=fov / (n - 1),
+            angle_max=fov / 2 if increment is None else -fov / 2 + (n - 1) * inc,
+            angle_increment=inc,
             time_increment=0.0,
             scan_time=0.1,
             range_min=range_min,

@@ -79,7 +79,7 @@ class Office:
                 ]
             )
             segs += [np.r_[c[k], c[(k + 1) % 4]] for k in range(4)]
-        return np.array(segs)
+        return np.array(segs).reshape(-1, 4)
 
     @property
     def furniture_heights(self) -> FloatArray:
