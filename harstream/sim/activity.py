@@ -1,13 +1,14 @@
-"""Who is where, when, on a random floor: workers, lunch, visitors, corridor traffic, a patrol.
+"""Who is where, when, on a random floor: workers, lunch, visitors, corridor traffic, a robot.
 
 Each desk has a worker who is there a fraction of the time drawn per desk (busy desks most of
 the day, some desks rarely), in sitting bouts broken by a coffee at the kitchen counter or time
-off the floor. Some workers lunch at the kitchen table; visitors sit on the lounge's sofa. The
-corridor carries light, medium or heavy traffic, and some passers-by stop for a chat there
-(standing still for a while in a place nobody stays: transit, not a HAR). People walk past the
-street window. The robot patrols: each loop visits the rooms in a random order, each room with
-its own probability (some rooms are watched for minutes, some for hours), sweeping its view at
-a stop inside the door. Deterministic by seed.
+off the floor. Some workers lunch at the kitchen table; visitors sit on the lounge's sofa. Seated
+people face where the sensor looks from, turn their back to it or sit side-on to it (their legs
+in a line with it: one shows), and some have a leg hidden by a desk or chair (the floor's
+:class:`~harstream.sim.regimes.Crowd` draws the shares). The corridor people, the queue and the
+street are :mod:`harstream.sim.crowd`; the robot (or a fixed observer) :mod:`harstream.sim.robot`.
+Every part draws from a stream of its own, so a regime that pins one axis leaves the others as
+they were. Deterministic by seed.
 """
 
 from __future__ import annotations
@@ -16,37 +17,71 @@ import math
 
 import numpy as np
 
-from harstream.sim.layout import Layout, Room
+from harstream.observation import FloatArray
+from harstream.sim import crowd as C
+from harstream.sim.layout import Layout
+from harstream.sim.regimes import Scenario, draw_scenario
+from harstream.sim.robot import queue_slots, robot_path, viewpoint
 from harstream.sim.world import (
     DT,
     SITTING,
     STANDING,
-    WALKING,
     Itinerary,
     Person,
-    Stop,
     World,
     make_person,
-    patrol,
 )
 
-TRAFFIC = {"light": 40.0, "medium": 15.0, "heavy": 5.0}  # mean seconds between passers-by
-CHAT_PROBABILITY = 0.25  # a passer-by who stops in the corridor for a while
+TRAFFIC = C.TRAFFIC
 
 
 def simulate_activity(
-    layout: Layout, duration_s: float, seed: int = 0, traffic: str | None = None
+    layout: Layout,
+    duration_s: float,
+    seed: int = 0,
+    traffic: str | None = None,
+    scenario: Scenario | None = None,
 ) -> World:
-    """People and robot on ``layout`` for ``duration_s`` seconds (traffic: light, medium,
-    heavy; None draws one)."""
+    """People and robot on ``layout`` for ``duration_s`` seconds, as ``scenario`` (default:
+    the seed's ``default`` regime) draws them; ``traffic`` (light, medium, heavy) overrides its
+    corridor traffic."""
+    from dataclasses import replace
+
+    sc = scenario or draw_scenario(seed)
+    crowd = sc.crowd if traffic is None else replace(sc.crowd, traffic=traffic)
     rng = np.random.default_rng([seed, 7002])
-    level = traffic or str(rng.choice(list(TRAFFIC)))
+    sit_rng = np.random.default_rng([seed, 7008])
     times = np.arange(0.0, duration_s, DT)
     people: list[Person] = []
     exits = [(0.3, layout.corridor_y), (layout.width - 0.3, layout.corridor_y)]
+    fixed = sc.motion.fixed
 
-    def add(kind: str, it: Itinerary, facing: float | None = None) -> None:
-        people.append(make_person(len(people) + 1, kind, it, times, rng, facing))
+    def add(kind: str, it: Itinerary, seat: tuple[float, float] | None = None) -> None:
+        if seat is None:
+            people.append(make_person(len(people) + 1, kind, it, times, rng))
+            return
+        u, hide = sit_rng.random(2)
+        how = (
+            "side-on"
+            if u < crowd.side_on
+            else (
+                "away"
+                if (u - crowd.side_on) / max(1 - crowd.side_on, 1e-9) < crowd.away
+                else "facing"
+            )
+        )
+        people.append(
+            make_person(
+                len(people) + 1,
+                kind,
+                it,
+                times,
+                rng,
+                facing=_facing(layout, how, fixed),
+                seated=how,
+                hidden=bool(hide < crowd.hidden),
+            )
+        )
 
     lunch_seats = list(layout.kitchen_seats)
     lunch_at = rng.uniform(0.3, 0.6) * duration_s
@@ -61,8 +96,7 @@ def simulate_activity(
         lunch = bool(lunch_seats) and share > 0.3 and rng.random() < 0.6
         seat = lunch_seats.pop(int(rng.integers(len(lunch_seats)))) if lunch else None
         it = _worker(layout, desk.seat, share, duration_s, rng, exits, seat, lunch_at, lunch_for)
-        cx, cy = desk.centre
-        add("worker", it, facing=math.atan2(cy - desk.seat[1], cx - desk.seat[0]))
+        add("worker", it, desk.seat)
     if layout.sofa is not None:
         t = rng.exponential(240.0)
         while t < duration_s:
@@ -70,27 +104,38 @@ def simulate_activity(
             it.walk(layout.sofa_seats[int(rng.integers(3))])
             it.stay(rng.uniform(60.0, 400.0), SITTING)
             it.walk(exits[int(rng.integers(2))])
-            add(
-                "visitor",
-                it,
-                facing=-math.pi / 2 if layout.sofa.centre[1] > layout.corridor_y else math.pi / 2,
-            )
+            add("visitor", it, layout.sofa.seat)
             t = it.t + rng.exponential(300.0)
-    t = rng.exponential(TRAFFIC[level])
-    while t < duration_s:
-        add("passer", _passer(layout, t, rng))
-        t += rng.exponential(TRAFFIC[level])
-    if layout.street_y is not None:
-        t = rng.exponential(40.0)
-        while t < duration_s:
-            y = layout.street_y + rng.uniform(-0.5, 0.5)
-            it = Itinerary((-6.0, y), t)
-            path = np.array([(-6.0, y), (layout.width + 6.0, y)])
-            speed = rng.uniform(1.0, 1.5)
-            it.parts.append((t, t + float(path[1, 0] - path[0, 0]) / speed, path, WALKING))
-            add("outside", it)
-            t += rng.exponential(40.0)
-    return World((times * 1e9).round().astype(np.int64), people, _patrol(layout, times, rng))
+    corridor_rng = np.random.default_rng([seed, 7005])
+    for it in C.passers(layout, duration_s, crowd, corridor_rng):
+        add("passer", it)
+    for it in C.groups(layout, duration_s, crowd, np.random.default_rng([seed, 7010])):
+        add("group", it)
+    if fixed:
+        q_rng = np.random.default_rng([seed, 7011])
+        for it in C.queue(duration_s, queue_slots(layout), exits[0], exits[1], q_rng):
+            add("queue", it)
+    for it in C.street(layout, duration_s, np.random.default_rng([seed, 7006])):
+        add("outside", it)
+    robot = robot_path(layout, times, np.random.default_rng([seed, 7007]), sc.motion)
+    return World((times * 1e9).round().astype(np.int64), people, robot)
+
+
+def _facing(layout: Layout, how: str, fixed: bool):  # type: ignore[no-untyped-def]
+    """Seated headings (S,) for seated positions (S, 2): towards where the sensor looks from
+    (``facing``), away from it, or side-on (the legs, either side of the heading, in a line
+    with it)."""
+    turn = {"facing": 0.0, "away": math.pi, "side-on": math.pi / 2}[how]
+
+    def facing(xy: FloatArray) -> FloatArray:
+        spots, back = np.unique(xy.round(3), axis=0, return_inverse=True)
+        out = np.empty(len(spots))
+        for k, (x, y) in enumerate(spots):
+            vx, vy = viewpoint(layout, (float(x), float(y)), fixed)
+            out[k] = math.atan2(vy - y, vx - x) + turn
+        return np.asarray((out[back.ravel()] + math.pi) % (2 * math.pi) - math.pi)
+
+    return facing
 
 
 def _worker(
@@ -130,41 +175,3 @@ def _worker(
             it.leave(away, out)
         it.walk(seat)
     return it
-
-
-def _passer(layout: Layout, t: float, rng: np.random.Generator) -> Itinerary:
-    """Along the corridor end to end (a few stop for a chat somewhere on the way)."""
-    y = layout.corridor_y + rng.uniform(-0.5, 0.5)
-    ends = [(0.3, y), (layout.width - 0.3, y)]
-    if rng.random() < 0.5:
-        ends.reverse()
-    it = Itinerary(ends[0], t, lambda a, b: [a, b])
-    speed = rng.uniform(0.9, 1.5)
-    if rng.random() < CHAT_PROBABILITY:
-        it.walk((rng.uniform(1.0, layout.width - 1.0), y), speed=speed)
-        it.stay(rng.uniform(5.0, 40.0), STANDING)
-    it.walk(ends[1], speed=speed)
-    return it
-
-
-def _patrol(layout: Layout, times: np.ndarray, rng: np.random.Generator):  # type: ignore[no-untyped-def]
-    """Loops through the rooms in a random order, each room with its own visit probability."""
-    visit = {
-        r.name: (0.15 if r.kind == "store" else float(rng.uniform(0.25, 1.0))) for r in layout.rooms
-    }
-
-    def stop(room: Room) -> Stop:
-        _, y0, _, y1 = room.rect
-        into = -math.pi / 2 if room.south else math.pi / 2
-        depth = float(rng.uniform(0.35, 0.55) * (y1 - y0))
-        point = (room.door_x, room.wall_y - depth if room.south else room.wall_y + depth)
-        holds = rng.uniform(3.0, 8.0, 4)
-        sweep = [(into, holds[0]), (into - 0.9, holds[1]), (into + 0.9, holds[2]), (into, holds[3])]
-        return point, [(float(a), float(h)) for a, h in sweep]
-
-    def plan(_loop: int) -> list[Stop]:
-        rooms = [layout.rooms[k] for k in rng.permutation(len(layout.rooms))]
-        chosen = [r for r in rooms if rng.random() < visit[r.name]]
-        return [stop(r) for r in chosen] or [stop(rooms[0])]
-
-    return patrol(times, (1.5, layout.corridor_y), plan, layout.route)

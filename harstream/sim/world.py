@@ -42,6 +42,8 @@ class Person:
     xy: FloatArray
     heading: FloatArray
     state: npt.NDArray[np.int8]
+    seated: str = ""  # how they sit: facing, away, side-on (random floors; "" elsewhere)
+    hidden: bool = False  # seated with one leg hidden from the laser by a desk or chair
 
 
 @dataclass(frozen=True)
@@ -144,15 +146,22 @@ def make_person(
     it: Itinerary,
     times: FloatArray,
     rng: np.random.Generator,
-    facing: float | None = None,
+    facing: float | Callable[[FloatArray], FloatArray] | None = None,
+    seated: str = "",
+    hidden: bool = False,
 ) -> Person:
-    """A person from an itinerary sampled on the time grid (seated facing ``facing``), with
-    a little fidgeting whenever they are not walking."""
+    """A person from an itinerary sampled on the time grid (seated facing ``facing``: a
+    heading, or a function of the seated positions (S, 2) giving theirs), with a little
+    fidgeting whenever they are not walking."""
     xy, heading, state = it.sample(times)
-    if facing is not None:
+    if callable(facing):
+        sit = state == SITTING
+        if sit.any():
+            heading[sit] = facing(xy[sit])
+    elif facing is not None:
         heading[state == SITTING] = facing
     xy += rng.normal(0, 0.015, xy.shape) * (state[:, None] != WALKING)
-    return Person(pid, kind, xy, heading, state)
+    return Person(pid, kind, xy, heading, state, seated, hidden)
 
 
 def simulate_world(duration_s: float, seed: int = 0) -> World:
@@ -232,6 +241,7 @@ def patrol(
     home: tuple[float, float],
     plan: Callable[[int], list[Stop]],
     router: Router,
+    speed: float = ROBOT_SPEED,
 ) -> FloatArray:
     """The robot's true pose (T, 3) on the time grid: loop k drives through ``plan(k)``'s
     stops (turning to and holding each heading), then back ``home``, until the time is up."""
@@ -253,7 +263,7 @@ def patrol(
             if math.hypot(dx, dy) < 1e-6:
                 continue
             turn_to(math.atan2(dy, dx))
-            t += math.hypot(dx, dy) / ROBOT_SPEED
+            t += math.hypot(dx, dy) / speed
             pos = wp
             poses.append((t, *pos, yaw))
 
