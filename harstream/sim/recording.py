@@ -27,18 +27,23 @@ from harstream.sim.activity import simulate_activity
 from harstream.sim.layout import random_layout
 from harstream.sim.messages import MessageFactory
 from harstream.sim.office import Office, build_office
+from harstream.sim.regimes import LEGACY, Scenario, draw_scenario
+from harstream.sim.robot import queue_slots
 from harstream.sim.truth import (
-    MUST_RATE,
-    MUST_SEEN_S,
-    VIEW_RANGE,
     Place,
+    Reach,
     layout_places,
     office_places,
     place_truth,
+    places_note,
+    tracks,
 )
 from harstream.sim.world import DT, SITTING, STANDING, WALKING, World, simulate_world
+from harstream.sim.writer import Writer as _Writer
+from harstream.sim.writer import compose as _compose
+from harstream.sim.writer import drifting_odometry
+from harstream.sim.writer import inverse as _inverse
 from harstream.sources.convert import yaw_to_quat
-from harstream.sources.types import base_store
 
 FORMATS = ("bag", "mcap", "db3")
 START_NS = 1_767_603_600 * 10**9  # 2026-01-05 09:00 UTC: a Monday morning
@@ -72,60 +77,6 @@ def truth_path(out: Path) -> Path:
     return out.with_name(out.name + ".truth.json")
 
 
-def _compose(
-    a: tuple[float, float, float], b: tuple[float, float, float]
-) -> tuple[float, float, float]:
-    ax, ay, ath = a
-    bx, by, bth = b
-    return (
-        ax + bx * math.cos(ath) - by * math.sin(ath),
-        ay + bx * math.sin(ath) + by * math.cos(ath),
-        ath + bth,
-    )
-
-
-def _inverse(a: tuple[float, float, float]) -> tuple[float, float, float]:
-    x, y, th = a
-    return (-x * math.cos(th) - y * math.sin(th), x * math.sin(th) - y * math.cos(th), -th)
-
-
-class _Writer:
-    """rosbags' writer for the chosen format, with connections made on first use."""
-
-    def __init__(self, out: Path, fmt: str) -> None:
-        self.ros1 = fmt == "bag"
-        self.store = base_store(self.ros1)
-        if self.ros1:
-            from rosbags.rosbag1 import Writer as W1
-
-            self.w: Any = W1(out)
-            self.w.set_compression(W1.CompressionFormat.LZ4)
-        else:
-            from rosbags.rosbag2 import StoragePlugin
-            from rosbags.rosbag2 import Writer as W2
-
-            plugin = StoragePlugin.MCAP if fmt == "mcap" else StoragePlugin.SQLITE3
-            self.w = W2(out, version=9, storage_plugin=plugin)
-        self.w.open()
-        self.conns: dict[str, Any] = {}
-        self.counts: dict[str, int] = {}
-
-    def write(self, topic: str, msgtype: str, t: int, msg: Any) -> None:
-        if topic not in self.conns:
-            self.conns[topic] = self.w.add_connection(topic, msgtype, typestore=self.store)
-            self.counts[topic] = 0
-        data = (
-            self.store.serialize_ros1(msg, msgtype)
-            if self.ros1
-            else self.store.serialize_cdr(msg, msgtype)
-        )
-        self.w.write(self.conns[topic], t, data)
-        self.counts[topic] += 1
-
-    def close(self) -> None:
-        self.w.close()
-
-
 LAYOUTS = ("office", "random")
 SENSORS = ("laser", "camera", "people")
 PEOPLE_TOPIC = "/people_tracker_measurements"
@@ -133,24 +84,51 @@ PEOPLE_TOPIC = "/people_tracker_measurements"
 
 @dataclass(frozen=True)
 class Floor:
-    """What is simulated: walls and furniture, the map, the world, the marked places."""
+    """What is simulated: walls and furniture, the map, the world, the marked places, and the
+    robot, sensors and people drawn (the office's: :data:`~harstream.sim.regimes.LEGACY`)."""
 
     office: Office
     grid: OccupancyMap
     world: World
     places: list[Place]
+    scenario: Scenario = LEGACY
+
+    @property
+    def reaches(self) -> dict[str, Reach] | None:
+        """Per source, what its sensor can see (None: the office's rule)."""
+        if self.scenario is LEGACY:
+            return None
+        sc, g = self.scenario.scanner, self.scenario.given
+        return {"laser": Reach(sc.reach, sc.fov), "positions": Reach(g.range_m, g.fov)}
 
 
-def simulate_floor(layout: str, duration_s: float, seed: int, traffic: str | None = None) -> Floor:
-    """The fixed office (``office``) or a random floor drawn from ``seed`` (``random``)."""
+def simulate_floor(
+    layout: str,
+    duration_s: float,
+    seed: int,
+    traffic: str | None = None,
+    regime: str | None = None,
+    scenario: Scenario | None = None,
+) -> Floor:
+    """The fixed office (``office``) or a random floor drawn from ``seed`` (``random``) under
+    ``regime`` (default ``default``: everything drawn), or with the robot, sensors and people
+    of ``scenario`` (instead of the regime's)."""
     if layout == "office":
+        if regime is not None or scenario is not None:
+            raise ParameterError("a regime needs the random layout (--layout random)")
         office = build_office()
         return Floor(office, office.occupancy(), simulate_world(duration_s, seed), office_places())
     if layout != "random":
         raise ParameterError(f"layout must be one of {', '.join(LAYOUTS)}, got {layout!r}")
     lay = random_layout(seed)
-    world = simulate_activity(lay, duration_s, seed, traffic)
-    return Floor(lay.office, lay.occupancy(), world, layout_places(lay))
+    scenario = scenario or draw_scenario(seed, regime or "default")
+    if traffic is not None:
+        from dataclasses import replace
+
+        scenario = replace(scenario, crowd=replace(scenario.crowd, traffic=traffic))
+    world = simulate_activity(lay, duration_s, seed, scenario=scenario)
+    queue = queue_slots(lay) if scenario.motion.fixed else None
+    return Floor(lay.office, lay.occupancy(), world, layout_places(lay, queue), scenario)
 
 
 def simulate_recording(
@@ -162,6 +140,8 @@ def simulate_recording(
     sensors: tuple[str, ...] = ("laser", "camera"),
     traffic: str | None = None,
     start_ns: int = START_NS,
+    regime: str | None = None,
+    scenario: Scenario | None = None,
 ) -> Simulated:
     """Write a simulated recording to ``out`` (a file for ``bag``, a ROS2 bag folder for
     ``mcap`` and ``db3``) and its truth beside it.
@@ -169,7 +149,9 @@ def simulate_recording(
     ``layout``: the fixed office or a random floor; ``sensors``: some of laser (LaserScan),
     camera (RGB + depth + CameraInfo) and people (people_msgs positions as a leg tracker would
     publish them, in base_link, 10 Hz); ``start_ns``: the bag time it starts at (default
-    2026-01-05 09:00 UTC; later hours of a patrol written bag after bag start later)."""
+    2026-01-05 09:00 UTC; later hours of a patrol written bag after bag start later);
+    ``regime``: what a random floor pins (:mod:`harstream.sim.regimes`; default ``default``);
+    ``scenario``: a random floor's robot, sensors and people given outright."""
     import cv2
 
     if fmt not in FORMATS:
@@ -182,7 +164,9 @@ def simulate_recording(
     out = Path(out)
     if out.exists():
         raise SinkError(f"{out} exists; remove it or choose another name")
-    floor = simulate_floor(layout, duration_s, seed, traffic)
+    floor = simulate_floor(layout, duration_s, seed, traffic, regime, scenario)
+    scanner, given = floor.scenario.scanner, floor.scenario.given
+    fixed = floor.scenario.motion.fixed
     out.parent.mkdir(parents=True, exist_ok=True)
     rng = np.random.default_rng(seed)
     people_rng = np.random.default_rng([seed, 7003])
@@ -199,29 +183,10 @@ def simulate_recording(
         else np.zeros((n, 0), np.int8)
     )
     ids = np.array([p.id for p in world.people], dtype=np.int64)
+    hidden = np.array([p.hidden for p in world.people], dtype=bool)
     shirts = rng.integers(40, 220, (len(ids), 3)).astype(np.float64)
 
-    # odometry with drift, and the bursts of bad localisation
-    odom = np.empty((n, 3))
-    odom[0] = world.robot[0]
-    scale, bias = 1.0 + rng.uniform(0.01, 0.03), rng.uniform(-0.004, 0.004)
-    for k in range(1, n):
-        step = _compose(_inverse(tuple(world.robot[k - 1])), tuple(world.robot[k]))
-        odom[k] = _compose(
-            tuple(odom[k - 1]), (step[0] * scale, step[1] * scale, step[2] + bias * DT)
-        )
-    bursts = []
-    for _ in range(max(1, int(duration_s / 200))):
-        start = rng.uniform(0.1, 0.9) * duration_s
-        bursts.append(
-            {
-                "start_ns": start_ns + int(start * 1e9),
-                "end_ns": start_ns + int((start + rng.uniform(8, 20)) * 1e9),
-                "dx": float(rng.uniform(-0.6, 0.6)),
-                "dy": float(rng.uniform(-0.6, 0.6)),
-                "dyaw": float(rng.uniform(-0.14, 0.14)),
-            }
-        )
+    odom, bursts = drifting_odometry(world, rng, duration_s, start_ns, fixed)
 
     def error_at(t: int) -> tuple[float, float, float]:
         for b in bursts:
@@ -281,18 +246,43 @@ def simulate_recording(
                 )
                 if "laser" in sensors:
                     ranges = S.laser_scan(
-                        office, world.robot[k], xy[k], heading[k], state[k], k * DT, rng
+                        office,
+                        world.robot[k],
+                        xy[k],
+                        heading[k],
+                        state[k],
+                        k * DT,
+                        rng,
+                        scanner=scanner,
+                        hidden=hidden,
                     )
                     writer.write(
                         TOPICS["scan"],
                         "sensor_msgs/msg/LaserScan",
                         t + 2,
-                        f.scan(t, ranges, S.LASER_FOV, S.LASER_MIN, S.LASER_MAX),
+                        f.scan(t, ranges, scanner.fov, scanner.range_min, scanner.range_max)
+                        if floor.scenario is LEGACY
+                        else f.scan(
+                            t,
+                            ranges,
+                            scanner.fov,
+                            scanner.range_min,
+                            scanner.range_max,
+                            scanner.increment,
+                        ),
                     )
                     beams = S.beams_on_people(
-                        world.robot[k], ranges, xy[k], heading[k], state[k], k * DT
+                        world.robot[k],
+                        ranges,
+                        xy[k],
+                        heading[k],
+                        state[k],
+                        k * DT,
+                        scanner=scanner,
+                        hidden=hidden,
                     )
-                    near = np.flatnonzero(beams | S.in_view(world.robot[k], xy[k], state[k]))
+                    seen_now = S.in_view(world.robot[k], xy[k], state[k], scanner)
+                    near = np.flatnonzero(beams | seen_now)
                     at = S.to_laser(world.robot[k], xy[k][near])
                     scanned.append(
                         [
@@ -310,7 +300,9 @@ def simulate_recording(
                         ]
                     )
                 if "people" in sensors:
-                    seen = S.people_seen(office, world.robot[k], xy[k], state[k], people_rng)
+                    seen = S.people_seen(
+                        office, world.robot[k], xy[k], state[k], people_rng, given=given
+                    )
                     writer.write(
                         PEOPLE_TOPIC,
                         "people_msgs/msg/PositionMeasurementArray",
@@ -384,8 +376,7 @@ def simulate_recording(
         raise
     writer.close()
 
-    stride = round(0.5 / DT)
-    places = place_truth(world, office, floor.places)
+    places = place_truth(world, office, floor.places, floor.reaches)
     truth = {
         "format": "harstream.sim-truth/1",
         "seed": seed,
@@ -405,32 +396,10 @@ def simulate_recording(
             {"name": p["name"], "kind": p["kind"], "polygon": p["polygon"]} for p in places
         ],
         "places": places,
-        "places_note": (
-            f"must_find: someone staying there at least {MUST_RATE:g} of the time the laser "
-            f"could see it ({VIEW_RANGE:g} m, 270 degrees, line of sight) and for at least "
-            f"{MUST_SEEN_S:g} s of it"
-        ),
-        "people": [
-            {
-                "id": p.id,
-                "kind": p.kind,
-                "track": [
-                    [
-                        start_ns + int(world.t_ns[k]),
-                        round(float(p.xy[k, 0]), 3),
-                        round(float(p.xy[k, 1]), 3),
-                        int(p.state[k]),
-                    ]
-                    for k in range(0, n, stride)
-                    if p.state[k] != 0
-                ],
-            }
-            for p in world.people
-        ],
-        "robot": [
-            [start_ns + int(world.t_ns[k]), *(round(float(v), 4) for v in world.robot[k])]
-            for k in range(0, n, stride)
-        ],
+        "places_note": places_note(floor.reaches),
+        "regime": floor.scenario.regime,
+        "drawn": floor.scenario.as_dict(),
+        **tracks(world, start_ns, round(0.5 / DT)),
         "laser_people": {
             "frame": "laser",
             "columns": ["id", "x", "y", "beams", "state"],

@@ -2,11 +2,16 @@
 
 A place is where people stay (a desk's seat, the seats round a kitchen table, a counter, a
 sofa) marked by a polygon, or a passing area (the corridor). From the simulated world we count,
-every half second, whether the robot's laser could see a place (within ``VIEW_RANGE``, inside
-its 270-degree field of view, no wall or furniture in between) and whether someone was staying
-there. A place is **must-find** when someone was there at least ``MUST_RATE`` of the time it
-was seen and for at least ``MUST_SEEN_S`` seconds of it: a place the robot could not have known
-about (never looked, or nobody there when it looked) is not held against a method.
+every half second, whether a sensor could see a place (within its reach and field of view, no
+wall or furniture in between) and whether someone was staying there (seated, or standing at a
+counter or in a queue). A place is **must-find** when someone was there at least ``MUST_RATE``
+of the time it was seen and for at least ``MUST_SEEN_S`` seconds of it: a place the robot could
+not have known about (never looked, or nobody there when it looked) is not held against a
+method. On a random floor the sensors are the ones drawn (:mod:`harstream.sim.regimes`): the
+laser's reach is its range_max or the distance at which a leg still gets ``MIN_LEG_BEAMS``
+returns, whichever is shorter, the given detector's its range; each has its own field of view,
+and the truth holds a must-find per source. The fixed office keeps its rule: one reach of
+``VIEW_RANGE`` (the pre-processing default) and 270 degrees, and ``OFFICE_MUST_SEEN_S``.
 """
 
 from __future__ import annotations
@@ -24,20 +29,32 @@ from harstream.sim.office import CORRIDOR, DESKS, KITCHEN_SEATS, Office
 from harstream.sim.sensors import LASER_FOV, LASER_OFFSET
 from harstream.sim.world import DT, SITTING, STANDING, World
 
-VIEW_RANGE = 5.0  # metres: the range positions are kept at (the pre-processing default)
+VIEW_RANGE = 5.0  # metres: the office's reach (the pre-processing default)
 MUST_RATE = 0.3  # share of the seen time someone was there
-MUST_SEEN_S = 60.0  # seconds someone was seen there
+MUST_SEEN_S = 30.0  # seconds someone was seen there (random floors)
+OFFICE_MUST_SEEN_S = 60.0  # ... on the fixed office (as it always was)
 NEAR = 0.5  # metres: a staying person this close to a seat is there
 STRIDE = 10  # world steps between checks (0.5 s)
-USED_S = MUST_SEEN_S / 2  # a table's seat counts as used once seen taken this long
+
+
+@dataclass(frozen=True)
+class Reach:
+    """What a sensor can see: how far (m) and its field of view (rad), from the laser's origin,
+    in line of sight."""
+
+    range_m: float
+    fov: float
+
+
+OFFICE_REACH = {"laser": Reach(VIEW_RANGE, LASER_FOV)}
 
 
 @dataclass(frozen=True)
 class Place:
     """A marked place: name, kind (``har`` or ``passing``), polygon (K, 2) and anchors (A, 2),
     the seats or spots people stay at (none for passing areas). ``fit``: the polygon becomes
-    the box round the seats the robot saw taken for USED_S or more (a table where only some
-    seats were used)."""
+    the box round the seats the robot saw taken for half the must-find time or more (a table
+    where only some seats were used)."""
 
     name: str
     kind: str
@@ -58,8 +75,10 @@ def office_places() -> list[Place]:
     return out
 
 
-def layout_places(layout: Layout) -> list[Place]:
-    """A random floor's places: desks, the kitchen table, the counter, the sofa, the corridor."""
+def layout_places(layout: Layout, queue: list[tuple[float, float]] | None = None) -> list[Place]:
+    """A random floor's places: desks, the kitchen table, the counter, the sofa, the queue at
+    the stop (``queue``: its slots, fixed-observer floors), the corridor (last: a HAR in the
+    queue's place, which lies in the corridor, is the queue's)."""
     out = [
         Place(d.name, "har", rectangle(*d.seat, PLACE_SIZE, PLACE_SIZE), np.array([d.seat]))
         for d in layout.desks
@@ -75,6 +94,9 @@ def layout_places(layout: Layout) -> list[Place]:
     if layout.sofa is not None:
         seats = np.array(layout.sofa_seats)
         out.append(Place("sofa", "har", _box(seats), seats, fit=True))
+    if queue:
+        slots = np.array(queue)
+        out.append(Place("queue", "har", _box(slots), slots, fit=True))
     out.append(_passing(*layout.corridor))
     return out
 
@@ -90,9 +112,22 @@ def _box(seats: FloatArray) -> FloatArray:
     return rectangle(*((lo + hi) / 2), *(hi - lo))
 
 
-def place_truth(world: World, office: Office, places: list[Place]) -> list[dict[str, Any]]:
-    """Per place: seconds the laser could see it, seconds someone staying there was seen, the
-    true rate, must-find, and (for several anchors) the polygon round the seats used."""
+def place_truth(
+    world: World,
+    office: Office,
+    places: list[Place],
+    reaches: dict[str, Reach] | None = None,
+    must_seen_s: float | None = None,
+) -> list[dict[str, Any]]:
+    """Per place: seconds the sensor could see it, seconds someone staying there was seen, the
+    true rate, must-find, and (for several anchors) the polygon round the seats used (seen
+    taken for half ``must_seen_s`` by any sensor). ``reaches``: per source (the first one's
+    figures are the place's own; with several, ``by_source`` holds each); default the office's
+    rule."""
+    if reaches is None:
+        reaches = OFFICE_REACH
+        must_seen_s = OFFICE_MUST_SEEN_S if must_seen_s is None else must_seen_s
+    must_seen_s = MUST_SEEN_S if must_seen_s is None else must_seen_s
     k = np.arange(0, len(world.t_ns), STRIDE)
     pose = world.robot[k]
     origin = pose[:, :2] + LASER_OFFSET[0] * np.column_stack(
@@ -120,36 +155,45 @@ def place_truth(world: World, office: Office, places: list[Place]) -> list[dict[
         if place.kind != "har":
             out.append(entry)
             continue
-        seen = np.zeros((len(k), len(place.anchors)), bool)
-        there = np.zeros_like(seen)
+        there = np.zeros((len(k), len(place.anchors)), bool)
         for a, anchor in enumerate(place.anchors):
-            seen[:, a] = _visible(origin, pose[:, 2], anchor, segs)
             with np.errstate(invalid="ignore"):
                 near = np.hypot(*(xy - anchor).transpose(2, 0, 1)) <= NEAR
             there[:, a] = (near & staying).any(axis=1)
-        observed = float(seen.any(axis=1).sum() * step)
-        occupied = float((seen & there).any(axis=1).sum() * step)
-        rate = occupied / observed if observed > 0 else 0.0
-        used = (seen & there).sum(axis=0) * step >= USED_S
+        figures = {}
+        used = np.zeros(len(place.anchors), bool)
+        for source, reach in reaches.items():
+            seen = np.zeros_like(there)
+            for a, anchor in enumerate(place.anchors):
+                seen[:, a] = _visible(origin, pose[:, 2], anchor, segs, reach)
+            observed = float(seen.any(axis=1).sum() * step)
+            occupied = float((seen & there).any(axis=1).sum() * step)
+            rate = occupied / observed if observed > 0 else 0.0
+            used |= (seen & there).sum(axis=0) * step >= must_seen_s / 2
+            figures[source] = {
+                "observed_s": round(observed, 1),
+                "occupied_s": round(occupied, 1),
+                "true_rate": round(rate, 4),
+                "must_find": bool(rate >= MUST_RATE and occupied >= must_seen_s),
+            }
         if place.fit and used.any():
             entry["polygon"] = _box(place.anchors[used]).round(3).tolist()
-        entry.update(
-            observed_s=round(observed, 1),
-            occupied_s=round(occupied, 1),
-            true_rate=round(rate, 4),
-            must_find=bool(rate >= MUST_RATE and occupied >= MUST_SEEN_S),
-        )
+        entry.update(next(iter(figures.values())))
+        if len(figures) > 1:
+            entry["by_source"] = figures
         out.append(entry)
     return out
 
 
-def _visible(origin: FloatArray, yaw: FloatArray, target: FloatArray, segs: FloatArray) -> Any:
-    """(T,) the laser at ``origin`` (T, 2) with heading ``yaw`` sees ``target``: in range, in
-    its field of view, and no segment crosses the line of sight."""
+def _visible(
+    origin: FloatArray, yaw: FloatArray, target: FloatArray, segs: FloatArray, reach: Reach
+) -> Any:
+    """(T,) a sensor at ``origin`` (T, 2) with heading ``yaw`` sees ``target``: within its
+    reach, in its field of view, and no segment crosses the line of sight."""
     d = target - origin
     dist = np.hypot(d[:, 0], d[:, 1])
     bearing = (np.arctan2(d[:, 1], d[:, 0]) - yaw + math.pi) % (2 * math.pi) - math.pi
-    ok = (dist <= VIEW_RANGE) & (np.abs(bearing) <= LASER_FOV / 2)
+    ok = (dist <= reach.range_m) & (np.abs(bearing) <= reach.fov / 2)
     if not ok.any() or len(segs) == 0:
         return ok
     p0, e = segs[:, :2], segs[:, 2:] - segs[:, :2]
@@ -164,3 +208,52 @@ def _visible(origin: FloatArray, yaw: FloatArray, target: FloatArray, segs: Floa
     out = ok.copy()
     out[np.flatnonzero(ok)[blocked]] = False
     return out
+
+
+def places_note(reaches: dict[str, Reach] | None) -> str:
+    """What must_find means in this truth file."""
+    if reaches is None:
+        return (
+            f"must_find: someone staying there at least {MUST_RATE:g} of the time the laser "
+            f"could see it ({VIEW_RANGE:g} m, 270 degrees, line of sight) and for at least "
+            f"{OFFICE_MUST_SEEN_S:g} s of it"
+        )
+    laser, given = reaches["laser"], reaches["positions"]
+    return (
+        f"must_find: someone staying there (seated, or standing at a counter or in a queue) at "
+        f"least {MUST_RATE:g} of the time the sensor could see it and for at least "
+        f"{MUST_SEEN_S:g} s of it; the place's own figures are the laser's (reach "
+        f"{laser.range_m:.2f} m: its range_max or where a leg still gets 3 returns, "
+        f"{math.degrees(laser.fov):.0f} degrees, line of sight), by_source holds the given "
+        f"positions' too ({given.range_m:g} m, {math.degrees(given.fov):.0f} degrees)"
+    )
+
+
+def tracks(world: World, start_ns: int, stride: int) -> dict[str, Any]:
+    """The truth file's ``people`` (id, kind, how they sit, track every ``stride`` steps:
+    t_ns, x, y, state while present) and ``robot`` (t_ns, x, y, yaw)."""
+    n = len(world.t_ns)
+    return {
+        "people": [
+            {
+                "id": p.id,
+                "kind": p.kind,
+                **({"seated": p.seated, "hidden": p.hidden} if p.seated else {}),
+                "track": [
+                    [
+                        start_ns + int(world.t_ns[k]),
+                        round(float(p.xy[k, 0]), 3),
+                        round(float(p.xy[k, 1]), 3),
+                        int(p.state[k]),
+                    ]
+                    for k in range(0, n, stride)
+                    if p.state[k] != 0
+                ],
+            }
+            for p in world.people
+        ],
+        "robot": [
+            [start_ns + int(world.t_ns[k]), *(round(float(v), 4) for v in world.robot[k])]
+            for k in range(0, n, stride)
+        ],
+    }
