@@ -49,6 +49,7 @@ DEFAULT_THETAS = "0.1,0.2,0.3,0.4,0.5"
 def register(sub: Any) -> None:
     """Add the subcommand."""
     from harstream.evaluation.worlds import DURATION_S, METHODS, SOURCES
+    from harstream.sim.regimes import REGIMES
 
     p = sub.add_parser(
         "eval",
@@ -92,6 +93,14 @@ def register(sub: Any) -> None:
         type=arg(names_of(METHODS)),
         default=tuple(METHODS),
         help=f"comma-separated, of: {', '.join(METHODS)} (all)",
+    )
+    w.add_argument(
+        "--regime",
+        type=arg(names_of((*REGIMES, "all"))),
+        default=("default",),
+        metavar="NAME|all",
+        help="what each world pins, comma-separated, or all: one row per regime per source "
+        f"and method; of: {', '.join(REGIMES)} (default)",
     )
     w.add_argument("--jobs", type=arg(COUNT), help="worker processes (default: 2 or the cores)")
     w.add_argument(
@@ -141,9 +150,12 @@ def run_worlds(args: argparse.Namespace) -> int:
         format_summary,
         summarise,
     )
+    from harstream.sim.regimes import REGIMES
 
     def progress(done: int, total: int) -> None:
         sys.stderr.write(f"harstream eval: {done}/{total} worlds\n")
+
+    regimes = tuple(REGIMES) if "all" in args.regime else tuple(dict.fromkeys(args.regime))
 
     runs = evaluate_worlds(
         args.worlds,
@@ -154,19 +166,27 @@ def run_worlds(args: argparse.Namespace) -> int:
         args.keep,
         args.jobs or default_jobs(),
         progress,
+        regimes,
     )
     rows = summarise(runs)
     if args.json:
         detail = [
-            {"seed": r.seed, "source": r.source, "method": r.method, **r.score.as_dict()}
+            {
+                "seed": r.seed,
+                "regime": r.regime,
+                "source": r.source,
+                "method": r.method,
+                **r.score.as_dict(),
+            }
             for r in runs
         ]
         print(json_text({"summary": rows, "runs": detail}), end="")
         return 0
     last = args.seed + args.worlds - 1
     print(
-        f"{args.worlds} random floors, seeds {args.seed}..{last}, {args.duration:g} s each "
-        f"(the presence defaults were tuned on seeds >= 1000)"
+        f"{args.worlds} random floors, seeds {args.seed}..{last}, {args.duration:g} s each, "
+        f"regimes: {', '.join(regimes)} (the presence defaults were tuned on seeds >= 1000, "
+        "before the regimes)"
     )
     print(format_summary(rows))
     return 0

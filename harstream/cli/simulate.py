@@ -10,6 +10,7 @@ from typing import Any
 from harstream.cli import help_of
 from harstream.engine.values import INTEGER, PATH, POSITIVE, arg, choice, names_of
 from harstream.sim.recording import SENSORS
+from harstream.sim.regimes import REGIMES
 
 
 def register(sub: Any) -> None:
@@ -41,9 +42,16 @@ def register(sub: Any) -> None:
         "--layout",
         type=arg(choice(("office", "random"))),
         metavar="office|random",
-        default="office",
-        help="the fixed office (default) or a random floor drawn from --seed: rooms, desks, "
-        "a kitchen, traffic and patrol of its own",
+        help="the fixed office (default; random with --regime) or a random floor drawn from "
+        "--seed: rooms, desks, a kitchen, its robot's motion, scanner, people and given "
+        "detector (written to the truth's 'drawn')",
+    )
+    p.add_argument(
+        "--regime",
+        type=arg(choice(REGIMES)),
+        metavar="NAME",
+        help="a random floor with one axis pinned, the rest drawn; one of "
+        f"{', '.join(REGIMES)} (default: default, everything drawn)",
     )
     p.add_argument(
         "--sensors",
@@ -63,13 +71,26 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand."""
+    from harstream.errors import UsageError
     from harstream.sim.recording import simulate_recording
 
+    layout = args.layout or ("random" if args.regime else "office")
+    if args.regime and layout != "random":
+        raise UsageError("--regime needs --layout random")
     if args.format == "positions":
+        if args.regime or layout != "office":
+            raise UsageError("--format positions simulates the office only")
         return write_positions(args.out, args.duration, args.seed)
     start = time.perf_counter()
     sim = simulate_recording(
-        args.out, args.format, args.duration, args.seed, args.layout, args.sensors, args.traffic
+        args.out,
+        args.format,
+        args.duration,
+        args.seed,
+        layout,
+        args.sensors,
+        args.traffic,
+        regime=args.regime,
     )
     total = sum(sim.counts.values())
     print(
@@ -79,12 +100,22 @@ def run(args: argparse.Namespace) -> int:
     for topic, n in sorted(sim.counts.items()):
         print(f"  {topic:<40} {n:>7,}")
     print(f"truth: {sim.truth}")
-    if args.layout == "random":
+    if layout == "random":
         import json
 
-        places = json.loads(sim.truth.read_text())["places"]
+        truth = json.loads(sim.truth.read_text())
+        places = truth["places"]
         must = [p["name"] for p in places if p.get("must_find")]
-        print(f"places: {len(places) - 1} marked, must-find: {', '.join(must) or 'none'}")
+        given = [
+            p["name"]
+            for p in places
+            if p.get("by_source", {}).get("positions", {}).get("must_find")
+        ]
+        print(f"regime: {truth['regime']}; {_drawn(truth['drawn'])}")
+        print(
+            f"places: {len(places) - 1} marked, must-find: {', '.join(must) or 'none'} "
+            f"(laser), {', '.join(given) or 'none'} (given positions)"
+        )
     return 0
 
 
@@ -117,3 +148,17 @@ def write_positions(out: Path, duration: float, seed: int) -> int:
         raise SinkError(f"cannot write {out}: {err.strerror or err}") from err
     print(f"wrote {out} ({len(sim.obs):,} positions, {duration:g} s simulated) and {regions}")
     return 0
+
+
+def _drawn(d: dict[str, Any]) -> str:
+    """One line of what the floor drew."""
+    m, sc, c, g = d["motion"], d["scanner"], d["crowd"], d["given"]
+    robot = (
+        "fixed observer" if m["fixed"] else f"robot {m['speed']:.2f} m/s {m['mode']} {m['route']}"
+    )
+    return (
+        f"{robot}; laser {sc['range_max']:g} m {sc['fov_deg']:g} deg {sc['beams']} beams "
+        f"{100 * sc['noise']:.1f} cm (legs {100 * sc['leg_radius']:.0f} cm, seen to "
+        f"{sc['leg_reach_m']:.1f} m); {c['traffic']} traffic, {100 * c['side_on']:.0f} % "
+        f"seated side-on; given {g['range_m']:g} m {100 * g['noise']:.0f} cm"
+    )

@@ -4,7 +4,8 @@ A HAR belongs to the marked place its centroid lies in. A must-find place is **f
 HAR belongs to it; its **area ratio** is the area of its HARs over the place's. A HAR whose
 centroid lies in a passing area (a corridor) is a **transit HAR**; one in no marked place at all
 is **elsewhere**. HARs at places that are not must-find (a desk the robot hardly saw) neither
-count nor cost.
+count nor cost. Must-find is the sensor's: a place the given detector could see but the laser
+could not is must-find for the given positions only (``by_source`` in the truth file).
 """
 
 from __future__ import annotations
@@ -40,9 +41,12 @@ class PlaceScore:
         }
 
 
-def score_places(hars: list[Har], places: list[dict[str, Any]]) -> PlaceScore:
+def score_places(
+    hars: list[Har], places: list[dict[str, Any]], source: str | None = None
+) -> PlaceScore:
     """Score HARs against places (the truth file's ``places``: name, kind, polygon and, for
-    ``har`` places, ``must_find``)."""
+    ``har`` places, ``must_find``; with ``source``, the must-find of that source's sensor where
+    the place has one in ``by_source``)."""
     polys = [np.asarray(p["polygon"], np.float64) for p in places]
     owner = []
     for h in hars:
@@ -53,7 +57,8 @@ def score_places(hars: list[Har], places: list[dict[str, Any]]) -> PlaceScore:
     missed: list[str] = []
     must = 0
     for k, p in enumerate(places):
-        if p["kind"] != "har" or not p.get("must_find", True):
+        must_find = p.get("by_source", {}).get(source, p)
+        if p["kind"] != "har" or not must_find.get("must_find", True):
             continue
         must += 1
         mine = [h for h, o in zip(hars, owner, strict=True) if o == k]

@@ -5,9 +5,11 @@ patrol, written as a real ROS1 bag (laser scans and leg-tracker-style people_msg
 odometry, a map) and streamed through :class:`harstream.engine.stream.Engine` once per source
 (``positions``: the people_msgs topic; ``laser``: the scans through the leg detector) and per
 method, exactly as ``harstream run`` would. The HARs are scored against the world's marked places
-(:mod:`harstream.evaluation.places`). The worlds' seeds say which floors they are: the defaults
-of the presence method were tuned on seeds 1000 and up, so figures from seeds below that are
-on floors nobody tuned on.
+(:mod:`harstream.evaluation.places`), each source against the places its own sensor could see.
+The worlds' seeds say which floors they are: the defaults of the presence method were tuned on
+seeds 1000 and up (before the regimes), so figures from seeds below that are on floors nobody
+tuned on. Each world can be run under several regimes (:mod:`harstream.sim.regimes`): the same
+floor with one axis pinned, so that a default that works only in one regime shows.
 """
 
 from __future__ import annotations
@@ -47,30 +49,43 @@ class WorldRun:
     method: str
     score: PlaceScore
     seconds: float
+    regime: str = "default"
 
 
-def world_bag(seed: int, duration_s: float, workdir: Path) -> Path:
-    """The world's recording in ``workdir`` (simulated once, kept for later runs)."""
+def world_bag(seed: int, duration_s: float, workdir: Path, regime: str = "default") -> Path:
+    """The world's recording under ``regime`` in ``workdir`` (simulated once, kept for later
+    runs)."""
     from harstream.sim.recording import simulate_recording, truth_path
 
-    bag = workdir / f"world{seed}-{duration_s:g}s.bag"
+    bag = workdir / f"world{seed}-{regime}-{duration_s:g}s.bag"
     if not (bag.exists() and truth_path(bag).exists()):
         for old in (bag, truth_path(bag)):
             old.unlink(missing_ok=True)
         simulate_recording(
-            bag, "bag", duration_s, seed, layout="random", sensors=("laser", "people")
+            bag,
+            "bag",
+            duration_s,
+            seed,
+            layout="random",
+            sensors=("laser", "people"),
+            regime=regime,
         )
     return bag
 
 
 def run_world(
-    seed: int, duration_s: float, workdir: Path, sources: tuple[str, ...], methods: tuple[str, ...]
+    seed: int,
+    duration_s: float,
+    workdir: Path,
+    sources: tuple[str, ...],
+    methods: tuple[str, ...],
+    regime: str = "default",
 ) -> list[WorldRun]:
-    """Simulate (or reuse) one world and score every method on every source."""
+    """Simulate (or reuse) one world under ``regime`` and score every method on every source."""
     from harstream.engine.stream import Engine
     from harstream.sim.recording import truth_path
 
-    bag = world_bag(seed, duration_s, workdir)
+    bag = world_bag(seed, duration_s, workdir, regime)
     places = json.loads(truth_path(bag).read_text())["places"]
     out = []
     for source in sources:
@@ -84,8 +99,9 @@ def run_world(
                     seed,
                     source,
                     name,
-                    score_places(result.regions.hars, places),
+                    score_places(result.regions.hars, places, source),
                     result.stats.seconds,
+                    regime,
                 )
             )
     return out
@@ -100,8 +116,10 @@ def evaluate_worlds(
     workdir: Path | None = None,
     jobs: int = 1,
     progress: Callable[[int, int], None] | None = None,
+    regimes: tuple[str, ...] = ("default",),
 ) -> list[WorldRun]:
-    """Runs of every method on every source of worlds first_seed .. first_seed + n - 1."""
+    """Runs of every method on every source of worlds first_seed .. first_seed + n - 1, each
+    under every regime (``progress`` counts world-regimes)."""
     import tempfile
 
     tmp = None
@@ -109,23 +127,24 @@ def evaluate_worlds(
         tmp = tempfile.TemporaryDirectory(prefix="harstream-worlds-")
         workdir = Path(tmp.name)
     workdir.mkdir(parents=True, exist_ok=True)
-    seeds = list(range(first_seed, first_seed + n))
+    work = [(s, r) for r in regimes for s in range(first_seed, first_seed + n)]
     runs: list[WorldRun] = []
     try:
         if jobs <= 1:
-            for k, s in enumerate(seeds):
-                runs += run_world(s, duration_s, workdir, sources, methods)
+            for k, (s, r) in enumerate(work):
+                runs += run_world(s, duration_s, workdir, sources, methods, r)
                 if progress:
-                    progress(k + 1, n)
+                    progress(k + 1, len(work))
         else:
             with ProcessPoolExecutor(max_workers=jobs) as pool:
                 futures = [
-                    pool.submit(run_world, s, duration_s, workdir, sources, methods) for s in seeds
+                    pool.submit(run_world, s, duration_s, workdir, sources, methods, r)
+                    for s, r in work
                 ]
                 for k, fut in enumerate(futures):
                     runs += fut.result()
                     if progress:
-                        progress(k + 1, n)
+                        progress(k + 1, len(work))
     finally:
         if tmp is not None:
             tmp.cleanup()
@@ -133,17 +152,18 @@ def evaluate_worlds(
 
 
 def summarise(runs: list[WorldRun]) -> list[dict[str, Any]]:
-    """Per (source, method): worlds, must-find places found, worlds without a transit HAR,
-    HARs elsewhere, area ratios within a factor 2 and their median, seconds per run."""
-    keys = list(dict.fromkeys((r.source, r.method) for r in runs))
+    """Per (regime, source, method): worlds, must-find places found, worlds without a transit
+    HAR, HARs elsewhere, area ratios within a factor 2 and their median, seconds per run."""
+    keys = list(dict.fromkeys((r.regime, r.source, r.method) for r in runs))
     rows = []
-    for source, method in keys:
-        mine = [r for r in runs if (r.source, r.method) == (source, method)]
+    for regime, source, method in keys:
+        mine = [r for r in runs if (r.regime, r.source, r.method) == (regime, source, method)]
         must = sum(r.score.must for r in mine)
         found = sum(r.score.found for r in mine)
         ratios = [x for r in mine for x in r.score.area_ratios]
         rows.append(
             {
+                "regime": regime,
                 "source": source,
                 "method": method,
                 "worlds": len(mine),
@@ -166,13 +186,14 @@ def summarise(runs: list[WorldRun]) -> list[dict[str, Any]]:
 def format_summary(rows: list[dict[str, Any]]) -> str:
     """The summary as a table."""
     head = (
-        "source     method             worlds  must-find found     no transit HAR  "
-        "elsewhere  area within 2x (median)  s/run"
+        "regime          source     method             worlds  must-find found     "
+        "no transit HAR  elsewhere  area within 2x (median)  s/run"
     )
     out = [head]
     for r in rows:
         clean = r["worlds_without_transit_har"]
         out.append(
+            f"{r.get('regime', 'default'):<15} "
             f"{r['source']:<10} {r['method']:<18} {r['worlds']:>6}  "
             f"{r['found']:>4}/{r['must_find']:<4} {_pct(r['found_share'])}  "
             f"{clean:>3}/{r['worlds']:<3} {_pct(clean / max(r['worlds'], 1))}  "
