@@ -5,10 +5,12 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
+from dataclasses import replace
 
 import pytest
 
 from harstream.sim.recording import simulate_recording
+from harstream.sim.regimes import LEGACY, draw_scenario
 
 
 def _run(*args: str) -> subprocess.CompletedProcess[str]:
@@ -19,9 +21,23 @@ def _run(*args: str) -> subprocess.CompletedProcess[str]:
 
 @pytest.fixture(scope="module")
 def sim(tmp_path_factory):
+    """A random floor seen with the office's scanner, seated people facing it or turned away
+    (the sensors and people the 0.8 recall was measured with; seed 11's own draw -- 680 beams
+    over 220 degrees, 2 cm noise, a third of the seated side-on, a fifth with a leg hidden --
+    scores 0.70: the regimes' eval is where that shows)."""
     out = tmp_path_factory.mktemp("people") / "floor.bag"
+    drawn = draw_scenario(11)
+    office_sensors = replace(
+        drawn, scanner=LEGACY.scanner, crowd=replace(drawn.crowd, side_on=0.0, hidden=0.0)
+    )
     return simulate_recording(
-        out, "bag", duration_s=120.0, seed=11, layout="random", sensors=("laser",)
+        out,
+        "bag",
+        duration_s=120.0,
+        seed=11,
+        layout="random",
+        sensors=("laser",),
+        scenario=office_sensors,
     )
 
 

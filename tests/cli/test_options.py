@@ -337,8 +337,10 @@ def _has(geojson: Path, **want: Any) -> bool:
 CASES: list[Case] = [
     Case(
         ("simulate", "{out}/s", "--format", "mcap", "--duration", "3", "--seed", "2",
-         "--layout", "random", "--sensors", "laser,people", "--traffic", "light"),
-        lambda out, so: (out / "s").is_dir() and "mcap, 3 s simulated" in so,
+         "--layout", "random", "--sensors", "laser,people", "--traffic", "light", "--regime",
+         "side-on"),
+        lambda out, so: (out / "s").is_dir() and "mcap, 3 s simulated" in so
+        and "regime: side-on" in so,
     ),
     Case(("info", "{sim}", "--json"), lambda out, so: len(json.loads(so)["topics"]) > 5),
     Case(
@@ -407,8 +409,10 @@ CASES: list[Case] = [
     ),
     Case(
         ("eval", "--worlds", "1", "--seed", "5", "--duration", "30", "--sources", "positions",
-         "--methods", "presence", "--jobs", "1", "--keep", "{out}/worlds", "--json"),
-        lambda out, so: len(json.loads(so)["runs"]) == 1 and any((out / "worlds").iterdir()),
+         "--methods", "presence", "--jobs", "1", "--keep", "{out}/worlds", "--json", "--regime",
+         "given-noisy"),
+        lambda out, so: len(json.loads(so)["runs"]) == 1 and any((out / "worlds").iterdir())
+        and json.loads(so)["runs"][0]["regime"] == "given-noisy",
     ),
     Case(
         ("eval-people", "{sim}", "--truth", "{truth}", "--topic", "/scan", "--model", "real+sim",
