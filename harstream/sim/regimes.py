@@ -12,6 +12,7 @@ written to the truth file (``drawn``) with the regime's name.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import asdict, dataclass, replace
 from typing import TYPE_CHECKING, Any
 
@@ -235,9 +236,13 @@ def _fixed(s: Scenario, rng: np.random.Generator) -> Scenario:
     return replace(s, motion=replace(s.motion, fixed=True))
 
 
+def _nothing(s: Scenario, rng: np.random.Generator) -> Scenario:
+    return s
+
+
 # name: (what it pins, how)
-REGIMES = {
-    "default": ("nothing: every axis drawn", lambda s, rng: s),
+REGIMES: dict[str, tuple[str, Callable[[Scenario, np.random.Generator], Scenario]]] = {
+    "default": ("nothing: every axis drawn", _nothing),
     "fast-robot": (f"robot: {SPEED[1]:g} m/s, continuous patrol (never stops)", _fast),
     "stop-and-look": (f"robot: {SPEED[0]:g} m/s, stop-and-look at every stop", _stop_and_look),
     "short-scanner": ("laser: 180 degrees, 6 m", _short),

@@ -17,23 +17,18 @@ import numpy as np
 import numpy.typing as npt
 
 from harstream.observation import FloatArray
-from harstream.sim.camera import (  # noqa: F401  (re-exported)
-    CAMERA_OFFSET,
-    COLOURS,
-    DEPTH_MAX,
-    SITTING_PARTS,
-    STANDING_PARTS,
-    Frame,
-    Pinhole,
-    render,
-)
+from harstream.sim.camera import CAMERA_OFFSET as CAMERA_OFFSET  # re-exported
+from harstream.sim.camera import COLOURS as COLOURS
+from harstream.sim.camera import DEPTH_MAX as DEPTH_MAX
+from harstream.sim.camera import SITTING_PARTS as SITTING_PARTS
+from harstream.sim.camera import STANDING_PARTS as STANDING_PARTS
+from harstream.sim.camera import Frame as Frame
+from harstream.sim.camera import Pinhole as Pinhole
+from harstream.sim.camera import render as render
 from harstream.sim.office import Office
-from harstream.sim.raycast import (  # noqa: F401  (re-exported)
-    _ray_circle_span,
-    _ray_circles,
-    _ray_segments,
-    legs,
-)
+from harstream.sim.raycast import _ray_circle_span as _ray_circle_span  # re-exported
+from harstream.sim.raycast import _ray_circles, _ray_segments
+from harstream.sim.raycast import legs as legs
 from harstream.sim.regimes import LEGACY, Given, Scanner
 from harstream.sim.world import ABSENT, SITTING
 
