@@ -18,7 +18,9 @@ scatter, never under ``NOISE_FLOOR``, over the window's spread in time). A detec
 * A fast detection is **transit**: motion seen.
 * A detection whose speed cannot be told (a track of one instant) is **unknown**: neither.
 
-Only dwell makes HARs (each detection's seconds times its weight); transit is kept and logged.
+Each detection stands for its sensor's period, or the time to its track's next detection when that
+is longer and at most BRIDGE_S (a person missed for a few scans was there all along). Only
+dwell makes HARs (each detection's seconds times its weight); transit is kept and logged.
 
 Online: a detection is settled once the track's future it needs is known (``window_s / 2``
 seconds for its speed, up to ``min_s`` more for its run), or when the track ends, or at the end.
@@ -44,6 +46,7 @@ MIN_S = 5.0  # seconds a slow run must last to be dwell
 TRACK_GONE_S = 60.0  # a track not seen for this long has ended (the chainer's still gap)
 _KEEP = 4  # settled detections kept per track for later speeds
 NOISE_FLOOR = 0.02  # metres: the least position scatter a speed's error assumes
+BRIDGE_S = 1.0  # a track seen again this soon was there in between (missed scans, hidden legs)
 
 
 @dataclass(frozen=True)
@@ -146,7 +149,8 @@ class DwellClassifier:
             i, weight = fresh[tid] if tid in fresh else self._decide(rec, now_ns, ended)
             if len(i):
                 tracks = np.full(len(i), tid, np.int64)
-                got.append((rec.key[i], tracks, rec.t[i], rec.xy[i], rec.seconds[i], weight))
+                secs = _bridged(rec.t, rec.seconds, i, min(BRIDGE_S, self.window_s / 2))
+                got.append((rec.key[i], tracks, rec.t[i], rec.xy[i], secs, weight))
             if ended:
                 del self._tracks[tid]
             else:
@@ -323,6 +327,17 @@ class DwellClassifier:
         for k in np.flatnonzero(~good).tolist():  # a sparse stretch
             speed[k], error[k] = _sparse_speed(t, xy, a + k)
         return np.asarray(speed), np.asarray(error)
+
+
+def _bridged(t: IntArray, seconds: FloatArray, i: IntArray, bridge_s: float) -> FloatArray:
+    """The seconds detections ``i`` of a track stand for: their own, or the time to the
+    track's next detection when that is longer and at most ``bridge_s`` (a person the sensor
+    missed for a few scans was there all along). Exact online: a detection is decided at
+    least ``window_s / 2`` >= ``bridge_s`` after it, so a next one that close is known."""
+    nxt = np.minimum(i + 1, len(t) - 1)
+    gap = (t[nxt] - t[i]) / NS
+    close = (i + 1 < len(t)) & (gap <= bridge_s)
+    return np.where(close, np.maximum(seconds[i], gap), seconds[i])
 
 
 def p_slow(speed: FloatArray, error: FloatArray, limit: float) -> FloatArray:

@@ -29,7 +29,7 @@ from harstream.presence.dwell import WINDOW_S, DwellClassifier, Settled
 from harstream.presence.fov import MIN_SEEN, FieldOfView, rays_in_view
 from harstream.presence.params import NOISE, PresenceParams
 from harstream.presence.reach import DetectorReach
-from harstream.presence.regions import Field, outline, regions, smooth
+from harstream.presence.regions import Field, outline, passes, regions, smooth
 from harstream.presence.tiles import TileGrid
 from harstream.tracking.chain import TrackChainer
 
@@ -327,7 +327,15 @@ class PresenceModel:
         # sensors keep the endless-recording bound, lower by about f (rate - bound), f their
         # share of the looking, on which the defaults were tuned
         looked = cov.looked_s if self.observer == "fixed" else None
-        f = smooth(cov.grid, self.dwell, sigma, tau_s=p.tau_s, credible=p.credible, looked_s=looked)
+        f = smooth(
+            cov.grid,
+            self.dwell,
+            sigma,
+            tau_s=p.tau_s,
+            credible=p.credible,
+            looked_s=looked,
+            transit=self.transit,
+        )
         regs = regions(f, rate_min=p.rate, min_observed_s=p.min_observed_s, outline=p.outline)
         fresh = [self._har(f, idx, k) for k, idx in enumerate(regs)]
         members = np.concatenate(regs) if regs else np.zeros(0, np.int64)
@@ -353,7 +361,7 @@ class PresenceModel:
         """The provisional HAR of one region of cells."""
         p = self.params
         poly = outline(f.ij[idx], f.cell)
-        passing = idx[(f.low[idx] > p.rate) & (f.observed[idx] >= p.min_observed_s)]
+        passing = idx[passes(f, p.rate, p.min_observed_s)[idx]]
         peak = passing[int(np.argmax(f.rate[passing]))]
         cells = f.ij[idx]
         first = self.first.values_at(cells)

@@ -16,7 +16,8 @@ from harstream.presence import rate as _rate
 
 SIGMA = 0.5  # metres: the size of a place (a person at a desk, a table's seats together)
 CELL = 0.2  # metres: grid cell side
-RATE = 0.08  # person-seconds per observed second the lower bound must exceed
+RATE = 0.05  # person-seconds per observed second the lower bound must exceed (issue 27: 0.08
+# before the dwell-share rule of presence/regions.py; 0.05 chosen on tuning seeds 1000-1001)
 CREDIBLE = 0.95
 MIN_OBSERVED_S = 10.0
 OUTLINE = 0.25  # a region's outline: cells at this share of its peak rate

@@ -11,7 +11,12 @@ With a Gaussian kernel K of width σ (K(0) = 1), at every observed cell c:
 
 Smoothing runs on the block of occupied tiles with a halo of 3σ (tile by tile where that block
 would be mostly empty), so its cost and memory follow the occupied tiles.
-A cell **passes** when its bound exceeds ``rate_min`` and it was observed ``min_observed_s``.
+A cell **passes** when its bound exceeds ``rate_min``, it was observed ``min_observed_s``, and
+people there were mostly staying: dwell is at least ``DWELL_SHARE`` of the person-seconds of
+dwell and transit within about σ. Where people are mostly seen walking it is a passage, however
+often someone stops in it (a corridor chat, a queue at a door): on harstream's random floors
+(tuning seeds) the corridor regions that passed the bound had 0.37-0.68 of dwell, the seats
+0.93-1.00.
 A region grows from a group of passing cells over connected cells (8-neighbours) whose rate is
 at least ``outline`` times the group's highest rate (shared with neighbouring groups by a
 watershed): the decision is absolute, the outline relative to the place itself (so a desk's
@@ -35,6 +40,7 @@ from harstream.presence.tiles import TILE, TileGrid
 
 RASTER_CELLS = 1 << 22  # cells' components are labelled on a raster of their extent up to this
 MIN_SUPPORT = 0.1  # share of a cell's kernel that must be observed for its rate to count
+DWELL_SHARE = 0.8  # a place is where people mostly stay: dwell's share of dwell + transit
 
 
 @dataclass(frozen=True)
@@ -48,6 +54,7 @@ class Field:
         dwell: (M,) kernel sum of dwell person-seconds.
         rate: (M,) dwell / observed.
         low: (M,) lower credible bound of the rate.
+        share: (M,) dwell / (dwell + transit) of the kernel sums (1 without transit).
     """
 
     cell: float
@@ -56,6 +63,7 @@ class Field:
     dwell: FloatArray
     rate: FloatArray
     low: FloatArray
+    share: FloatArray
 
     def centres(self, index: IntArray | None = None) -> FloatArray:
         """(M, 2) map-frame centres of the cells (or of those indexed)."""
@@ -71,13 +79,15 @@ def smooth(
     tau_s: float,
     credible: float,
     looked_s: float | None = None,
+    transit: TileGrid | None = None,
 ) -> Field:
     """The rate field of the observed cells (see the module docstring); ``looked_s``: the
-    seconds the sensors looked in all (None: endless), of which the bound knows a cell's share."""
+    seconds the sensors looked in all (None: endless), of which the bound knows a cell's share;
+    ``transit``: the transit person-seconds (None: none)."""
     s = sigma / coverage.cell
     h = max(1, math.ceil(3.0 * s))
     norm = 2.0 * math.pi * s * s  # sum of the unnormalised kernel over the lattice
-    parts: list[tuple[IntArray, FloatArray, FloatArray]] = []
+    parts: list[tuple[IntArray, FloatArray, FloatArray, FloatArray]] = []
     for i0, j0, w, hh, tiles in _blocks(coverage.tile_keys(), h):
         cov = coverage.window(i0, j0, w, hh)
         seen = (cov > 0).astype(np.float64)
@@ -88,21 +98,29 @@ def smooth(
         k_cov = gaussian_filter(cov, s, mode="constant", truncate=3.0)
         k_seen = gaussian_filter(seen, s, mode="constant", truncate=3.0)
         k_dwell = gaussian_filter(dwell.window(i0, j0, w, hh), s, mode="constant", truncate=3.0)
+        k_transit = (
+            np.zeros_like(k_dwell)
+            if transit is None
+            else gaussian_filter(transit.window(i0, j0, w, hh), s, mode="constant", truncate=3.0)
+        )
         for a, b in corners:
             here = (slice(a, a + TILE), slice(b, b + TILE))
             ok = k_seen[here] >= MIN_SUPPORT
             r, c = np.nonzero(ok)
             ij = np.column_stack([r + (i0 + a), c + (j0 + b)]).astype(np.int64)
-            parts.append((ij, k_cov[here][ok] / k_seen[here][ok], k_dwell[here][ok] * norm))
+            d, tr = k_dwell[here][ok], k_transit[here][ok]
+            share = np.where(d > 0, d / np.maximum(d + np.maximum(tr, 0.0), 1e-300), 1.0)
+            parts.append((ij, k_cov[here][ok] / k_seen[here][ok], d * norm, share))
     if not parts:
         z = np.zeros(0)
-        return Field(coverage.cell, np.zeros((0, 2), np.int64), z, z, z, z)
+        return Field(coverage.cell, np.zeros((0, 2), np.int64), z, z, z, z, z)
     ij = np.vstack([p[0] for p in parts])
     observed = np.concatenate([p[1] for p in parts])
     dw = np.maximum(np.concatenate([p[2] for p in parts]), 0.0)
     rate = dw / np.maximum(observed, 1e-12)
     low = lower_bound(dw, observed, looked_s=looked_s, tau_s=tau_s, credible=credible)
-    return Field(coverage.cell, ij, observed, dw, rate, low)
+    share = np.concatenate([p[3] for p in parts])
+    return Field(coverage.cell, ij, observed, dw, rate, low, share)
 
 
 def _blocks(
@@ -132,7 +150,7 @@ def regions(f: Field, *, rate_min: float, min_observed_s: float, outline: float)
     they connect to by flooding from each place downhill, highest rate first (a watershed), so
     that a quiet place next to a busy one keeps its own outline; each place then keeps its
     connected cells at ``outline`` times its own peak or more."""
-    seed = (f.low > rate_min) & (f.observed >= min_observed_s)
+    seed = passes(f, rate_min, min_observed_s)
     if not seed.any():
         return []
     cand = np.flatnonzero(f.rate >= outline * rate_min)
@@ -151,6 +169,11 @@ def regions(f: Field, *, rate_min: float, min_observed_s: float, outline: float)
             sub = components(f.ij[keep])
             out += [np.sort(keep[sub == s]) for s in np.unique(sub[seed[keep]])]
     return sorted(out, key=lambda idx: (int(f.ij[idx[0], 0]), int(f.ij[idx[0], 1])))
+
+
+def passes(f: Field, rate_min: float, min_observed_s: float) -> np.ndarray:
+    """(M,) the cells that pass (see the module docstring)."""
+    return (f.low > rate_min) & (f.observed >= min_observed_s) & (f.share >= DWELL_SHARE)
 
 
 def _watershed(f: Field, comp: IntArray, is_seed: np.ndarray, places: IntArray) -> IntArray:

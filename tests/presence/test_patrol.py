@@ -73,3 +73,30 @@ def test_the_same_glimpses_with_the_sitter_walking_off_are_not_a_place(tmp_path)
         out.append(",".join([t, x, y, rx, ry, pid]))
     csv.write_text("\n".join(out) + "\n")
     assert _hars(tmp_path, csv) == []
+
+
+def test_someone_stopping_where_people_mostly_walk_makes_no_place(tmp_path):
+    """A fixed camera on a corridor (people walking through at 1.2 m/s, one every 6 s) where
+    one person stops for 60 s of the 10 minutes, beside a seat used half the time: the seat is
+    a HAR, the stop is not (people there were mostly seen walking: a passage)."""
+    rng = np.random.default_rng(5)
+    rows = ["t,x,y,id"]
+    for tk in np.arange(0.0, 600.0, 0.2).tolist():
+        for w in range(int(tk // 6) - 4, int(tk // 6) + 1):
+            wx = -2 + 1.2 * (tk - 6 * w)
+            if w >= 0 and wx <= 12:
+                rows.append(
+                    f"{tk:.1f},{wx + rng.normal(0, 0.05):.3f},{rng.normal(0, 0.05):.3f},{w}"
+                )
+        if 200 <= tk < 260:
+            rows.append(f"{tk:.1f},{5 + rng.normal(0, 0.05):.3f},{rng.normal(0, 0.05):.3f},9000")
+        if (tk // 60) % 2 == 0:
+            rows.append(
+                f"{tk:.1f},{5 + rng.normal(0, 0.05):.3f},{3 + rng.normal(0, 0.05):.3f},{9001 + int(tk // 60)}"
+            )
+    csv = tmp_path / "corridor.csv"
+    csv.write_text("\n".join(rows) + "\n")
+    hars = _hars(tmp_path, csv)
+    assert len(hars) == 1, hars
+    x, y = hars[0]["centroid"]
+    assert math.hypot(x - 5, y - 3) < 0.4
