@@ -91,9 +91,8 @@ def test_someone_stopping_where_people_mostly_walk_makes_no_place(tmp_path):
         if 200 <= tk < 260:
             rows.append(f"{tk:.1f},{5 + rng.normal(0, 0.05):.3f},{rng.normal(0, 0.05):.3f},9000")
         if (tk // 60) % 2 == 0:
-            rows.append(
-                f"{tk:.1f},{5 + rng.normal(0, 0.05):.3f},{3 + rng.normal(0, 0.05):.3f},{9001 + int(tk // 60)}"
-            )
+            sx, sy = 5 + rng.normal(0, 0.05), 3 + rng.normal(0, 0.05)
+            rows.append(f"{tk:.1f},{sx:.3f},{sy:.3f},{9001 + int(tk // 60)}")
     csv = tmp_path / "corridor.csv"
     csv.write_text("\n".join(rows) + "\n")
     hars = _hars(tmp_path, csv)
