@@ -89,7 +89,7 @@ RECIPES: dict[str, Recipe] = {
         slow=True,
     ),
     "harstream eval --worlds 20 --seed 2000 --jobs 2": Recipe(slow=True),
-    "harstream eval --worlds 4 --regime all --seed 0 --duration 1200 --methods presence "
+    "harstream eval --worlds 3 --regime all --seed 0 --duration 1200 --methods presence "
     "--jobs 2": Recipe(slow=True),
     "harstream regions ../shared/data/positions/eth_ucy/students001.txt --hars-out "
     "recordings/students001.hars.geojson --points-out recordings/students001.points.csv": Recipe(

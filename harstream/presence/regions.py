@@ -16,7 +16,8 @@ people there were mostly staying: dwell is at least ``DWELL_SHARE`` of the perso
 dwell and transit within about σ. Where people are mostly seen walking it is a passage, however
 often someone stops in it (a corridor chat, a queue at a door): on harstream's random floors
 (tuning seeds) the corridor regions that passed the bound had 0.37-0.68 of dwell, the seats
-0.93-1.00.
+0.93-1.00; ETH hotel's east tram-stop spot, where people wait while others walk past to the
+tram, 0.72-0.75 (0.8 lost it).
 A region grows from a group of passing cells over connected cells (8-neighbours) whose rate is
 at least ``outline`` times the group's highest rate (shared with neighbouring groups by a
 watershed): the decision is absolute, the outline relative to the place itself (so a desk's
@@ -40,7 +41,7 @@ from harstream.presence.tiles import TILE, TileGrid
 
 RASTER_CELLS = 1 << 22  # cells' components are labelled on a raster of their extent up to this
 MIN_SUPPORT = 0.1  # share of a cell's kernel that must be observed for its rate to count
-DWELL_SHARE = 0.8  # a place is where people mostly stay: dwell's share of dwell + transit
+DWELL_SHARE = 0.7  # a place is where people mostly stay: dwell's share of dwell + transit
 
 
 @dataclass(frozen=True)
@@ -63,7 +64,7 @@ class Field:
     dwell: FloatArray
     rate: FloatArray
     low: FloatArray
-    share: FloatArray
+    share: FloatArray | None = None  # None: no transit known (every cell's share is 1)
 
     def centres(self, index: IntArray | None = None) -> FloatArray:
         """(M, 2) map-frame centres of the cells (or of those indexed)."""
@@ -173,7 +174,8 @@ def regions(f: Field, *, rate_min: float, min_observed_s: float, outline: float)
 
 def passes(f: Field, rate_min: float, min_observed_s: float) -> np.ndarray:
     """(M,) the cells that pass (see the module docstring)."""
-    return (f.low > rate_min) & (f.observed >= min_observed_s) & (f.share >= DWELL_SHARE)
+    ok = (f.low > rate_min) & (f.observed >= min_observed_s)
+    return ok if f.share is None else ok & (f.share >= DWELL_SHARE)
 
 
 def _watershed(f: Field, comp: IntArray, is_seed: np.ndarray, places: IntArray) -> IntArray:

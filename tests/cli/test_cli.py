@@ -96,7 +96,7 @@ def test_regions_presence_finds_the_seats_not_the_walkers(tmp_path, seated):
     pts, hars = tmp_path / "points.csv", tmp_path / "hars.geojson"
     proc = _run("regions", str(seated), "--points-out", str(pts), "--hars-out", str(hars))
     assert proc.returncode == 0, proc.stderr
-    assert "dwell" in proc.stdout and "rate >= 0.08" in proc.stdout
+    assert "dwell" in proc.stdout and "rate >= 0.05" in proc.stdout
     doc = json.loads(hars.read_text())
     assert doc["properties"]["method"] == "presence"
     centres = sorted(tuple(round(v) for v in f["properties"]["centroid"]) for f in doc["features"])

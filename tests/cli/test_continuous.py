@@ -55,7 +55,8 @@ def test_hotel_tram_stop_is_found_and_the_pavement_flow_is_not(tmp_path, capsys)
     flow = [r for r in rows if float(r["x"]) > 2.5 and r["status"] == "transit"]
     assert len(flow) > 1000 and {r["cluster"] for r in flow} == {"-1"}
     others = [f for f in feats if not any(_inside(f, s) for s in TRAM_STOP.values())]
-    assert len(others) <= 1 and all(f["properties"]["centroid"][0] < 0 for f in others)
+    # and the others (0.05 and a dwell share of 0.7) are in the waiting area west of it
+    assert len(others) <= 3 and all(f["properties"]["centroid"][0] < 0 for f in others)
 
 
 def _positions(path, rows):

@@ -138,7 +138,7 @@ def test_sim_run_positions_agree_between_rrd_table_and_geojson(sim_run):
         for h in summary["hars"]:
             assert h["rate_low"] > 0.08 and h["dwell_s"] > 0 and h["observed_s"] > 10
             assert 1.0 < h["area_m2"] < 6.0
-        assert summary["params"]["rate_threshold"] == 0.08
+        assert summary["params"]["rate_threshold"] == 0.05
         for entity in (E.COVERAGE, E.RATE, E.DENSITY):
             assert rrd["rows"]["/" + entity] == summary["reclusterings"], entity
     assert sum(summary["by_status"].values()) == len(table)

@@ -368,3 +368,16 @@ def test_components_on_a_raster_number_them_as_the_graph_does():
         assert np.array_equal(components(ij), _graph_components(ij))
     far = np.array([[0, 0], [1, 1], [5000, 5000], [5001, 5000], [3, 3]])
     assert components(far).tolist() == [0, 0, 1, 1, 2]
+
+
+def test_a_cell_where_people_mostly_walk_does_not_pass():
+    """The dwell share decides with the bound: 0.7 passes, just under it does not, and a field
+    that knows no transit passes on its bound alone."""
+    from harstream.presence.regions import DWELL_SHARE, Field, passes
+
+    ij = np.array([[0, 0], [0, 1], [0, 2]], np.int64)
+    one = np.ones(3)
+    share = np.array([DWELL_SHARE, DWELL_SHARE - 1e-9, 1.0])
+    f = Field(0.2, ij, np.full(3, 60.0), one, one, one, share)
+    assert passes(f, 0.05, 10.0).tolist() == [True, False, True]
+    assert passes(Field(0.2, ij, np.full(3, 60.0), one, one, one), 0.05, 10.0).all()
