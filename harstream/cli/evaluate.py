@@ -19,7 +19,13 @@ from typing import Any
 import numpy as np
 
 from harstream.cli import help_of
-from harstream.cli.common import REGION_KEYS, add_config_option, add_input_options, add_run_options
+from harstream.cli.common import (
+    REGION_KEYS,
+    add_config_option,
+    add_input_options,
+    add_run_options,
+    options_of,
+)
 from harstream.engine.regions import RegionsResult
 from harstream.engine.values import (
     COUNT,
@@ -31,7 +37,7 @@ from harstream.engine.values import (
     names_of,
     numbers_of,
 )
-from harstream.errors import ParameterError
+from harstream.errors import ParameterError, UsageError
 from harstream.evaluation.metrics import (
     Confusion,
     clustering_confusion,
@@ -148,6 +154,7 @@ def run_worlds(args: argparse.Namespace) -> int:
         default_jobs,
         evaluate_worlds,
         format_summary,
+        method_configs,
         summarise,
     )
     from harstream.sim.regimes import REGIMES
@@ -156,6 +163,10 @@ def run_worlds(args: argparse.Namespace) -> int:
         sys.stderr.write(f"harstream eval: {done}/{total} worlds\n")
 
     regimes = tuple(REGIMES) if "all" in args.regime else tuple(dict.fromkeys(args.regime))
+    try:  # the method options given apply to every world's runs
+        configs = method_configs(options_of(args))
+    except ParameterError as err:
+        raise UsageError(str(err)) from err
 
     runs = evaluate_worlds(
         args.worlds,
@@ -167,6 +178,7 @@ def run_worlds(args: argparse.Namespace) -> int:
         args.jobs or default_jobs(),
         progress,
         regimes,
+        configs,
     )
     rows = summarise(runs)
     if args.json:
@@ -185,8 +197,7 @@ def run_worlds(args: argparse.Namespace) -> int:
     last = args.seed + args.worlds - 1
     print(
         f"{args.worlds} random floors, seeds {args.seed}..{last}, {args.duration:g} s each, "
-        f"regimes: {', '.join(regimes)} (the presence defaults were tuned on seeds >= 1000, "
-        "before the regimes)"
+        f"regimes: {', '.join(regimes)} (the presence defaults were tuned on seeds >= 1000)"
     )
     print(format_summary(rows))
     return 0

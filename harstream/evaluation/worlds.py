@@ -7,7 +7,8 @@ odometry, a map) and streamed through :class:`harstream.engine.stream.Engine` on
 method, exactly as ``harstream run`` would. The HARs are scored against the world's marked places
 (:mod:`harstream.evaluation.places`), each source against the places its own sensor could see.
 The worlds' seeds say which floors they are: the defaults of the presence method were tuned on
-seeds 1000 and up (before the regimes), so figures from seeds below that are on floors nobody
+seeds 1000 and up (the threshold and dwell share of issue 27 on 1000-1001 under every regime),
+so figures from seeds below that are on floors nobody
 tuned on. Each world can be run under several regimes (:mod:`harstream.sim.regimes`): the same
 floor with one axis pinned, so that a default that works only in one regime shows.
 """
@@ -80,8 +81,10 @@ def run_world(
     sources: tuple[str, ...],
     methods: tuple[str, ...],
     regime: str = "default",
+    configs: dict[str, RunConfig] | None = None,
 ) -> list[WorldRun]:
-    """Simulate (or reuse) one world under ``regime`` and score every method on every source."""
+    """Simulate (or reuse) one world under ``regime`` and score every method on every source
+    (each method's config from ``configs``, else METHODS)."""
     from harstream.engine.stream import Engine
     from harstream.sim.recording import truth_path
 
@@ -90,7 +93,7 @@ def run_world(
     out = []
     for source in sources:
         for name in methods:
-            cfg = replace(METHODS[name], sources=(source,))
+            cfg = replace((configs or METHODS)[name], sources=(source,))
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 result = Engine(cfg).run([bag])
@@ -117,9 +120,11 @@ def evaluate_worlds(
     jobs: int = 1,
     progress: Callable[[int, int], None] | None = None,
     regimes: tuple[str, ...] = ("default",),
+    configs: dict[str, RunConfig] | None = None,
 ) -> list[WorldRun]:
     """Runs of every method on every source of worlds first_seed .. first_seed + n - 1, each
-    under every regime (``progress`` counts world-regimes)."""
+    under every regime (``progress`` counts world-regimes); ``configs``: the methods' configs
+    (default METHODS)."""
     import tempfile
 
     tmp = None
@@ -132,13 +137,13 @@ def evaluate_worlds(
     try:
         if jobs <= 1:
             for k, (s, r) in enumerate(work):
-                runs += run_world(s, duration_s, workdir, sources, methods, r)
+                runs += run_world(s, duration_s, workdir, sources, methods, r, configs)
                 if progress:
                     progress(k + 1, len(work))
         else:
             with ProcessPoolExecutor(max_workers=jobs) as pool:
                 futures = [
-                    pool.submit(run_world, s, duration_s, workdir, sources, methods, r)
+                    pool.submit(run_world, s, duration_s, workdir, sources, methods, r, configs)
                     for s, r in work
                 ]
                 for k, fut in enumerate(futures):
@@ -149,6 +154,20 @@ def evaluate_worlds(
         if tmp is not None:
             tmp.cleanup()
     return runs
+
+
+def method_configs(given: dict[str, Any]) -> dict[str, RunConfig]:
+    """METHODS with the method options given (converted values by option key) over each
+    method's own: a presence option changes the presence method, a thesis option the thesis
+    ones (``method`` itself is what ``--methods`` picks, not an option here)."""
+    from harstream.engine.config import build_config, config_options
+
+    given = {k: v for k, v in given.items() if k != "method" and v is not None}
+    out = {}
+    for name, cfg in METHODS.items():
+        mine = {k: v for k, v in config_options(cfg).items() if v is not None}
+        out[name] = build_config({**mine, **given})
+    return out
 
 
 def summarise(runs: list[WorldRun]) -> list[dict[str, Any]]:

@@ -91,3 +91,10 @@ def test_eval_worlds_command(tmp_path, capsys):
     assert main(argv) == 0
     out = capsys.readouterr().out
     assert "seeds 7..7" in out and "presence" in out and "must-find" in out
+    # the method options apply to the worlds' runs: a threshold nothing reaches finds nothing
+    found = {r["method"]: r["found"] for r in doc["summary"]}
+    assert found["presence"] > 0
+    assert main([*argv, "--json", "--rate-threshold", "50", "--theta", "1"]) == 0
+    strict = json.loads(capsys.readouterr().out)
+    assert {r["method"]: r["found"] for r in strict["summary"]} == {"presence": 0, "thesis": 0}
+    assert main([*argv, "--rate-threshold", "-1"]) == 2  # a bad value: a usage error
