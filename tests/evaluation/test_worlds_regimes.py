@@ -56,7 +56,7 @@ def test_eval_prints_one_row_per_regime_per_source(tmp_path, capsys):
 def test_the_regimes_asked_for_are_the_ones_run(words, want, monkeypatch, capsys):
     seen = []
 
-    def fake(n, first, duration, sources, methods, keep, jobs, progress, regimes):
+    def fake(n, first, duration, sources, methods, keep, jobs, progress, regimes, configs):
         seen.append(regimes)
         return []
 
