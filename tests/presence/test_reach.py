@@ -56,5 +56,7 @@ def test_a_desk_seen_only_from_5_to_6_m_is_found_unless_the_range_is_set(tmp_pat
     assert main(["regions", str(csv), "--hars-out", str(out)]) == 0
     hars = [f["properties"] for f in json.loads(out.read_text())["features"]]
     assert any(math.hypot(h["centroid"][0], h["centroid"][1] - 5.5) < 0.5 for h in hars), hars
+    assert main(["regions", str(csv), "--hars-out", str(out), "--max-range", "auto"]) == 0
+    assert [f["properties"] for f in json.loads(out.read_text())["features"]] == hars  # the default
     assert main(["regions", str(csv), "--hars-out", str(out), "--max-range", "5"]) == 0
     assert json.loads(out.read_text())["features"] == []  # set by hand: 5 m, as before
