@@ -89,8 +89,9 @@ RECIPES: dict[str, Recipe] = {
         slow=True,
     ),
     "harstream eval --worlds 20 --seed 2000 --jobs 2": Recipe(slow=True),
-    "harstream eval --worlds 3 --regime all --seed 0 --duration 1200 --methods presence "
-    "--jobs 2": Recipe(slow=True),
+    "harstream eval --worlds 10 --regime all --seed 200 --duration 1200 --methods presence": Recipe(
+        slow=True
+    ),
     "harstream regions ../shared/data/positions/eth_ucy/students001.txt --hars-out "
     "recordings/students001.hars.geojson --points-out recordings/students001.points.csv": Recipe(
         shared=True

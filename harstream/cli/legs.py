@@ -97,6 +97,14 @@ def register(sub: Any) -> None:
         default=0.3,
         help="weight of a simulated segment against a real one (default 0.3)",
     )
+    t.add_argument(
+        "--floors",
+        type=arg(NATURAL),
+        default=0,
+        metavar="N",
+        help="also train on N random simulated floors (each its own scanner, noise, leg radius "
+        "and postures; 600 s, a scan every 3 s; seeds 9000 + --seed on)",
+    )
     t.add_argument("--seed", type=arg(INTEGER), default=0, help="simulator seed (0)")
     t.set_defaults(run=run_train)
     p = sub.add_parser(
@@ -148,7 +156,7 @@ def run_train(args: argparse.Namespace) -> int:
     from harstream.perception import leg_model as L
     from harstream.perception import leg_training as T
 
-    if not args.positive and not args.simulated:
+    if not args.positive and not args.simulated and not args.floors:
         raise ParameterError("--positive needs at least one labelled bag (or --simulated S)")
     training_extra()
     bags = T.load_bags(args.positive, args.negative, args.raw)
@@ -159,6 +167,16 @@ def run_train(args: argparse.Namespace) -> int:
         bags.append(
             T.TrainingBag(
                 "simulated", "simulated", "labelled", sim, weight=args.sim_weight, held_out=False
+            )
+        )
+    if args.floors:
+        from harstream.sim.labelled import FLOOR_EVERY, FLOOR_SECONDS, FLOOR_SEED, floors_labelled
+
+        seeds = list(range(FLOOR_SEED + args.seed, FLOOR_SEED + args.seed + args.floors))
+        floors = L.LabelledScans(*floors_labelled(FLOOR_SECONDS, seeds, every=FLOOR_EVERY))
+        bags.append(
+            T.TrainingBag(
+                "floors", "floors", "labelled", floors, weight=args.sim_weight, held_out=False
             )
         )
     cols = list(FEATURE_SETS[args.features])

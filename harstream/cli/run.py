@@ -276,6 +276,7 @@ def summary_json(
         "duration_s": (result.end_ns - result.start_ns) / NS,
         "world_frame": result.stats.world_frame,
         "leg_model": result.stats.leg_model,
+        "reach_m": result.stats.reach_m,
         "topics": result.topics,
         "options": options_json(cfg),
         **method,

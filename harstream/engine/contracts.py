@@ -83,6 +83,7 @@ class RunStats:
     interrupted: bool = False
     world_frame: str = ""
     leg_model: str = ""
+    reach_m: dict[str, float] = field(default_factory=dict)  # per sensor: metres it observed to
 
 
 @dataclass(frozen=True)

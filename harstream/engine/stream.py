@@ -201,6 +201,7 @@ class Engine:
         self._recluster(end_t, final=True)
         self.stats.leg_model = self._laser.name
         self.stats.world_frame = self.place.world_name
+        self.stats.reach_m = self._reach_used()
         if self.progress:
             self.progress(end_t, start, max(end, rec.end_ns), self.store.n)
         self.stats.seconds = time.perf_counter() - wall
@@ -379,6 +380,18 @@ class Engine:
         if source == "laser" and limit is not None and len(limit):
             return limit
         return None if source == "positions" else self.cfg.presence.reach
+
+    def _reach_used(self) -> dict[str, float]:
+        """Per sensor, the metres it was taken to observe (presence): each laser's (by frame),
+        the given detector's, the camera's."""
+        if not isinstance(self.model, PresenceModel):
+            return {}
+        out = {f"laser {f}": round(m, 2) for f, m in self._laser_stage.reach_by_frame.items()}
+        if "positions" in self.topics:
+            out["positions"] = round(float(self.model.given_reach), 2)
+        if self._camera is not None:
+            out["camera"] = round(float(self.cfg.presence.reach), 2)
+        return out
 
     def _sample_robot(self, until: int) -> None:
         """Robot poses from TF every ROBOT_NS of bag time up to ``until``, to the sink."""

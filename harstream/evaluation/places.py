@@ -3,9 +3,11 @@
 A HAR belongs to the marked place its centroid lies in. A must-find place is **found** when a
 HAR belongs to it; its **area ratio** is the area of its HARs over the place's. A HAR whose
 centroid lies in a passing area (a corridor) is a **transit HAR**; one in no marked place at all
-is **elsewhere**. HARs at places that are not must-find (a desk the robot hardly saw) neither
-count nor cost. Must-find is the sensor's: a place the given detector could see but the laser
-could not is must-find for the given positions only (``by_source`` in the truth file).
+is **elsewhere**; one in a simulated **gathering** (where a standing group stood for a while,
+once) is counted apart, as neither. HARs at places that are not must-find (a desk the robot
+hardly saw) neither count nor cost. Must-find is the sensor's: a place the given detector could
+see but the laser could not is must-find for the given positions only (``by_source`` in the
+truth file).
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ class PlaceScore:
     elsewhere_hars: int
     area_ratios: list[float] = field(default_factory=list)
     missed: list[str] = field(default_factory=list)
+    gathering_hars: int = 0
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -36,6 +39,7 @@ class PlaceScore:
             "found": self.found,
             "transit_hars": self.transit_hars,
             "elsewhere_hars": self.elsewhere_hars,
+            "gathering_hars": self.gathering_hars,
             "area_ratios": [round(r, 3) for r in self.area_ratios],
             "missed": self.missed,
         }
@@ -69,4 +73,5 @@ def score_places(
             missed.append(str(p["name"]))
     transit = sum(1 for o in owner if o >= 0 and places[o]["kind"] == "passing")
     elsewhere = sum(1 for o in owner if o < 0)
-    return PlaceScore(must, found, transit, elsewhere, ratios, missed)
+    gathering = sum(1 for o in owner if o >= 0 and places[o]["kind"] == "gathering")
+    return PlaceScore(must, found, transit, elsewhere, ratios, missed, gathering)

@@ -192,6 +192,7 @@ def summarise(runs: list[WorldRun]) -> list[dict[str, Any]]:
                 "worlds_without_transit_har": sum(r.score.transit_hars == 0 for r in mine),
                 "transit_hars": sum(r.score.transit_hars for r in mine),
                 "elsewhere_hars": sum(r.score.elsewhere_hars for r in mine),
+                "gathering_hars": sum(r.score.gathering_hars for r in mine),
                 "area_within_2x": (
                     sum(0.5 <= x <= 2.0 for x in ratios) / len(ratios) if ratios else math.nan
                 ),
@@ -206,7 +207,7 @@ def format_summary(rows: list[dict[str, Any]]) -> str:
     """The summary as a table."""
     head = (
         "regime          source     method             worlds  must-find found     "
-        "no transit HAR  elsewhere  area within 2x (median)  s/run"
+        "no transit HAR  elsewhere  at a group  area within 2x (median)  s/run"
     )
     out = [head]
     for r in rows:
@@ -216,7 +217,8 @@ def format_summary(rows: list[dict[str, Any]]) -> str:
             f"{r['source']:<10} {r['method']:<18} {r['worlds']:>6}  "
             f"{r['found']:>4}/{r['must_find']:<4} {_pct(r['found_share'])}  "
             f"{clean:>3}/{r['worlds']:<3} {_pct(clean / max(r['worlds'], 1))}  "
-            f"{r['elsewhere_hars']:>9}  {_pct(r['area_within_2x'])} ({r['area_ratio_median']:.2f})"
+            f"{r['elsewhere_hars']:>9}  {r.get('gathering_hars', 0):>10}  "
+            f"{_pct(r['area_within_2x'])} ({r['area_ratio_median']:.2f})"
             f"{'':>10}{r['seconds_per_run']:5.1f}"
         )
     return "\n".join(out)

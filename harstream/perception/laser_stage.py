@@ -91,6 +91,7 @@ class LaserStage:
         self._next_view: dict[str, int] = {}
         self._next_log = -(1 << 62)
         self._reaches: dict[tuple[float, ...], float] = {}
+        self.reach_by_frame: dict[str, float] = {}  # metres each laser observed to, as used
 
     def _reach(self, scan: Any) -> float:
         """Metres this scan observes people: the reach given, else its scanner's."""
@@ -99,8 +100,8 @@ class LaserStage:
         from harstream.presence.reach import laser_reach
 
         a = scan.angles
-        key = (len(a), float(a[0]) if len(a) else 0.0, float(a[-1]) if len(a) else 0.0)
-        key += (scan.range_max,)
+        first, last = (float(a[0]), float(a[-1])) if len(a) else (0.0, 0.0)
+        key = (float(len(a)), first, last, float(scan.range_max))
         got = self._reaches.get(key)
         if got is None:  # one per laser
             got = self._reaches[key] = laser_reach(a, scan.range_max)
@@ -128,10 +129,10 @@ class LaserStage:
                 found.append((_in_world(tr, people), pscore, None))
         out = LaserBatch(len(scans), *_NONE)
         ts, xys, scs, reasons, secs, ids, reaches = [], [], [], [], [], [], []
-        viewed: list[tuple[Any, Any]] = []
+        viewed: list[tuple[Any, Any, float]] = []
         for (xy, pscore, track), s, tr in zip(found, scans, placed, strict=True):
             period = self.periods("scan:" + s.frame, s.t_ns)
-            reach = self._reach(s)
+            reach = self.reach_by_frame[s.frame] = self._reach(s)
             if tr is not None and self.log_gap_ns is not None and s.t_ns >= self._next_log:
                 self._next_log = s.t_ns + self.log_gap_ns
                 out.drawn_t.append(s.t_ns)

@@ -3,7 +3,9 @@
 Each scan is ray-cast from the patrolling robot in the simulated office; its labels are the
 centres (laser frame) of the legs that at least ``min_points`` beams hit. Leg radius and the gap
 between a person's legs vary from scan to scan (4.5-9 cm, 18-32 cm between centres), so that
-the classifier does not learn one simulated leg.
+the classifier does not learn one simulated leg. :func:`floors_labelled` takes scans from random
+floors instead, each with the scanner, robot and seating its seed draws (the default model's
+second simulated part: LEGS_MODEL.md).
 """
 
 from __future__ import annotations
@@ -60,4 +62,70 @@ def simulated_labelled(
         near = np.hypot(*(pts[None, :, :] - local[:, None, :]).transpose(2, 0, 1)) <= radius + 0.03
         scans.append(Scan(int(world.t_ns[k]), "laser", ang, r))
         labels.append(local[near.sum(axis=1) >= min_points])
+    return scans, labels
+
+
+# random floors trained on start here (eval --worlds counts from 0, tuning used 1000-3002,
+# the eval-people figures 5000 on)
+FLOOR_SEED = 9000
+FLOOR_SECONDS = 600.0  # of each floor
+FLOOR_EVERY = 30  # one scan in 3 s
+
+
+def floors_labelled(
+    duration_s: float, seeds: list[int], every: int = 5, min_points: int = 3
+) -> tuple[list[Scan], list[FloatArray | None]]:
+    """Scans from random floors (:func:`~harstream.sim.recording.simulate_floor`, each seed its
+    own drawn scanner, robot and crowd: beam spacing, range noise, leg radius, people seated
+    side-on or half hidden) and the centres of the legs at least ``min_points`` beams hit;
+    every ``every``-th 10 Hz scan of ``duration_s`` seconds per floor."""
+    from harstream.sim.recording import simulate_floor
+
+    scans: list[Scan] = []
+    labels: list[FloatArray | None] = []
+    for seed in seeds:
+        floor = simulate_floor("random", duration_s, seed)
+        world, sc = floor.world, floor.scenario.scanner
+        if not world.people:
+            continue
+        rng = np.random.default_rng(seed + 7)
+        xy = np.stack([p.xy for p in world.people], axis=1)
+        heading = np.stack([p.heading for p in world.people], axis=1)
+        state = np.stack([p.state for p in world.people], axis=1)
+        hidden = np.array([p.hidden for p in world.people], dtype=bool)
+        ang = sc.angles().astype(np.float64)
+        for k in range(0, len(world.t_ns), 2 * every):  # the world steps at 20 Hz
+            t_s = k * 0.05
+            pose = world.robot[k]
+            r = S.laser_scan(
+                floor.office,
+                pose,
+                xy[k],
+                heading[k],
+                state[k],
+                t_s,
+                rng,
+                scanner=sc,
+                hidden=hidden,
+            ).astype(np.float64)
+            r[~np.isfinite(r)] = np.nan
+            x, y, yaw = pose
+            lx, ly = x + S.LASER_OFFSET[0] * math.cos(yaw), y + S.LASER_OFFSET[0] * math.sin(yaw)
+            c, s = math.cos(yaw), math.sin(yaw)
+            centres = S.visible_legs(
+                xy[k], heading[k], state[k], t_s, np.array([lx, ly]), hidden=hidden
+            )
+            centres = centres[np.isfinite(centres).all(axis=1)]
+            local = np.column_stack(
+                [
+                    c * (centres[:, 0] - lx) + s * (centres[:, 1] - ly),
+                    -s * (centres[:, 0] - lx) + c * (centres[:, 1] - ly),
+                ]
+            )
+            pts = np.column_stack([r * np.cos(ang), r * np.sin(ang)])
+            pts = pts[np.isfinite(r)]
+            d = np.hypot(*(pts[None, :, :] - local[:, None, :]).transpose(2, 0, 1))
+            near = d <= sc.leg_radius + 3 * sc.noise
+            scans.append(Scan(int(world.t_ns[k]) + seed * 10**13, "laser", ang, r))
+            labels.append(local[near.sum(axis=1) >= min_points])
     return scans, labels

@@ -128,7 +128,8 @@ def simulate_floor(
         scenario = replace(scenario, crowd=replace(scenario.crowd, traffic=traffic))
     world = simulate_activity(lay, duration_s, seed, scenario=scenario)
     queue = queue_slots(lay) if scenario.motion.fixed else None
-    return Floor(lay.office, lay.occupancy(), world, layout_places(lay, queue), scenario)
+    places = layout_places(lay, queue, world)
+    return Floor(lay.office, lay.occupancy(), world, places, scenario)
 
 
 def simulate_recording(

@@ -75,10 +75,15 @@ def office_places() -> list[Place]:
     return out
 
 
-def layout_places(layout: Layout, queue: list[tuple[float, float]] | None = None) -> list[Place]:
+def layout_places(
+    layout: Layout,
+    queue: list[tuple[float, float]] | None = None,
+    world: World | None = None,
+) -> list[Place]:
     """A random floor's places: desks, the kitchen table, the counter, the sofa, the queue at
-    the stop (``queue``: its slots, fixed-observer floors), the corridor (last: a HAR in the
-    queue's place, which lies in the corridor, is the queue's)."""
+    the stop (``queue``: its slots, fixed-observer floors), where the corridor's standing groups
+    of ``world`` gathered, the corridor (last: a HAR in the queue's or a group's place, which lie
+    in the corridor, is theirs)."""
     out = [
         Place(d.name, "har", rectangle(*d.seat, PLACE_SIZE, PLACE_SIZE), np.array([d.seat]))
         for d in layout.desks
@@ -97,7 +102,35 @@ def layout_places(layout: Layout, queue: list[tuple[float, float]] | None = None
     if queue:
         slots = np.array(queue)
         out.append(Place("queue", "har", _box(slots), slots, fit=True))
+    if world is not None:
+        out += gatherings(world)
     out.append(_passing(*layout.corridor))
+    return out
+
+
+def gatherings(world: World) -> list[Place]:
+    """Where the corridor's standing groups stood (kind ``gathering``: people stayed there for
+    20-120 s, once; a HAR there is neither a place to find nor a transit HAR). One place per
+    group: the box round its members' standing spots, PLACE_SIZE / 2 beyond them."""
+    spots: list[tuple[int, float, float]] = []  # (first standing step, x, y) per member
+    for p in world.people:
+        if p.kind != "group":
+            continue
+        k = np.flatnonzero(p.state == STANDING)
+        if len(k):
+            spots.append((int(k[0]), float(p.xy[k[0], 0]), float(p.xy[k[0], 1])))
+    out: list[Place] = []
+    members: list[list[tuple[int, float, float]]] = []
+    for spot in sorted(spots):  # a group: members standing within 2 m of its first one
+        for g in members:
+            if math.hypot(spot[1] - g[0][1], spot[2] - g[0][2]) < 2.0:
+                g.append(spot)
+                break
+        else:
+            members.append([spot])
+    for n, g in enumerate(members, 1):
+        at = np.array([(x, y) for _, x, y in g])
+        out.append(Place(f"group {n}", "gathering", _box(at), at))
     return out
 
 

@@ -91,6 +91,28 @@ def test_simulated_labels_sit_on_leg_segments():
     assert np.isin(y, [-1, 0, 1]).all()
 
 
+def test_train_on_random_floors(tmp_path):
+    """--floors: scans of random floors (their own scanners and postures), scored in-bag."""
+    model = tmp_path / "floors.onnx"
+    proc = _run("train-legs", "--floors", "1", "--estimators", "20", "--out", str(model))
+    assert proc.returncode == 0, proc.stderr
+    line = next(x for x in proc.stdout.splitlines() if x.split()[:1] == ["simulated"])
+    tp, _fp, _fn, precision, recall = line.split()[1:6]
+    assert int(tp) > 20 and float(precision) > 0.7 and float(recall) > 0.7
+    assert model.stat().st_size > 1000
+
+
+def test_floor_labels_sit_on_leg_segments():
+    from harstream.perception import leg_model as L
+    from harstream.sim.labelled import floors_labelled
+
+    scans, labels = floors_labelled(120.0, [9000, 9001], every=10)
+    assert len(scans) == 240 and sum(len(x) for x in labels) > 50
+    assert len({len(s.angles) for s in scans}) == 2  # each floor its own scanner
+    _, y = L.features_of(L.LabelledScans(scans, labels))
+    assert (y == 1).sum() >= 0.85 * sum(len(x) for x in labels)
+
+
 def test_shipped_models_by_name(tmp_path):
     from harstream.errors import SourceError
     from harstream.perception.leg_model import LegClassifier, model_path

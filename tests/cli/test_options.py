@@ -365,7 +365,7 @@ CASES: list[Case] = [
     ),
     Case(
         ("train-legs", "--simulated", "20", "--classifier", "forest", "--estimators", "5",
-         "--out", "{out}/f.onnx"),
+         "--floors", "1", "--out", "{out}/f.onnx"),
         lambda out, so: (out / "f.onnx").stat().st_size > 0,
     ),
     Case(

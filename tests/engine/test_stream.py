@@ -470,6 +470,7 @@ def test_scans_come_in_batches_of_6_s_once_the_leg_model_is_loaded(tmp_path):
             seen.append(len(msgs))
             return stage(msgs, place)
 
+        counted.reach_by_frame = stage.reach_by_frame  # type: ignore[attr-defined]
         eng._laser_stage = counted
         with warnings.catch_warnings():
             warnings.simplefilter("ignore")

@@ -6,10 +6,11 @@ before the presence method (a8eb6dd) on these same inputs, by this module run as
 that commit (``python -m tests.engine.test_thesis_golden OUT.npz``). Discrete results must be
 equal; floating-point ones equal to 1e-9 (relative), since numpy and scipy releases may change
 the last bits of a sum (at a8eb6dd and at the commit that added this file, in one environment,
-every array was bit-identical). One exception: ``office_laser_bag``'s arrays were written again
+every array was bit-identical). Exceptions: ``office_laser_bag``'s arrays were written again
 at issue 27, when the default leg model became one model (real+sim) instead of a choice made
-on the first legs (which scored the first scans with the real-scan model): different legs
-in, the same thesis method (the other cases, untouched, still hold it to a8eb6dd).
+on the first legs (which scored the first scans with the real-scan model), and again with
+``sim_office_60s_seed2``'s when that model was retrained on random floors too: different legs
+in, the same thesis method (the other three cases, untouched, still hold it to a8eb6dd).
 """
 
 from __future__ import annotations

@@ -54,6 +54,15 @@ def test_found_missed_transit_elsewhere_and_area():
     assert np.allclose(s.area_ratios, [1.0])
 
 
+def test_a_har_where_a_group_gathered_is_neither_transit_nor_elsewhere():
+    group = {"name": "group 1", "kind": "gathering", "polygon": rectangle(5, 6, 2, 2).tolist()}
+    places = [*PLACES[:-1], group, PLACES[-1]]  # before the corridor it lies in
+    s = score_places([_har(1, 5.2, 6.1, 1.0), _har(2, 12.0, 6.0, 1.0)], places)
+    assert (s.transit_hars, s.elsewhere_hars, s.gathering_hars) == (1, 0, 1)
+    row = summarise([WorldRun(0, "laser", "presence", s, 1.0)])[0]
+    assert row["gathering_hars"] == 1 and row["transit_hars"] == 1
+
+
 def test_summary_counts_worlds_without_a_transit_har():
     good = score_places([_har(1, 2, 2, 1.6), _har(2, 8, 2, 1.6)], PLACES)
     bad = score_places([_har(1, 2, 2, 0.8), _har(2, 5, 6, 1)], PLACES)

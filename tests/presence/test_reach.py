@@ -60,3 +60,17 @@ def test_a_desk_seen_only_from_5_to_6_m_is_found_unless_the_range_is_set(tmp_pat
     assert [f["properties"] for f in json.loads(out.read_text())["features"]] == hars  # the default
     assert main(["regions", str(csv), "--hars-out", str(out), "--max-range", "5"]) == 0
     assert json.loads(out.read_text())["features"] == []  # set by hand: 5 m, as before
+
+
+def test_the_summary_says_how_far_each_sensor_was_taken_to_see(tmp_path):
+    bag = tmp_path / "floor.bag"
+    argv = ["simulate", "--layout", "random", "--seed", "4", "--regime", "short-scanner"]
+    assert main([*argv, "--duration", "40", "--sensors", "laser,people", str(bag)]) == 0
+    truth = json.loads((tmp_path / "floor.bag.truth.json").read_text())["drawn"]["scanner"]
+    out = tmp_path / "run"
+    assert main(["run", str(bag), "--out", str(out), "--quiet", "--no-heatmap"]) == 0
+    reach = json.loads((tmp_path / "run.summary.json").read_text())["reach_m"]
+    angles = truth["angle_min"] + truth["angle_increment"] * np.arange(truth["beams"])
+    assert reach["laser laser"] == pytest.approx(laser_reach(angles, truth["range_max"]), abs=0.01)
+    assert reach["laser laser"] <= 6.0  # the short scanner's range_max
+    assert 0 < reach["positions"] <= 8.5

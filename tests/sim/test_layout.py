@@ -35,6 +35,20 @@ def test_floors_are_sound(seed):
     assert places[-1].kind == "passing" and all(p.kind == "har" for p in places[:-1])
 
 
+def test_the_corridor_groups_are_marked_where_they_stood():
+    from harstream.sim.recording import simulate_floor
+    from harstream.sim.world import STANDING
+
+    floor = simulate_floor("random", 1200.0, 1, regime="heavy-traffic")
+    groups = [p for p in floor.places if p.kind == "gathering"]
+    members = [p for p in floor.world.people if p.kind == "group"]
+    assert groups and len(members) >= 2 * len(groups)
+    assert floor.places[-1].kind == "passing"  # the corridor after them: a HAR there is theirs
+    for p in members:  # everyone who stood in a group stood inside a marked gathering
+        at = p.xy[p.state == STANDING]
+        assert any(contains(g.polygon, at).all() for g in groups)
+
+
 def test_deterministic_by_seed_and_different_between_seeds():
     a, b, c = random_layout(3), random_layout(3), random_layout(4)
     assert np.array_equal(a.office.walls, b.office.walls) and a.desks == b.desks
