@@ -53,13 +53,21 @@ class WorldRun:
     regime: str = "default"
 
 
+def _truth_format(path: Path) -> str | None:
+    """The format a kept truth file says it has (None: none there, or not readable)."""
+    try:
+        return str(json.loads(path.read_text()).get("format"))
+    except (OSError, ValueError, AttributeError):
+        return None
+
+
 def world_bag(seed: int, duration_s: float, workdir: Path, regime: str = "default") -> Path:
     """The world's recording under ``regime`` in ``workdir`` (simulated once, kept for later
-    runs)."""
-    from harstream.sim.recording import simulate_recording, truth_path
+    runs; simulated again when its truth file is from another version of the simulator)."""
+    from harstream.sim.recording import TRUTH_FORMAT, simulate_recording, truth_path
 
     bag = workdir / f"world{seed}-{regime}-{duration_s:g}s.bag"
-    if not (bag.exists() and truth_path(bag).exists()):
+    if not (bag.exists() and _truth_format(truth_path(bag)) == TRUTH_FORMAT):
         for old in (bag, truth_path(bag)):
             old.unlink(missing_ok=True)
         simulate_recording(

@@ -63,6 +63,9 @@ TOPICS = {
 OPTICAL = np.array([-0.5, 0.5, -0.5, 0.5])
 
 
+TRUTH_FORMAT = "harstream.sim-truth/2"  # /2: corridor groups marked as gathering places
+
+
 @dataclass(frozen=True)
 class Simulated:
     """Where the recording and its truth went, and how many messages per topic."""
@@ -379,7 +382,7 @@ def simulate_recording(
 
     places = place_truth(world, office, floor.places, floor.reaches)
     truth = {
-        "format": "harstream.sim-truth/1",
+        "format": TRUTH_FORMAT,
         "seed": seed,
         "duration_s": duration_s,
         "start_ns": start_ns,

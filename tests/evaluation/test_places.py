@@ -107,3 +107,18 @@ def test_eval_worlds_command(tmp_path, capsys):
     strict = json.loads(capsys.readouterr().out)
     assert {r["method"]: r["found"] for r in strict["summary"]} == {"presence": 0, "thesis": 0}
     assert main([*argv, "--rate-threshold", "-1"]) == 2  # a bad value: a usage error
+
+
+def test_a_kept_world_from_an_older_simulator_is_simulated_again(tmp_path):
+    from harstream.evaluation.worlds import world_bag
+    from harstream.sim.recording import TRUTH_FORMAT, truth_path
+
+    bag = world_bag(3, 5.0, tmp_path)
+    truth = truth_path(bag)
+    assert json.loads(truth.read_text())["format"] == TRUTH_FORMAT
+    made = bag.stat().st_mtime_ns
+    assert world_bag(3, 5.0, tmp_path) == bag and bag.stat().st_mtime_ns == made  # kept
+    old = json.loads(truth.read_text())
+    truth.write_text(json.dumps({**old, "format": "harstream.sim-truth/1"}))
+    world_bag(3, 5.0, tmp_path)
+    assert json.loads(truth.read_text())["format"] == TRUTH_FORMAT  # written again
