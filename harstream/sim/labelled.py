@@ -46,23 +46,27 @@ def simulated_labelled(
             office, pose, xy[k], heading[k], state[k], t_s, rng, radius, half_gap
         ).astype(np.float64)
         r[~np.isfinite(r)] = np.nan
-        x, y, yaw = pose
-        lx, ly = x + S.LASER_OFFSET[0] * math.cos(yaw), y + S.LASER_OFFSET[0] * math.sin(yaw)
-        c, s = math.cos(yaw), math.sin(yaw)
         centres = S.legs(xy[k], heading[k], state[k], t_s, half_gap)
-        centres = centres[np.isfinite(centres).all(axis=1)]
-        local = np.column_stack(
-            [
-                c * (centres[:, 0] - lx) + s * (centres[:, 1] - ly),
-                -s * (centres[:, 0] - lx) + c * (centres[:, 1] - ly),
-            ]
-        )
-        pts = np.column_stack([r * np.cos(ang), r * np.sin(ang)])
-        pts = pts[np.isfinite(r)]
-        near = np.hypot(*(pts[None, :, :] - local[:, None, :]).transpose(2, 0, 1)) <= radius + 0.03
         scans.append(Scan(int(world.t_ns[k]), "laser", ang, r))
-        labels.append(local[near.sum(axis=1) >= min_points])
+        labels.append(_hit(pose, centres, r, ang, radius + 0.03, min_points))
     return scans, labels
+
+
+def _hit(
+    pose: FloatArray,
+    centres: FloatArray,
+    ranges: FloatArray,
+    angles: FloatArray,
+    within: float,
+    min_points: int,
+) -> FloatArray:
+    """The leg centres (laser frame) that at least ``min_points`` returns of this scan fell
+    within ``within`` metres of (NaN centres: absent people)."""
+    local = S.to_laser(pose, centres[np.isfinite(centres).all(axis=1)])
+    ok = np.isfinite(ranges)
+    pts = np.column_stack([ranges[ok] * np.cos(angles[ok]), ranges[ok] * np.sin(angles[ok])])
+    near = np.hypot(*(pts[None, :, :] - local[:, None, :]).transpose(2, 0, 1)) <= within
+    return local[near.sum(axis=1) >= min_points]
 
 
 # random floors trained on start here (eval --worlds counts from 0, tuning used 1000-3002,
@@ -110,22 +114,10 @@ def floors_labelled(
             ).astype(np.float64)
             r[~np.isfinite(r)] = np.nan
             x, y, yaw = pose
-            lx, ly = x + S.LASER_OFFSET[0] * math.cos(yaw), y + S.LASER_OFFSET[0] * math.sin(yaw)
-            c, s = math.cos(yaw), math.sin(yaw)
-            centres = S.visible_legs(
-                xy[k], heading[k], state[k], t_s, np.array([lx, ly]), hidden=hidden
+            origin = np.array(
+                [x + S.LASER_OFFSET[0] * math.cos(yaw), y + S.LASER_OFFSET[0] * math.sin(yaw)]
             )
-            centres = centres[np.isfinite(centres).all(axis=1)]
-            local = np.column_stack(
-                [
-                    c * (centres[:, 0] - lx) + s * (centres[:, 1] - ly),
-                    -s * (centres[:, 0] - lx) + c * (centres[:, 1] - ly),
-                ]
-            )
-            pts = np.column_stack([r * np.cos(ang), r * np.sin(ang)])
-            pts = pts[np.isfinite(r)]
-            d = np.hypot(*(pts[None, :, :] - local[:, None, :]).transpose(2, 0, 1))
-            near = d <= sc.leg_radius + 3 * sc.noise
+            centres = S.visible_legs(xy[k], heading[k], state[k], t_s, origin, hidden=hidden)
             scans.append(Scan(int(world.t_ns[k]) + seed * 10**13, "laser", ang, r))
-            labels.append(local[near.sum(axis=1) >= min_points])
+            labels.append(_hit(pose, centres, r, ang, sc.leg_radius + 3 * sc.noise, min_points))
     return scans, labels
