@@ -66,7 +66,7 @@ def _hit(
     ok = np.isfinite(ranges)
     pts = np.column_stack([ranges[ok] * np.cos(angles[ok]), ranges[ok] * np.sin(angles[ok])])
     near = np.hypot(*(pts[None, :, :] - local[:, None, :]).transpose(2, 0, 1)) <= within
-    return local[near.sum(axis=1) >= min_points]
+    return np.asarray(local[near.sum(axis=1) >= min_points], np.float64)
 
 
 # random floors trained on start here (eval --worlds counts from 0, tuning used 1000-3002,
