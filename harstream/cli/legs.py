@@ -103,7 +103,7 @@ def register(sub: Any) -> None:
         default=0,
         metavar="N",
         help="also train on N random simulated floors (each its own scanner, noise, leg radius "
-        "and postures; 600 s, a scan every 3 s; seeds 9000 + --seed on)",
+        "and postures; 600 s, a scan every 3 s; seeds 9000 + --seed on; weighted as --sim-weight)",
     )
     t.add_argument("--seed", type=arg(INTEGER), default=0, help="simulator seed (0)")
     t.set_defaults(run=run_train)
@@ -157,7 +157,9 @@ def run_train(args: argparse.Namespace) -> int:
     from harstream.perception import leg_training as T
 
     if not args.positive and not args.simulated and not args.floors:
-        raise ParameterError("--positive needs at least one labelled bag (or --simulated S)")
+        raise ParameterError(
+            "--positive needs at least one labelled bag (or --simulated S, --floors N)"
+        )
     training_extra()
     bags = T.load_bags(args.positive, args.negative, args.raw)
     if args.simulated > 0:
