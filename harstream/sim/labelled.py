@@ -118,6 +118,7 @@ def floors_labelled(
                 [x + S.LASER_OFFSET[0] * math.cos(yaw), y + S.LASER_OFFSET[0] * math.sin(yaw)]
             )
             centres = S.visible_legs(xy[k], heading[k], state[k], t_s, origin, hidden=hidden)
+            # each floor's clock starts at 0: offset by seed so the stamps keep rising across floors
             scans.append(Scan(int(world.t_ns[k]) + seed * 10**13, "laser", ang, r))
             labels.append(_hit(pose, centres, r, ang, sc.leg_radius + 3 * sc.noise, min_points))
     return scans, labels
