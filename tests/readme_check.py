@@ -89,8 +89,12 @@ RECIPES: dict[str, Recipe] = {
         slow=True,
     ),
     "harstream eval --worlds 20 --seed 2000 --jobs 2": Recipe(slow=True),
-    "harstream eval --worlds 10 --regime all --seed 200 --duration 1200 --methods presence": Recipe(
+    "harstream eval --worlds 10 --regime all --seed 400 --duration 1200 --methods presence": Recipe(
         slow=True
+    ),
+    "harstream eval-people "
+    "../shared/data/laser/leg_tracker_benchmarks/general_tracking_moving_1.bag": Recipe(
+        shared=True
     ),
     "harstream regions ../shared/data/positions/eth_ucy/students001.txt --hars-out "
     "recordings/students001.hars.geojson --points-out recordings/students001.points.csv": Recipe(

@@ -30,6 +30,7 @@ from harstream.errors import SourceError, read_json
 from harstream.observation import FloatArray, IntArray
 
 RADIUS = 0.5  # metres: a hypothesis this close to a person found them
+BENCHMARK_RADIUS = 0.75  # metres: leg_tracker_benchmarks' clear_mot.py (ICRA 2015's tables)
 MIN_BEAMS = 3  # returns on a person's better-seen leg for them to count as visible
 STATES = {1: "standing", 2: "walking", 3: "sitting"}  # the simulator's states
 FORMAT = "harstream.people-truth/1"
@@ -280,3 +281,52 @@ def hyps_from_legs(entries: list[dict[str, Any]]) -> list[HypScan]:
         rows = np.array(e["people"], np.float64).reshape(-1, 4)
         out.append(HypScan(int(e["t"]), rows[:, :2].copy(), rows[:, 3].astype(np.int64)))
     return out
+
+
+# ---------------------------------------------------------------- truth on a topic
+PERSON_TYPES = ("leg_tracker/msg/Person", "leg_tracker/msg/PersonArray")
+VISIBLE = 1 << 30  # an annotated person's "returns": annotated is visible, whatever min_beams
+
+
+def is_person_type(msgtype: str) -> bool:
+    """Whether a topic's type is leg_tracker's Person or PersonArray (benchmark truth)."""
+    from harstream.sources.types import normalise_type
+
+    return normalise_type(msgtype) in PERSON_TYPES
+
+
+def truth_from_people_messages(
+    scan_t: list[int], msgs: Iterable[tuple[int, Any]], tolerance_ns: int = 50_000_000
+) -> tuple[list[TruthScan], int]:
+    """Truth scans from leg_tracker_benchmarks' annotations: (bag time, message) pairs of
+    Person (pose, id) or PersonArray messages, which carry no header.
+
+    The frame is the laser's: on ``general_tracking_moving_1`` the annotations lie on the scan's
+    returns (median 0.15 m from the nearest one, 75 % within 0.3 m; in base_link 0.83 m, odom
+    24 m), and five scans later they no longer do (0.76 m). Their bag time is the stamp of the
+    scan they annotate (within 10 ms; the scan's own bag time is 64 ms later), so each person
+    joins the scan whose header stamp (``scan_t``) is nearest, within ``tolerance_ns``; every
+    scan is a
+    truth scan, empty where nobody was annotated, as the benchmark's own scorer
+    (``clear_mot.py``) counts a false positive on every scan. Returns the scans and how many
+    people had no scan near."""
+    stamps = np.asarray(scan_t, np.int64)
+    rows: list[list[tuple[int, float, float]]] = [[] for _ in scan_t]
+    lost = 0
+    for t, msg in msgs:
+        people = getattr(msg, "people", None)
+        for p in people if people is not None else [msg]:
+            k = int(np.searchsorted(stamps, t))
+            near = [c for c in (k - 1, k) if 0 <= c < len(stamps)]
+            best = min(near, key=lambda c: abs(int(stamps[c]) - t)) if near else -1
+            if best < 0 or abs(int(stamps[best]) - t) > tolerance_ns:
+                lost += 1
+                continue
+            rows[best].append((int(p.id), float(p.pose.position.x), float(p.pose.position.y)))
+    out = []
+    for t, r in zip(scan_t, rows, strict=True):
+        a = np.array(r, np.float64).reshape(-1, 3)
+        n = len(a)
+        ids, xy = a[:, 0].astype(np.int64), a[:, 1:].copy()
+        out.append(TruthScan(int(t), ids, xy, np.full(n, VISIBLE), np.zeros(n, np.int64)))
+    return out, lost

@@ -22,7 +22,11 @@ A region grows from a group of passing cells over connected cells (8-neighbours)
 at least ``outline`` times the group's highest rate (shared with neighbouring groups by a
 watershed): the decision is absolute, the outline relative to the place itself (so a desk's
 region is desk-sized however busy it is, and one busy place never hides another). The outline
-is the boundary of the region's cells.
+is the boundary of the region's cells. A region is kept when, over all its cells together,
+dwell is at least ``REGION_SHARE`` of dwell and transit: a corridor spot where someone stopped
+passes by itself, but the corridor around it, where people walked, is part of its region (in
+heavy traffic on the dev seeds, every transit HAR was such a region; 0.6 dropped them all and
+no place, on the tuning seeds too; 0.7 lost two places there).
 """
 
 from __future__ import annotations
@@ -42,6 +46,7 @@ from harstream.presence.tiles import TILE, TileGrid
 RASTER_CELLS = 1 << 22  # cells' components are labelled on a raster of their extent up to this
 MIN_SUPPORT = 0.1  # share of a cell's kernel that must be observed for its rate to count
 DWELL_SHARE = 0.7  # a place is where people mostly stay: dwell's share of dwell + transit
+REGION_SHARE = 0.6  # ... and over a region's cells together, at least this (see above)
 
 
 @dataclass(frozen=True)
@@ -169,7 +174,17 @@ def regions(f: Field, *, rate_min: float, min_observed_s: float, outline: float)
             keep = mine[f.rate[mine] >= outline * peak]
             sub = components(f.ij[keep])
             out += [np.sort(keep[sub == s]) for s in np.unique(sub[seed[keep]])]
+    out = [r for r in out if _region_share(f, r) >= REGION_SHARE]
     return sorted(out, key=lambda idx: (int(f.ij[idx[0], 0]), int(f.ij[idx[0], 1])))
+
+
+def _region_share(f: Field, idx: IntArray) -> float:
+    """Dwell's share of dwell + transit over a region's cells (1 without transit)."""
+    if f.share is None:
+        return 1.0
+    d = f.dwell[idx]
+    share = np.maximum(f.share[idx], 1e-9)
+    return float(d.sum() / max(float((d / share).sum()), 1e-12))
 
 
 def passes(f: Field, rate_min: float, min_observed_s: float) -> np.ndarray:

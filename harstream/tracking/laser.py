@@ -122,3 +122,21 @@ def _placed(found: ScoredSegments, placed: list[Any]) -> FloatArray:
     rot, shift = planar(placed)
     s = found.scan
     return np.column_stack(apply_planar(rot[s], shift[s], found.centre[:, 0], found.centre[:, 1]))
+
+
+def people_in_world(
+    scans: list[Scan], placed: list[Any], found: ScoredSegments
+) -> list[tuple[FloatArray, IntArray]]:
+    """``harstream run``'s people of a recording's scans (:func:`track_scans`: tracked in the
+    world frame, where furniture stays put while the robot moves), each scan's given back in
+    its laser's frame: (P, 2) centres and (P,) track ids. A scan without TF gives none."""
+    tracker = PeopleTracker()
+    out: list[tuple[FloatArray, IntArray]] = []
+    got = track_scans(tracker, found, [s.t_ns for s in scans], placed)
+    for (xy, _, ids), tr in zip(got, placed, strict=True):
+        if tr is None or len(xy) == 0:
+            out.append((_NO_XY, _NO_IDS))
+            continue
+        back = tr.inverse().apply(np.column_stack([xy, np.zeros(len(xy))]))[:, :2]
+        out.append((np.asarray(back, np.float64), ids))
+    return out

@@ -24,10 +24,12 @@ midpoint) and its unpaired legs, and
    side-on shows the laser one leg and never moves, but fidgets; a chair's leg the classifier
    keeps taking for a leg is as still as the laser's noise (on the real leg_tracker bags, such
    legs spread 1-4 mm; confirming every unmoved lone leg halves the precision there, this rule
-   leaves it as it was). A track started from a pair needs no motion: seated people do not
-   move. A confirmed track is reported while it missed at most SHOW_MISSES scans in a row, and
-   kept (its id with it) until it is not seen for ``drop_s`` (a still one for
-   ``drop_still_s``); ``still=False`` turns the still rule off.
+   leaves it as it was). STILL_S is short because a robot that never stops lights a desk's
+   sitter for 3-4 s per pass (5 s confirmed none of them on harstream's fast-robot floors;
+   2 s left the real bags' people precision as it was). A track started from a pair needs no
+   motion: seated people do not move. A confirmed track is reported while it missed at most
+   SHOW_MISSES scans in a row, and kept (its id with it) until it is not seen for ``drop_s``
+   (a still one for ``drop_still_s``); ``still=False`` turns the still rule off.
 
 Ids are 1, 2, ... in order of creation; a confirmed track keeps its id until dropped.
 """
@@ -54,7 +56,7 @@ ALPHA = 0.95  # confidence smoothing (leg_tracker)
 CONFIRM_HITS = 3
 CONFIRM_C = 0.1
 LONE_MOVE_M = 0.5  # a track only lone legs fed is confirmed once it moved this far ...
-STILL_S = 5.0  # ... or once it stayed put this long,
+STILL_S = 2.0  # ... or once it stayed put this long,
 STILL_SHARE = 0.4  # seen in this share of its scans,
 STILL_JITTER_M = 0.01  # its detections spread this much (furniture is still), off clutter
 SHOW_MISSES = 3  # a confirmed track is reported while it missed at most this many scans

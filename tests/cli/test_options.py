@@ -39,6 +39,7 @@ from tests.conftest import SHARED
 YOLOX = SHARED / "models/yolox_nano/yolox_nano.onnx"
 IMAGE = SHARED / "images/basketball1.png"
 LEGS = SHARED / "laser/leg_tracker"
+MOVING = SHARED / "laser/leg_tracker_benchmarks/general_tracking_moving_1.bag"
 
 
 def _commands() -> dict[str, argparse.ArgumentParser]:
@@ -89,6 +90,7 @@ def files(short_sim, positions_bag, free_map) -> dict[str, str]:
         "yolox": str(YOLOX),
         "image": str(IMAGE),
         "shared_legs": str(LEGS),
+        "moving": str(MOVING),
     }
 
 
@@ -418,6 +420,11 @@ CASES: list[Case] = [
         ("eval-people", "{sim}", "--truth", "{truth}", "--topic", "/scan", "--model", "real+sim",
          "--threshold", "0.5", "--radius", "0.5", "--min-beams", "2", "--json"),
         lambda out, so: 0.0 <= json.loads(so)["recall"] <= 1.0,
+    ),
+    Case(  # truth on a topic: the real benchmark bag's leg_tracker Person messages
+        ("eval-people", "{moving}", "--truth-topic", "/ground_truth_people_tracks", "--json"),
+        lambda out, so: json.loads(so)["visible"] == 153 and json.loads(so)["scans"] == 873,
+        needs=(MOVING,),
     ),
     Case(
         ("demo", "--out-dir", "{out}/demo", "--duration", "20", "--seed", "2", "--format",

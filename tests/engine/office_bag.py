@@ -47,6 +47,37 @@ def _tf(T: Any, t: int, parent: str, child: str, x: float, y: float, yaw: float)
     )
 
 
+def scan_msg(
+    T: Any, t: int, frame: str, angles: np.ndarray, ranges: np.ndarray, lo: float, hi: float
+) -> Any:
+    """A sensor_msgs/LaserScan of ``ranges`` over evenly spaced ``angles``, 10 Hz."""
+    return T["sensor_msgs/msg/LaserScan"](
+        header=_header(T, t, frame),
+        angle_min=float(angles[0]),
+        angle_max=float(angles[-1]),
+        angle_increment=float(angles[1] - angles[0]),
+        time_increment=0.0,
+        scan_time=0.1,
+        range_min=lo,
+        range_max=hi,
+        ranges=np.asarray(ranges, np.float32),
+        intensities=np.zeros(0, np.float32),
+    )
+
+
+def write_ros1(path: Path, msgs: list[tuple[str, str, int, Any]], store: Any) -> Path:
+    """(topic, type, bag time, message) rows, sorted by time, to a ROS1 bag by rosbags."""
+    from rosbags.rosbag1 import Writer
+
+    with Writer(path) as w:
+        conns: dict[str, Any] = {}
+        for topic, typ, t, msg in sorted(msgs, key=lambda m: m[2]):
+            if topic not in conns:
+                conns[topic] = w.add_connection(topic, typ, typestore=store)
+            w.write(conns[topic], t, store.serialize_ros1(msg, typ))
+    return path
+
+
 def robot_path(t_s: float, duration: float) -> tuple[float, float, float]:
     """Map pose: along the corridor (y = 6) east and back, once per half of the recording."""
     f = (t_s / duration) * 2.0
@@ -203,18 +234,7 @@ def messages(
             r = _cast(np.array([lx, ly]), beams + ryaw, segs, np.array(legs).reshape(-1, 2))
             r = r + rng.normal(0, 0.01, len(r))
             r[(r > 10.0) | ~np.isfinite(r)] = np.inf
-            msg = T["sensor_msgs/msg/LaserScan"](
-                header=_header(T, t, "base_laser"),
-                angle_min=float(beams[0]),
-                angle_max=float(beams[-1]),
-                angle_increment=float(beams[1] - beams[0]),
-                time_increment=0.0,
-                scan_time=0.1,
-                range_min=0.05,
-                range_max=10.0,
-                ranges=r.astype(np.float32),
-                intensities=np.zeros(0, np.float32),
-            )
+            msg = scan_msg(T, t, "base_laser", beams, r, 0.05, 10.0)
             out.append(("/base_scan", "sensor_msgs/msg/LaserScan", t + 2000, msg))
             continue
         people = [
@@ -262,15 +282,7 @@ def write(
     ros1 = kind == "bag"
     store = base_store(ros1)
     if ros1:
-        from rosbags.rosbag1 import Writer
-
-        with Writer(path) as w:
-            conns: dict[str, Any] = {}
-            for topic, typ, t, msg in messages(True, duration, sensor=sensor, map_every=map_every):
-                if topic not in conns:
-                    conns[topic] = w.add_connection(topic, typ, typestore=store)
-                w.write(conns[topic], t, store.serialize_ros1(msg, typ))
-        return path
+        return write_ros1(path, messages(True, duration, sensor=sensor, map_every=map_every), store)
     from rosbags.rosbag2 import StoragePlugin
     from rosbags.rosbag2 import Writer as Writer2
 

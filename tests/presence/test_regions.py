@@ -381,3 +381,27 @@ def test_a_cell_where_people_mostly_walk_does_not_pass():
     f = Field(0.2, ij, np.full(3, 60.0), one, one, one, share)
     assert passes(f, 0.05, 10.0).tolist() == [True, False, True]
     assert passes(Field(0.2, ij, np.full(3, 60.0), one, one, one), 0.05, 10.0).all()
+
+
+def test_a_region_where_people_mostly_walk_is_dropped_though_its_peak_passes():
+    """A row of five cells whose middle one passes (share 0.9: a corridor spot where someone
+    stopped) while the rest, at the same rate, were mostly walked through (share 0.2): over the
+    region dwell is 0.24 of the person-seconds, under REGION_SHARE, so no region; with the
+    neighbours at 0.6 it is 0.64, and the region stays (issue 27's heavy-traffic
+    corridors: every transit HAR of the dev seeds went, no place was lost)."""
+    from harstream.presence.regions import REGION_SHARE, Field, regions
+
+    ij = np.array([[0, k] for k in range(5)], np.int64)
+    one = np.ones(5)
+    low = np.array([0.0, 0.0, 0.1, 0.0, 0.0])
+    for side, kept in ((0.2, False), (0.6, True)):
+        share = np.array([side, side, 0.9, side, side])
+        got = regions(
+            Field(0.2, ij, np.full(5, 60.0), one, one, low, share),
+            rate_min=0.05,
+            min_observed_s=10.0,
+            outline=0.25,
+        )
+        total = 5.0 / (4 / side + 1 / 0.9)
+        assert (total >= REGION_SHARE) == kept
+        assert [r.tolist() for r in got] == ([[0, 1, 2, 3, 4]] if kept else [])

@@ -27,7 +27,7 @@ from harstream.sources.convert import Scan, beam_angles
 from harstream.sources.types import base_store
 from harstream.tracking.laser import people_per_scan
 from harstream.tracking.people import PeopleTracker
-from tests.engine.office_bag import T0, _header, _tf
+from tests.engine.office_bag import T0, _tf, scan_msg, write_ros1
 
 ROOM = types.SimpleNamespace(
     walls=np.array([[0, 0, 8, 0], [8, 0, 8, 6], [8, 6, 0, 6], [0, 6, 0, 0]], float),
@@ -141,6 +141,27 @@ def test_still_lone_legs_need_jitter_hits_and_time():
     assert run(0.015, still=False) is None
 
 
+def test_a_sitter_glimpsed_on_each_pass_of_a_moving_robot_is_confirmed_within_the_pass():
+    """A robot that never stops (1 m/s, a desk beside its route) sees a seated person's one leg
+    for 3.5 s per pass, 30 s apart (issue 27's fast-robot floors: a sitter lit for 3-4 s per
+    pass was never confirmed while STILL_S was 5 s). Tracked in the world frame, where the sitter
+    is still: each pass confirms them before it ends, and the track is gone between passes."""
+    rng = np.random.default_rng(7)
+    tr = PeopleTracker()
+    shown_in: list[int] = []
+    for p in range(5):
+        t0 = p * 30.0
+        confirmed = False
+        for k in range(35):  # 10 Hz for 3.5 s
+            leg = np.array([[4.0, 2.0]]) + rng.normal(0, 0.015, (1, 2))
+            out = tr.update(round((t0 + k / 10) * 1e9), leg, np.full(1, 0.6), np.zeros((0, 2)))
+            confirmed |= len(out.ids) > 0
+        shown_in.append(confirmed)
+        gone = tr.update(round((t0 + 20) * 1e9), np.zeros((0, 2)), np.zeros(0), np.zeros((0, 2)))
+        assert len(gone.ids) == 0
+    assert shown_in == [True] * 5
+
+
 def test_a_still_leg_among_non_leg_segments_is_clutter():
     """A chair's leg the classifier takes for a leg in 80 % of the scans, jittering like a
     person, with two more of the chair's parts beside it that are never taken for legs: the
@@ -164,8 +185,6 @@ def test_a_still_leg_among_non_leg_segments_is_clutter():
 def write_bag(path: Path, ranges: list[np.ndarray]) -> Path:
     """A ROS1 bag of the scans: LaserScan in base_laser at 10 Hz, TF map -> odom -> base_link
     (the robot still at POSE) -> base_laser."""
-    from rosbags.rosbag1 import Writer
-
     store = base_store(True)
     T = store.types
     msgs = [
@@ -185,26 +204,9 @@ def write_bag(path: Path, ranges: list[np.ndarray]) -> Path:
         msgs.append(("/tf", "tf2_msgs/msg/TFMessage", t, tf))
     for k, r in enumerate(ranges):
         t = T0 + k * 100_000_000
-        scan = T["sensor_msgs/msg/LaserScan"](
-            header=_header(T, t, "base_laser"),
-            angle_min=float(ANGLES[0]),
-            angle_max=float(ANGLES[-1]),
-            angle_increment=float(ANGLES[1] - ANGLES[0]),
-            time_increment=0.0,
-            scan_time=0.1,
-            range_min=S.LASER_MIN,
-            range_max=S.LASER_MAX,
-            ranges=r.astype(np.float32),
-            intensities=np.zeros(0, np.float32),
-        )
+        scan = scan_msg(T, t, "base_laser", ANGLES, r, S.LASER_MIN, S.LASER_MAX)
         msgs.append(("/base_scan", "sensor_msgs/msg/LaserScan", t + 2000, scan))
-    with Writer(path) as w:
-        conns: dict[str, object] = {}
-        for topic, typ, t, msg in sorted(msgs, key=lambda m: m[2]):
-            if topic not in conns:
-                conns[topic] = w.add_connection(topic, typ, typestore=store)
-            w.write(conns[topic], t, store.serialize_ros1(msg, typ))
-    return path
+    return write_ros1(path, msgs, store)
 
 
 def test_harstream_run_gives_dwell_positions_of_a_person_seated_side_on(tmp_path):
