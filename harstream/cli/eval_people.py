@@ -20,8 +20,9 @@ def register(sub: Any) -> None:
     p = sub.add_parser(
         "eval-people",
         help=help_of("eval-people"),
-        description="Run harstream legs's detector and tracker on a recording's scans and "
-        "score the confirmed people against truth (a simulator truth file, "
+        description="Run harstream's leg detector and people tracker on a recording's scans (in "
+        "the world frame, as harstream run tracks them, when the recording has TF; else in the "
+        "laser's) and score the confirmed people against truth (a simulator truth file, "
         "harstream.people-truth/1 JSON in the laser frame, or leg_tracker Person messages on a "
         "topic of the recording, as leg_tracker_benchmarks' bags carry): MOTA, MOTP, id "
         "switches, per-scan recall and precision, recall by what people were doing.",
