@@ -15,7 +15,7 @@ from harstream.errors import ParameterError, UsageError
 from harstream.geometry.occupancy import OccupancyMap
 from harstream.observation import IntArray, Observations
 from harstream.preprocess.reject import KEPT
-from harstream.presence.model import DWELL, TRANSIT, UNKNOWN, PresenceResult
+from harstream.presence.result import DWELL, TRANSIT, UNKNOWN, PresenceResult
 from harstream.sources.positions import FORMATS, read_positions
 
 

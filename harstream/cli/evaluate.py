@@ -45,7 +45,7 @@ from harstream.evaluation.metrics import (
     read_truth,
 )
 from harstream.evaluation.places import score_places
-from harstream.presence.model import PresenceResult
+from harstream.presence.result import PresenceResult
 from harstream.sinks.files import json_text
 from harstream.sinks.geojson import read_regions
 

@@ -17,7 +17,8 @@ from harstream.cli.common import (
 )
 from harstream.engine.regions import RegionsResult, find_regions
 from harstream.engine.values import PATH, arg
-from harstream.presence.model import PresenceModel, PresenceResult
+from harstream.presence.model import PresenceModel
+from harstream.presence.result import PresenceResult
 from harstream.sinks.geojson import write_hars
 from harstream.sinks.table import write_points
 

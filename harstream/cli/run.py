@@ -25,7 +25,7 @@ from harstream.cli.regions import meta_of, presence_params
 from harstream.engine.config import RunConfig, config_options
 from harstream.engine.values import PATH, arg
 from harstream.errors import HarstreamError, ParameterError
-from harstream.presence.model import PresenceResult
+from harstream.presence.result import PresenceResult
 from harstream.sinks.geojson import event_json, har_json
 
 NS = 1_000_000_000

@@ -33,7 +33,8 @@ from harstream.engine.config import RunConfig
 from harstream.errors import HarstreamError, ParameterError
 from harstream.observation import Observations
 from harstream.presence.merge import Part, merged, part_of
-from harstream.presence.model import CellTable, PresenceModel, PresenceResult
+from harstream.presence.model import PresenceModel
+from harstream.presence.result import CellTable, PresenceResult
 
 _FIELDS = ("t_ns", "xy", "source", "robot_xy", "score", "status", "track")
 

@@ -15,7 +15,7 @@ from harstream.engine.regions import RegionsResult
 from harstream.geometry.occupancy import OccupancyMap
 from harstream.geometry.raster import Heatmap
 from harstream.observation import FloatArray, IntArray
-from harstream.presence.model import PresenceResult
+from harstream.presence.result import PresenceResult
 from harstream.sources.recording import Message, TopicInfo
 
 

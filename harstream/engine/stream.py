@@ -41,7 +41,8 @@ from harstream.perception.given import place_given
 from harstream.perception.laser_stage import LaserStage, Periods
 from harstream.perception.people import LaserPeople, jpeg
 from harstream.preprocess.reject import preprocess
-from harstream.presence.model import PresenceModel, PresenceResult
+from harstream.presence.model import PresenceModel
+from harstream.presence.result import PresenceResult
 from harstream.sources import convert
 from harstream.sources.recording import Message, Recording
 

@@ -19,8 +19,9 @@ from harstream.errors import SourceError
 from harstream.geometry.occupancy import OccupancyMap
 from harstream.observation import IntArray, Observations
 from harstream.preprocess.reject import KEPT, preprocess
-from harstream.presence.model import DWELL, TRANSIT, UNKNOWN, PresenceModel, PresenceResult
+from harstream.presence.model import PresenceModel
 from harstream.presence.params import MAX_PERIOD_S, PresenceParams
+from harstream.presence.result import DWELL, TRANSIT, UNKNOWN, PresenceResult
 
 NS = 1_000_000_000
 MARGIN = 1.0  # metres a fixed observer sees beyond the data's extent

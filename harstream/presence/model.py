@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import math
 import warnings
-from dataclasses import dataclass, field
 
 import numpy as np
 import numpy.typing as npt
@@ -30,6 +29,7 @@ from harstream.presence.fov import MIN_SEEN, FieldOfView, rays_in_view
 from harstream.presence.params import NOISE, PresenceParams
 from harstream.presence.reach import DetectorReach
 from harstream.presence.regions import Field, outline, passes, regions, smooth
+from harstream.presence.result import DWELL, TRANSIT, UNKNOWN, CellTable, PresenceResult, cell_key
 from harstream.presence.tiles import TileGrid
 from harstream.tracking.chain import TrackChainer
 
@@ -37,45 +37,6 @@ NS = 1_000_000_000
 ID_FORGET_NS = 3600 * NS  # a track id not seen for an hour of bag time is a new track after
 MIN_AUTO_SIGMA = 30  # thinned dwell positions needed before sigma=auto is chosen
 DISC_VIEW_NS = 500_000_000  # given positions: messages this close share one view
-DWELL, TRANSIT, UNKNOWN = "dwell", "transit", "unknown"
-
-
-@dataclass
-class PresenceResult:
-    """Everything the presence method found, one row per input position.
-
-    Attributes:
-        obs: the observations, in input order.
-        status: (N,) ``dwell``, ``transit`` or the rejection reason.
-        track: (N,) track id (-1 for rejected positions).
-        rate: (N,) the rate at the position's cell (NaN where not observed or rejected).
-        cluster: (N,) id of the HAR whose cells hold the position (-1: none).
-        hars: the regions.
-        params: the parameters asked for; sigma (m) the one used, sigma_note how it was chosen.
-        observer: ``sensors`` (coverage from what was looked at) or ``fixed`` (position files
-            without a robot: the data's extent observed for its whole span).
-        totals: seconds observed (summed over cells' area, m2 s), dwell and transit
-            person-seconds, grid tiles.
-        seconds: wall time per stage.
-    """
-
-    obs: Observations
-    status: npt.NDArray[np.str_]
-    track: IntArray
-    rate: FloatArray
-    cluster: IntArray
-    hars: list[Har]
-    params: PresenceParams
-    sigma: float
-    sigma_note: str
-    observer: str
-    totals: dict[str, float]
-    seconds: dict[str, float] = field(default_factory=dict)
-
-    @property
-    def kept(self) -> npt.NDArray[np.bool_]:
-        """(N,) dwell positions inside a HAR."""
-        return np.asarray((self.status == DWELL) & (self.cluster >= 0))
 
 
 class PresenceModel:
@@ -408,7 +369,7 @@ class PresenceModel:
         cell_har = np.full(len(f.ij), -1, np.int64)
         for label, cells in enumerate(self._regions):
             cell_har[cells] = self.tracker.label_ids[label]
-        key = _key(f.ij)
+        key = cell_key(f.ij)
         order = np.argsort(key)
         return CellTable(self.params.cell, key[order], f.rate[order], cell_har[order])
 
@@ -440,42 +401,3 @@ class PresenceModel:
             self.observer,
             self.totals(),
         )
-
-
-@dataclass(frozen=True)
-class CellTable:
-    """Cells (sorted keys), their rate and the HAR id holding each (-1: none)."""
-
-    cell: float
-    key: IntArray
-    rate: FloatArray
-    har: IntArray
-
-    def lookup(self, xy: FloatArray) -> tuple[FloatArray, IntArray]:
-        """(N,) rate at each point's cell (NaN: not observed) and its HAR id (-1: none)."""
-        n = len(xy)
-        rate = np.full(n, np.nan)
-        har = np.full(n, -1, np.int64)
-        finite = np.isfinite(xy).all(axis=1)
-        if len(self.key) == 0 or not finite.any():
-            return rate, har
-        q = _key(np.floor(np.asarray(xy, np.float64)[finite] / self.cell).astype(np.int64))
-        pos = np.minimum(np.searchsorted(self.key, q), len(self.key) - 1)
-        hit = self.key[pos] == q
-        idx = np.flatnonzero(finite)
-        rate[idx[hit]] = self.rate[pos[hit]]
-        har[idx[hit]] = self.har[pos[hit]]
-        return rate, har
-
-    def at_positions(
-        self, xy: FloatArray, status: npt.NDArray[np.str_]
-    ) -> tuple[FloatArray, IntArray]:
-        """:meth:`lookup` for a positions table: rejected positions get NaN and -1."""
-        rate, har = self.lookup(xy)
-        ok = np.isin(status, (DWELL, TRANSIT, UNKNOWN))
-        rate[~ok], har[~ok] = np.nan, -1
-        return rate, har
-
-
-def _key(ij: IntArray) -> IntArray:
-    return np.asarray((ij[:, 0] << 32) + ij[:, 1], np.int64)

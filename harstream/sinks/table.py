@@ -13,7 +13,7 @@ from harstream.sinks.files import put_in_place, side_name, write_atomic
 if TYPE_CHECKING:  # the results' modules pull in scipy: not for `harstream info`
     from harstream.engine.regions import RegionsResult
     from harstream.observation import IntArray
-    from harstream.presence.model import PresenceResult
+    from harstream.presence.result import PresenceResult
 
 POINTS_COLUMNS = ("t", "x", "y", "density", "kept", "cluster")
 PRESENCE_POINTS_COLUMNS = ("t", "x", "y", "track", "status", "rate", "cluster")
@@ -40,7 +40,7 @@ def write_points(path: str | Path, result: RegionsResult | PresenceResult) -> No
     status dwell / transit / the rejection reason, rate at the position's cell (NaN where not
     observed), cluster the HAR whose cells hold it (-1: none).
     """
-    from harstream.presence.model import PresenceResult  # scipy: not at import time
+    from harstream.presence.result import PresenceResult  # scipy: not at import time
 
     t = ns_to_seconds_text(result.obs.t_ns)
     if isinstance(result, PresenceResult):
@@ -85,7 +85,7 @@ def write_positions(path: str | Path, result: RegionsResult | PresenceResult) ->
     A ``.parquet`` path writes Parquet instead (pyarrow, which rerun-sdk brings), with ``t_ns``
     int64 nanoseconds in place of ``t`` and NaN x/y for unplaced detections.
     """
-    from harstream.presence.model import PresenceResult  # scipy: not at import time
+    from harstream.presence.result import PresenceResult  # scipy: not at import time
 
     if Path(path).suffix.lower() == ".parquet":
         _write_parquet(Path(path), result)
@@ -115,7 +115,7 @@ def _write_parquet(path: Path, result: RegionsResult | PresenceResult) -> None:
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    from harstream.presence.model import PresenceResult  # scipy: not at import time
+    from harstream.presence.result import PresenceResult  # scipy: not at import time
 
     columns = {
         "t_ns": pa.array(result.obs.t_ns, pa.int64()),

@@ -253,8 +253,9 @@ def test_online_updates_report_what_was_settled_and_found():
     for 4 minutes and a walker, a fixed observer; an update part-way settles only what is
     known, the final one everything; rows, statuses, tracks, counts, the HAR and its event,
     the heatmaps, and the dwell / transit person-seconds."""
-    from harstream.presence.model import DWELL, TRANSIT, PresenceModel
+    from harstream.presence.model import PresenceModel
     from harstream.presence.params import PresenceParams
+    from harstream.presence.result import DWELL, TRANSIT
 
     rng = np.random.default_rng(2)
     m = PresenceModel(PresenceParams(), heatmap=True)
