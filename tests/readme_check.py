@@ -92,6 +92,9 @@ RECIPES: dict[str, Recipe] = {
     "harstream eval --worlds 10 --regime all --seed 400 --duration 1200 --methods presence": Recipe(
         slow=True
     ),
+    "harstream eval --worlds 10 --regime all --seed 410 --duration 1200 --methods presence": Recipe(
+        slow=True
+    ),
     "harstream eval-people "
     "../shared/data/laser/leg_tracker_benchmarks/general_tracking_moving_1.bag": Recipe(
         shared=True
