@@ -305,9 +305,8 @@ def truth_from_people_messages(
     returns (median 0.15 m from the nearest one, 75 % within 0.3 m; in base_link 0.83 m, odom
     24 m), and five scans later they no longer do (0.76 m). Their bag time is the stamp of the
     scan they annotate (within 10 ms; the scan's own bag time is 64 ms later), so each person
-    joins the scan whose header stamp (``scan_t``) is nearest, within ``tolerance_ns``; every
-    scan is a
-    truth scan, empty where nobody was annotated, as the benchmark's own scorer
+    joins the scan whose header stamp (``scan_t``) is nearest, within ``tolerance_ns``. Every
+    scan is a truth scan, empty where nobody was annotated, as the benchmark's own scorer
     (``clear_mot.py``) counts a false positive on every scan. Returns the scans and how many
     people had no scan near."""
     stamps = np.asarray(scan_t, np.int64)

@@ -179,7 +179,9 @@ def regions(f: Field, *, rate_min: float, min_observed_s: float, outline: float)
 
 
 def _region_share(f: Field, idx: IntArray) -> float:
-    """Dwell's share of dwell + transit over a region's cells (1 without transit)."""
+    """Dwell's share of dwell + transit over a region's cells (1 without transit). Each cell's
+    transit is dwell (1 - share) / share: every cell of a region has dwell (its rate is at
+    least the outline's share of the peak), so its share is never 0."""
     if f.share is None:
         return 1.0
     d = f.dwell[idx]
