@@ -61,7 +61,8 @@ def register(sub: Any) -> None:
         "--min-beams",
         type=arg(COUNT),
         default=MIN_BEAMS,
-        help=f"returns on a person's better-seen leg for them to count as visible ({MIN_BEAMS})",
+        help=f"returns on a person's better-seen leg for them to count as visible ({MIN_BEAMS}; "
+        "truth on a topic has no returns: every annotated person is visible)",
     )
     p.add_argument("--json", action="store_true", help="print the scores as JSON")
     p.set_defaults(run=run)

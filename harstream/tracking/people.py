@@ -26,8 +26,9 @@ midpoint) and its unpaired legs, and
    legs spread 1-4 mm; confirming every unmoved lone leg halves the precision there, this rule
    leaves it as it was). STILL_S is short because a robot that never stops lights a desk's
    sitter for 3-4 s per pass (5 s confirmed none of them on harstream's fast-robot floors;
-   2 s left the real bags' people precision as it was). A track started from a pair needs no
-   motion: seated people do not move. A confirmed track is reported while it missed at most
+   2 s left the real bags' people precision as it was, scored with the shipped model, which
+   was trained on them). A track started from a pair needs no motion: seated people do not
+   move. A confirmed track is reported while it missed at most
    SHOW_MISSES scans in a row, and kept (its id with it) until it is not seen for ``drop_s``
    (a still one for ``drop_still_s``); ``still=False`` turns the still rule off.
 
