@@ -217,7 +217,7 @@ class Coverage:
         if looked is None:
             looked = TileGrid(grid.cell, half_life_ns=grid.half_life_ns)
         self.looked = looked
-        self._discs: dict[tuple[int, int], FloatArray] = {}
+        self._discs: dict[tuple[int, int, float], FloatArray] = {}
         self._discs_map: OccupancyMap | None = None
 
     def __getstate__(self) -> dict[str, Any]:
@@ -289,12 +289,15 @@ class Coverage:
         rays: npt.NDArray[np.bool_] | None = None,
     ) -> FloatArray:
         """The view polygon of a robot at ``centre`` (from the centre of its cell; the map
-        ray-cast is cached per cell for one map), over the rays in view (None: all)."""
+        ray-cast is cached per cell and view range for one map), over the rays in view (None:
+        all). The range is part of the key: a given detector's reach is learnt as it goes, and
+        a robot parked in one cell would otherwise keep its first, shorter disc for good."""
         if occupancy is not self._discs_map or len(self._discs) > 100_000:
             self._discs, self._discs_map = {}, occupancy
         i, j = self.grid.cell_of(np.asarray(centre)[None, :])[0].tolist()
         c = (np.array([i, j], np.float64) + 0.5) * self.grid.cell
-        reach = self._discs.get((i, j))
+        key = (i, j, float(view_range))
+        reach = self._discs.get(key)
         if reach is None:
-            reach = self._discs[(i, j)] = disc_reach(c, view_range, occupancy)
+            reach = self._discs[key] = disc_reach(c, view_range, occupancy)
         return sector_polygon(c, reach, np.ones(DISC_RAYS, bool) if rays is None else rays)

@@ -7,8 +7,11 @@
   0.33° one — never beyond the scan's ``range_max``, and never beyond ``LASER_CAP_M`` (a cap
   chosen, not measured: farther, a heading error of 1° already moves a person 14 cm).
 * **Given positions** (a detector harstream does not run): as far as it reports people: the
-  ``QUANTILE`` of the detections' distances from the robot so far (``DEFAULT_MAX_RANGE`` until
-  ``MIN_SEEN`` detections have been seen); its positions are not range-rejected.
+  ``QUANTILE`` of the detections' distances from the robot so far, plus ``MARGIN_M``
+  (``DEFAULT_MAX_RANGE`` until ``MIN_SEEN`` detections have been seen); its positions are not
+  range-rejected. The detections show how far it saw people, a lower bound of how far it sees:
+  without the margin, a place straddling the farthest detections is observed on its far side
+  only where someone was seen, and its rate there is inflated towards 1.
 * **Camera**: ``DEFAULT_MAX_RANGE``.
 
 >>> import numpy as np
@@ -17,7 +20,7 @@
 >>> round(laser_reach(np.radians(np.arange(0, 270, 0.33)), 30.0), 2)
 8.0
 >>> r = DetectorReach(); r.add(np.linspace(0.5, 6.0, 200)); round(r.value, 1)
-5.9
+6.4
 """
 
 from __future__ import annotations
@@ -36,6 +39,7 @@ LASER_CAP_M = 8.0
 QUANTILE = 0.98
 MIN_SEEN = 50
 BIN_M = 0.1
+MARGIN_M = 0.5  # metres beyond the farthest detections (a kernel's width, sigma's default)
 MAX_M = 50.0
 
 
@@ -68,9 +72,10 @@ class DetectorReach:
 
     @property
     def value(self) -> float:
-        """Metres: the QUANTILE of the distances (to the top of its bin), or the default."""
+        """Metres: the QUANTILE of the distances (to the top of its bin) plus MARGIN_M, or the
+        default."""
         n = self.seen
         if n < MIN_SEEN:
             return DEFAULT_MAX_RANGE
         k = int(np.searchsorted(np.cumsum(self.counts), QUANTILE * n))
-        return max(float((k + 1) * BIN_M), 1.0)
+        return max(float((k + 1) * BIN_M) + MARGIN_M, 1.0)

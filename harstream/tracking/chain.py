@@ -5,7 +5,10 @@ one time stamp of a position file). Each is matched to a live track by an optima
 (``scipy.optimize.linear_sum_assignment``) on their distances, gated:
 
 * a track last seen ``dt`` seconds ago takes a detection within ``gate + max_speed * dt``
-  metres, for ``dt`` up to ``max_gap_s``;
+  metres, for ``dt`` up to ``max_gap_s`` — ``gate + FIRST_SPEED * dt`` while it has been seen
+  once: a single detection may be a false alarm, and a person who comes into view just after
+  it must not inherit it (a walk of 2.5 m/s from it is a jump no one made; the false start
+  then reads as motion, and the sitter's first seconds as transit: given-noisy floors);
 * after that, for up to ``still_gap_s``, only a detection within ``still_gate`` of where the
   track was last seen: a person sitting still whom the robot looks at again a minute later is
   the same track (a passer-by who ends up there is harmless: his own speed decides his dwell).
@@ -31,6 +34,7 @@ from harstream.observation import FloatArray, IntArray
 NS = 1_000_000_000
 GATE = 0.4  # metres between two consecutive detections of a person, plus ...
 MAX_SPEED = 2.5  # ... m/s times the time between them
+FIRST_SPEED = 1.5  # ... for a track seen once: a brisk walk
 MAX_GAP_S = 2.0
 STILL_GATE = 0.5
 STILL_GAP_S = 60.0
@@ -62,6 +66,7 @@ class TrackChainer:
         self._id = np.zeros(0, np.int64)
         self._t = np.zeros(0, np.int64)
         self._xy = np.zeros((0, 2))
+        self._once = np.zeros(0, bool)  # seen once so far
 
     @property
     def n_live(self) -> int:
@@ -73,6 +78,7 @@ class TrackChainer:
         pts = np.asarray(xy, np.float64).reshape(-1, 2)
         keep = (t_ns - self._t) <= self.still_gap_s * NS
         self._id, self._t, self._xy = self._id[keep], self._t[keep], self._xy[keep]
+        self._once = self._once[keep]
         ids = np.zeros(len(pts), np.int64)
         if len(pts) == 0:
             return ids
@@ -81,12 +87,14 @@ class TrackChainer:
             dt = (t_ns - self._t) / NS
             dist = np.hypot(*(pts[:, None, :] - self._xy[None, :, :]).transpose(2, 0, 1))
             recent = dt <= self.max_gap_s
-            gate = np.where(recent, self.gate + self.max_speed * dt, self.still_gate)
+            speed = np.where(self._once, min(FIRST_SPEED, self.max_speed), self.max_speed)
+            gate = np.where(recent, self.gate + speed * dt, self.still_gate)
             cost = np.where(dist <= gate[None, :], dist + np.where(recent, 0.0, 1.0), _FAR)
             rows, cols = assign(cost)
             ids[rows] = self._id[cols]
             self._t[cols] = t_ns
             self._xy[cols] = pts[rows]
+            self._once[cols] = False
             taken[rows] = True
         new = np.flatnonzero(~taken)
         if len(new):
@@ -96,6 +104,7 @@ class TrackChainer:
             self._id = np.r_[self._id, fresh]
             self._t = np.r_[self._t, np.full(len(new), t_ns, np.int64)]
             self._xy = np.vstack([self._xy, pts[new]])
+            self._once = np.r_[self._once, np.ones(len(new), bool)]
         return ids
 
 

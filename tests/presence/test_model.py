@@ -145,6 +145,28 @@ def test_given_positions_observe_a_disc_each_message_counted_once():
     assert u.coverage.grid.total() == 0.0
 
 
+def test_a_parked_robot_sees_as_far_as_its_detector_is_learnt_to_reach():
+    """A robot that never moves, a given detector that reports people out to 7 m: until its
+    reach is learnt the disc is the default 5 m, afterwards 7 m — the disc cached for the robot's
+    cell must follow the reach (it once kept the first 5 m disc for good: a desk at 6.5 m was
+    observed only where someone was seen, its rate 3 person-s per s, and two desks merged)."""
+    from harstream.presence.model import PresenceModel
+    from harstream.presence.params import PresenceParams
+    from harstream.presence.reach import MIN_SEEN
+
+    m = PresenceModel(PresenceParams())
+    assert m.given_reach == pytest.approx(5.0)
+    n = 4 * MIN_SEEN
+    t = 10**9 + np.arange(n, dtype=np.int64) * 10**9  # one message a second, each its own view
+    poses = np.tile([[0.0, 0.0, np.nan]], (n, 1))
+    seen = [np.array([[7.0 * np.cos(a), 7.0 * np.sin(a)]]) for a in np.linspace(0, 6, n)]
+    for k in range(0, n, 10):  # in batches, as the engine hands them on
+        m.observe_discs(poses[k : k + 10], np.ones(10), t[k : k + 10], None, seen[k : k + 10])
+    assert m.given_reach >= 6.9
+    far = _observed(m, [0.0, -6.5])[0]  # nobody was ever seen there
+    assert far >= n - MIN_SEEN - 10  # seen from the batch that learnt the reach on
+
+
 def test_the_learnt_field_of_view_turns_with_the_robot():
     """Detections always straight ahead of a robot that turns: once MIN_SEEN are counted, its
     later discs cover what is ahead of it and not what is behind."""

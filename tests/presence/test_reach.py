@@ -10,7 +10,7 @@ import pytest
 
 from harstream.cli import main
 from harstream.preprocess.reject import DEFAULT_MAX_RANGE
-from harstream.presence.reach import LASER_CAP_M, DetectorReach, laser_reach
+from harstream.presence.reach import LASER_CAP_M, MARGIN_M, DetectorReach, laser_reach
 
 
 def test_a_laser_finds_legs_as_far_as_its_beams_and_range_allow():
@@ -22,11 +22,11 @@ def test_a_laser_finds_legs_as_far_as_its_beams_and_range_allow():
     assert laser_reach(fine, math.inf) == LASER_CAP_M
 
 
-def test_a_detector_reaches_as_far_as_it_reports_people():
+def test_a_detector_reaches_as_far_as_it_reports_people_and_a_margin():
     r = DetectorReach()
     assert r.value == DEFAULT_MAX_RANGE  # nothing seen yet
     r.add(np.r_[np.linspace(1.0, 7.5, 500), [np.nan, 40.0]])
-    assert 7.2 <= r.value <= 7.6
+    assert 7.2 + MARGIN_M <= r.value <= 7.6 + MARGIN_M
 
 
 def _far_desk_csv(path, desk_y: float = 5.5, detector_m: float = 6.0):

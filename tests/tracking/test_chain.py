@@ -36,9 +36,24 @@ def test_a_gap_ends_a_walking_track_but_a_still_person_is_found_again():
 def test_the_gate_grows_with_the_time_between_detections():
     chain = TrackChainer(gate=0.4, max_speed=2.5)
     a = chain.update(0, np.array([[0.0, 0.0]]))
-    assert chain.update(NS // 10, np.array([[0.6, 0.0]]))[0] == a[0]  # 0.4 + 0.25 m
-    b = chain.update(NS // 10 + NS // 10, np.array([[2.0, 0.0]]))  # 1.4 m in 0.1 s: someone else
+    assert chain.update(NS // 10, np.array([[0.5, 0.0]]))[0] == a[0]  # seen once: 0.4 + 0.15 m
+    assert chain.update(2 * NS // 10, np.array([[1.1, 0.0]]))[0] == a[0]  # then 0.4 + 0.25 m
+    b = chain.update(3 * NS // 10, np.array([[2.5, 0.0]]))  # 1.4 m in 0.1 s: someone else
     assert b[0] != a[0]
+
+
+def test_a_detection_seen_once_lends_its_track_only_within_a_brisk_walk():
+    """A false alarm, then 1.5 s later someone coming into view 3 m from it: not its track
+    (0.4 + 1.5 m/s x 1.5 s = 2.65 m); the same jump from a track seen twice is taken (2.5 m/s)."""
+    chain = TrackChainer()
+    ghost = chain.update(0, np.array([[0.0, 0.0]]))
+    assert chain.update(3 * NS // 2, np.array([[3.0, 0.0]]))[0] != ghost[0]
+    walker = TrackChainer()
+    w = walker.update(0, np.array([[0.0, 0.0]]))
+    walker.update(NS // 10, np.array([[0.1, 0.0]]))
+    assert walker.update(NS // 10 + 3 * NS // 2, np.array([[3.1, 0.0]]))[0] == w[0]
+    with pytest.raises(ParameterError, match="max_speed"):
+        TrackChainer(max_speed=0.0)
 
 
 def test_input_order_is_kept_and_bad_parameters_refused():
