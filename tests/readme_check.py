@@ -96,9 +96,8 @@ RECIPES: dict[str, Recipe] = {
         slow=True
     ),
     "harstream eval-people "
-    "../shared/data/laser/leg_tracker_benchmarks/general_tracking_moving_1.bag": Recipe(
-        shared=True
-    ),
+    "../shared/data/laser/leg_tracker_benchmarks/general_tracking_moving_1.bag "
+    "--bearings=-80,12": Recipe(shared=True),
     "harstream regions ../shared/data/positions/eth_ucy/students001.txt --hars-out "
     "recordings/students001.hars.geojson --points-out recordings/students001.points.csv": Recipe(
         shared=True

@@ -8,7 +8,17 @@ import warnings
 from typing import Any
 
 from harstream.cli import help_of
-from harstream.engine.values import COUNT, FILE, FRACTION, LEG_MODEL, PATH, POSITIVE, TOPIC, arg
+from harstream.engine.values import (
+    BEARINGS,
+    COUNT,
+    FILE,
+    FRACTION,
+    LEG_MODEL,
+    PATH,
+    POSITIVE,
+    TOPIC,
+    arg,
+)
 from harstream.errors import ParameterError
 from harstream.evaluation.people import BENCHMARK_RADIUS, MIN_BEAMS, RADIUS, STATES, MotScore
 from harstream.perception.leg_model import THRESHOLD
@@ -64,6 +74,14 @@ def register(sub: Any) -> None:
         help=f"returns on a person's better-seen leg for them to count as visible ({MIN_BEAMS}; "
         "truth on a topic has no returns: every annotated person is visible)",
     )
+    p.add_argument(
+        "--bearings",
+        type=arg(BEARINGS),
+        metavar="MIN,MAX",
+        help="score only people (truth and tracks) at bearings MIN..MAX degrees in the laser "
+        "frame (default: all); leg_tracker_benchmarks' general-tracking scorer uses "
+        "--bearings=-80,12 (with '=': a value may start with '-')",
+    )
     p.add_argument("--json", action="store_true", help="print the scores as JSON")
     p.set_defaults(run=run)
 
@@ -99,6 +117,10 @@ def run(args: argparse.Namespace) -> int:
     else:
         clf = leg_classifier(args.model)
         hyps = hyps_from_legs(people_per_scan(scans, clf.scores, args.threshold))
+    if args.bearings is not None:
+        from harstream.evaluation.people import within_bearings
+
+        truth, hyps = (within_bearings(list(x), *args.bearings) for x in (truth, hyps))
     score = clear_mot(truth, hyps, radius, args.min_beams)
     if score.scans == 0:
         raise ParameterError(
@@ -108,7 +130,7 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         print(json_text(score.as_dict(), indent=None), end="")
         return 0
-    for line in report(score, radius, args.min_beams, truth_topic):
+    for line in report(score, radius, args.min_beams, truth_topic, args.bearings):
         print(line)
     return 0
 
@@ -166,7 +188,11 @@ def _read(
 
 
 def report(
-    score: MotScore, radius: float, min_beams: int, truth_topic: str | None = None
+    score: MotScore,
+    radius: float,
+    min_beams: int,
+    truth_topic: str | None = None,
+    bearings: tuple[float, float] | None = None,
 ) -> list[str]:
     """The scores as lines of text (with truth on a topic, also in the benchmark's terms)."""
 
@@ -180,6 +206,7 @@ def report(
     )
     lines = [
         f"{score.scans:,} scans scored; {seen}, matched within {radius:g} m"
+        + (f", bearings {bearings[0]:g}..{bearings[1]:g} deg" if bearings else "")
         + (f"; {score.unmatched_scans:,} truth scans had no scan" if score.unmatched_scans else ""),
         f"  recall     {pct(score.recall)}  ({score.matches:,} found, {score.misses:,} missed)",
         f"  precision  {pct(score.precision)}  ({score.false_alarms:,} false alarms)",

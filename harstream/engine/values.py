@@ -175,6 +175,16 @@ def numbers_of(kind: Kind) -> Kind:
     return Kind(f"comma-separated numbers, each {kind.what}", convert)
 
 
+def _bearings(value: Any) -> tuple[float, float]:
+    try:
+        lo, hi = numbers_of(number(at_least=-180, at_most=180))._convert(value)
+    except (TypeError, ValueError) as err:
+        raise ValueError(value) from err
+    if not lo < hi:
+        raise ValueError(value)
+    return float(lo), float(hi)
+
+
 def _path(value: Any) -> Path:
     if not isinstance(value, str | Path) or not str(value):
         raise TypeError(value)
@@ -228,6 +238,7 @@ INTEGER = number(integer=True)
 POSITIVE_OR_AUTO = or_auto(POSITIVE)
 DURATION = Kind("a duration (90s, 30m, 12h, 7d) or seconds > 0", _duration)
 PATH = Kind("a path", _path)
+BEARINGS = Kind("MIN,MAX degrees, -180 <= MIN < MAX <= 180", _bearings)
 FILE = Kind("an existing file", _existing)
 FLAG = Kind("true or false", _flag)
 TEXT = Kind("text", _text)

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Any
 
@@ -185,6 +185,23 @@ def clear_mot(
             row[0] += 1
             row[1] += int(m)
     return score
+
+
+def within_bearings(scans: list[Any], lo_deg: float, hi_deg: float) -> list[Any]:
+    """Truth or hypothesis scans with only the people whose bearing (atan2(y, x) in the laser
+    frame, degrees) lies in [lo_deg, hi_deg]: leg_tracker_benchmarks' ``constrain_to_specific_
+    angle``, which its general-tracking benchmarks (Moving and Stationary Robot) set to
+    [-80, 12] for truth and tracks alike."""
+    out = []
+    for s in scans:
+        a = np.degrees(np.arctan2(s.xy[:, 1], s.xy[:, 0])) if len(s.xy) else np.zeros(0)
+        keep = (a >= lo_deg) & (a <= hi_deg)
+        if keep.all():
+            out.append(s)
+            continue
+        rows = {k: getattr(s, k)[keep] for k in ("ids", "xy", "beams", "state") if hasattr(s, k)}
+        out.append(replace(s, **rows))
+    return out
 
 
 def pair_scans(

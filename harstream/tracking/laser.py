@@ -14,7 +14,7 @@ from harstream.observation import FloatArray, IntArray
 from harstream.perception.legs import MAX_LEG_WIDTH, pair_indices, segment, split_pairs
 from harstream.perception.people import ScoredSegments
 from harstream.sources.convert import Scan
-from harstream.tracking.people import PeopleTracker
+from harstream.tracking.people import WEAK_LEG, PeopleTracker
 
 
 def people_per_scan(
@@ -81,9 +81,19 @@ def track_scans(
     out: list[tuple[FloatArray, FloatArray, IntArray]] = []
     for rows, stamp, tr in zip(found.rows, t_ns, placed, strict=True):
         is_leg = found.is_leg[rows]
+        all_sc = found.scores[rows]
+        weak = ~is_leg & (all_sc >= WEAK_LEG)
         if tr is not None and not is_leg.any():  # most scans: nobody there
             others = world[rows]
-            tracker.update(stamp, _NO_XY, _NO_SCORES, _NO_PAIRS, others if len(others) else None)
+            tracker.update(
+                stamp,
+                _NO_XY,
+                _NO_SCORES,
+                _NO_PAIRS,
+                others if len(others) else None,
+                world[rows][weak],
+                all_sc[weak],
+            )
             out.append((_NO_XY, _NO_SCORES, _NO_IDS))
             continue
         sc = found.scores[rows][is_leg]
@@ -94,7 +104,15 @@ def track_scans(
             out.append((np.full((len(msc), 2), np.nan), msc, np.full(len(msc), -1, np.int64)))
             continue
         legs, others = world[rows][is_leg], world[rows][~is_leg]
-        got = tracker.update(stamp, legs, sc, pairs, others if len(others) else None)
+        got = tracker.update(
+            stamp,
+            legs,
+            sc,
+            pairs,
+            others if len(others) else None,
+            world[rows][weak],
+            all_sc[weak],
+        )
         mid, msc, lone = split_pairs(legs, sc, pairs)
         take_p = got.pair_ids > 0
         take_l = np.ones(len(got.leg_ids), bool) if lone_legs else got.leg_ids > 0

@@ -153,3 +153,19 @@ def test_a_truth_file_and_a_truth_topic_together_are_refused(bags, tmp_path, cap
     args = ["eval-people", str(bags["tf"]), "--truth", str(f), "--truth-topic", "/x"]
     assert main(args) == 1
     assert "give --truth or --truth-topic, not both" in capsys.readouterr().err
+
+
+def test_only_the_bearings_asked_for_are_scored(bags, capsys):
+    """--bearings MIN,MAX (leg_tracker_benchmarks' constrain_to_specific_angle): truth and
+    tracks outside the laser-frame sector are left out. In the laser's frame the person stands
+    at +17..+28 degrees, the post (a false walker there) at -13..-23."""
+    left = _score(capsys, bags["no_tf"], "--bearings=0,90")
+    right = _score(capsys, bags["no_tf"], "--bearings=-90,0")
+    both = _score(capsys, bags["no_tf"])
+    assert left["visible"] == both["visible"] == 300 and right["visible"] == 0
+    assert left["matches"] == both["matches"]
+    assert left["false_alarms"] <= 5 and right["false_alarms"] >= 100
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert main(["eval-people", str(bags["no_tf"]), "--bearings=12,-80"]) == 2
+    assert "MIN,MAX degrees" in capsys.readouterr().err

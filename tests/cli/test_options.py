@@ -422,8 +422,9 @@ CASES: list[Case] = [
         lambda out, so: 0.0 <= json.loads(so)["recall"] <= 1.0,
     ),
     Case(  # truth on a topic: the real benchmark bag's leg_tracker Person messages
-        ("eval-people", "{moving}", "--truth-topic", "/ground_truth_people_tracks", "--json"),
-        lambda out, so: json.loads(so)["visible"] == 153 and json.loads(so)["scans"] == 873,
+        ("eval-people", "{moving}", "--truth-topic", "/ground_truth_people_tracks", "--json",
+         "--bearings=-80,12"),
+        lambda out, so: json.loads(so)["visible"] == 133 and json.loads(so)["scans"] == 873,
         needs=(MOVING,),
     ),
     Case(

@@ -157,3 +157,45 @@ def test_the_correction_is_the_kalman_update():
     K = p @ H.T @ np.linalg.inv(S)
     np.testing.assert_allclose(t.x, x + K @ (z - H @ x), atol=1e-12)
     np.testing.assert_allclose(np.reshape(t.p, (4, 4)), p - K @ H @ p, atol=1e-12)
+
+
+def _walk(weak: bool, still: bool = False) -> tuple[list[int], int]:
+    """A walker (1 m/s; legs seen as one segment) whose segment the classifier scores 0.6 in
+    every fourth scan and 0.4 (under the leg threshold, over WEAK_LEG) in the others; or, with
+    ``still``, the same scores on a spot that stays put. The scans at which a person is shown,
+    and the tracker's hits on its one track."""
+    from harstream.tracking.people import WEAK_LEG
+
+    tr = PeopleTracker()
+    shown = []
+    for k in range(30):
+        at = np.array([[1.0 if still else -2.0 + 0.1 * k, 3.0]])
+        strong = k % 4 == 0
+        none = np.zeros((0, 2))
+        legs, sc = (at, np.array([0.6])) if strong else (none, np.zeros(0))
+        assert WEAK_LEG <= 0.4
+        w = (none if strong else at) if weak else None
+        out = tr.update(
+            k * DT,
+            legs,
+            sc,
+            np.zeros((0, 2)),
+            None,
+            w,
+            np.full(len(w), 0.4) if w is not None else None,
+        )
+        shown.append(len(out.ids))
+    return shown, max((t.hits for t in tr.tracks), default=0)
+
+
+def test_a_walking_tentative_track_takes_weak_legs_a_still_one_does_not() -> None:
+    """Hysteresis for walkers: between its strong legs a walking track takes the weak ones and
+    is confirmed sooner; without them, later (or never: its confidence decays in between); a
+    spot that does not move takes none (furniture scored near the threshold)."""
+    with_weak, _ = _walk(True)
+    without, _ = _walk(False)
+    assert sum(with_weak) > sum(without)
+    assert with_weak.index(1) < (without.index(1) if 1 in without else 30)
+    _, hits_still = _walk(True, still=True)
+    _, hits_still_none = _walk(False, still=True)
+    assert hits_still == hits_still_none  # the weak legs added no hit
