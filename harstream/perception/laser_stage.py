@@ -2,7 +2,10 @@
 with what each scan looked at (for the presence method's coverage) and the scans to draw.
 
 Every ``scan_every``-th scan is used. People come from the leg classifier, tracked scan by scan
-in the world (presence method: each person keeps a track id) or as they are (thesis method).
+in the world (presence method: each person keeps a track id; when a track is confirmed, what
+it saw while tentative is reported too, at its own bag times: a robot passing a desk lights
+its sitter for a few seconds, and a pass must not lose the seconds before the track was sure)
+or as they are (thesis method).
 Each position stands for the seconds since its laser's previous scan; a laser's view is taken
 once per VIEW_NS of bag time (consecutive scans agree); scans are drawn at ``log_gap_ns``.
 """
@@ -20,7 +23,7 @@ from harstream.perception.people import LaserPeople
 from harstream.presence.coverage import View, scan_views
 from harstream.presence.params import MAX_PERIOD_S
 from harstream.sources import convert
-from harstream.tracking.laser import track_scans
+from harstream.tracking.laser import Earlier, track_scans
 from harstream.tracking.people import PeopleTracker
 
 NS = 1_000_000_000
@@ -120,9 +123,10 @@ class LaserStage:
         placed = [place.transform(s.frame, s.t_ns) for s in scans]
         stamps = [s.t_ns for s in scans]
         found: list[tuple[FloatArray, FloatArray, IntArray | None]] = []
+        earlier: list[Earlier] = []
         if self.tracked:
             found += track_scans(
-                self.people, self.laser.segments(scans), stamps, placed, self.lone_legs
+                self.people, self.laser.segments(scans), stamps, placed, self.lone_legs, earlier
             )
         else:
             for (people, pscore), tr in zip(self.laser(scans), placed, strict=True):
@@ -130,7 +134,7 @@ class LaserStage:
         out = LaserBatch(len(scans), *_NONE)
         ts, xys, scs, reasons, secs, ids, reaches = [], [], [], [], [], [], []
         viewed: list[tuple[Any, Any, float]] = []
-        for (xy, pscore, track), s, tr in zip(found, scans, placed, strict=True):
+        for k, ((xy, pscore, track), s, tr) in enumerate(zip(found, scans, placed, strict=True)):
             period = self.periods("scan:" + s.frame, s.t_ns)
             reach = self.reach_by_frame[s.frame] = self._reach(s)
             if tr is not None and self.log_gap_ns is not None and s.t_ns >= self._next_log:
@@ -144,6 +148,15 @@ class LaserStage:
                     viewed.append((tr, s, reach))
                     out.view_s.append(seconds)
                     out.view_t.append(s.t_ns)
+            if earlier and len(earlier[k][0]):  # tracks this scan confirmed: what they saw
+                et, exy, esc, eid = earlier[k]
+                ts.append(et)
+                scs.append(esc)
+                secs.append(np.full(len(et), period))
+                ids.append(eid)
+                xys.append(exy)
+                reasons.append(np.zeros(len(et), bool))
+                reaches.append(np.full(len(et), reach))
             if len(xy) == 0:
                 continue
             ts.append(np.full(len(xy), s.t_ns, np.int64))

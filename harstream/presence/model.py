@@ -224,10 +224,10 @@ class PresenceModel:
         some = w > 0
         if some.any():  # each detection's seconds times the share of it that is dwell
             self.dwell.add_points(s.xy[some], s.seconds[some] * w[some], s.t_ns[some])
-            self.count.add_points(s.xy[some], w[some], s.t_ns[some])
         d = s.dwell
-        if d.any():
+        if d.any():  # the positions labelled dwell (at least half of it): a HAR's count
             xy, t = s.xy[d], s.t_ns[d]
+            self.count.add_points(xy, np.ones(len(xy)), t)
             self.first.add_points(xy, t)
             self.last.add_points(xy, t)
             self._n_dwell += int(d.sum())

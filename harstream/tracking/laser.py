@@ -65,18 +65,24 @@ def people_per_scan(
     return out
 
 
+Earlier = tuple[IntArray, FloatArray, FloatArray, IntArray]  # t_ns, (R, 2) xy, score, track
+
+
 def track_scans(
     tracker: PeopleTracker,
     found: ScoredSegments,
     t_ns: list[int],
     placed: list[Any],
     lone_legs: bool = False,
+    earlier: list[Earlier] | None = None,
 ) -> list[tuple[FloatArray, FloatArray, IntArray]]:
     """A batch of scans' scored segments (:meth:`LaserPeople.segments`) tracked in the world
     frame, each scan placed by its transform (None: no TF). Per scan, in the world frame: the
     leg pairs and unpaired legs that confirmed tracks took (someone seated side-on shows one
     leg), their scores and track ids; with ``lone_legs`` every other unpaired leg too (track
-    -1). A scan without TF gives every pair, at NaN, with track -1."""
+    -1). A scan without TF gives every pair, at NaN, with track -1. With ``earlier``, each
+    scan appends what the tracks it confirmed saw while tentative (their bag times, world
+    positions, scores and ids: a person glimpsed for a few seconds keeps them all)."""
     world = _placed(found, placed)
     out: list[tuple[FloatArray, FloatArray, IntArray]] = []
     for rows, stamp, tr in zip(found.rows, t_ns, placed, strict=True):
@@ -85,7 +91,7 @@ def track_scans(
         weak = ~is_leg & (all_sc >= WEAK_LEG)
         if tr is not None and not is_leg.any():  # most scans: nobody there
             others = world[rows]
-            tracker.update(
+            quiet = tracker.update(
                 stamp,
                 _NO_XY,
                 _NO_SCORES,
@@ -95,6 +101,8 @@ def track_scans(
                 all_sc[weak],
             )
             out.append((_NO_XY, _NO_SCORES, _NO_IDS))
+            if earlier is not None:
+                earlier.append(_earlier(quiet.history))
             continue
         sc = found.scores[rows][is_leg]
         seen = found.centre[rows][is_leg]
@@ -102,6 +110,8 @@ def track_scans(
         if tr is None:
             msc = split_pairs(seen, sc, pairs)[1]
             out.append((np.full((len(msc), 2), np.nan), msc, np.full(len(msc), -1, np.int64)))
+            if earlier is not None:
+                earlier.append(_NO_EARLIER)
             continue
         legs, others = world[rows][is_leg], world[rows][~is_leg]
         got = tracker.update(
@@ -113,6 +123,8 @@ def track_scans(
             world[rows][weak],
             all_sc[weak],
         )
+        if earlier is not None:
+            earlier.append(_earlier(got.history))
         mid, msc, lone = split_pairs(legs, sc, pairs)
         take_p = got.pair_ids > 0
         take_l = np.ones(len(got.leg_ids), bool) if lone_legs else got.leg_ids > 0
@@ -128,10 +140,25 @@ def track_scans(
     return out
 
 
+def _earlier(history: list[tuple[int, list[tuple[int, float, float, float]]]]) -> Earlier:
+    """The tracker's history of the tracks a scan confirmed, as arrays."""
+    rows = [(t, x, y, s, k) for k, seen in history for t, x, y, s in seen]
+    if not rows:
+        return _NO_EARLIER
+    t, x, y, sc, k = zip(*rows, strict=True)
+    return (
+        np.array(t, np.int64),
+        np.column_stack([x, y]).astype(np.float64),
+        np.array(sc, np.float64),
+        np.array(k, np.int64),
+    )
+
+
 _NO_XY = np.zeros((0, 2))
 _NO_SCORES = np.zeros(0)
 _NO_PAIRS = np.zeros((0, 2), np.int64)
 _NO_IDS = np.zeros(0, np.int64)
+_NO_EARLIER: Earlier = (_NO_IDS, _NO_XY, _NO_SCORES, _NO_IDS)
 
 
 def _placed(found: ScoredSegments, placed: list[Any]) -> FloatArray:

@@ -11,12 +11,13 @@ midpoint) and its unpaired legs, and
    distance, gated by the innovation (Mahalanobis distance² ≤ ``gate_chi2``) and by ``gate_m``;
    then the tracks left over take unpaired legs the same way (a person seen side-on, or with one
    leg hidden behind the other, or with both legs in one segment, shows the laser one "leg");
-   then tentative tracks that walk (STILL_SPEED or more) and are still left over take *weak*
+   then tentative tracks that walk (WALK_M from where they started) and are left over take *weak*
    legs — segments scored under the leg threshold but at least WEAK_LEG — a hysteresis for
    walkers: the legs of someone crossing the robot's view score around the threshold, and a
    track that needs a hit in most scans to be confirmed otherwise never is. Weak legs start no
    track and are given only in a fixed (world) frame (in a moving laser's own frame furniture
-   walks: on the real negative_2 bag, false people 334 -> 1166). WEAK_LEG 0.35 was chosen on
+   walks: on the real negative_2 bag, driven through an empty room, false people 334 -> 1198
+   there). WEAK_LEG 0.35 was chosen on
    the Moving Robot benchmark bag (0.45, 0.4, 0.35, 0.3 tried; harstream's random floors could
    not tell them apart), so that bag's figure is not held out for it;
 3. updates the matched tracks, and their confidence c ← 0.95 c + 0.05 d (d: the detection's
@@ -40,13 +41,19 @@ midpoint) and its unpaired legs, and
    SHOW_MISSES scans in a row, and kept (its id with it) until it is not seen for ``drop_s``
    (a still one for ``drop_still_s``); ``still=False`` turns the still rule off.
 
+The scan that confirms a track also hands on what it took while tentative (``Tracked.history``,
+at most HISTORY detections): ``harstream run`` reports them at their own bag times, so a person
+glimpsed for a few seconds keeps the seconds before the tracker was sure (a robot that never
+stops lights a desk's sitter 3-4 s per pass, and the first 2 s were lost); ``eval-people`` and
+``legs`` report people scan by scan, as an online tracker would, without them.
+
 Ids are 1, 2, ... in order of creation; a confirmed track keeps its id until dropped.
 """
 
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -72,6 +79,8 @@ SHOW_MISSES = 3  # a confirmed track is reported while it missed at most this ma
 DROP_S = 1.0
 DROP_STILL_S = 4.0  # a person standing or sitting still may vanish behind someone for longer
 STILL_SPEED = 0.3  # m/s
+HISTORY = 100  # a tentative track's detections kept, to be reported once it is confirmed
+WALK_M = 0.2  # metres from its start: a tentative track that walks
 WEAK_LEG = 0.35  # leg probability a walking tentative track still takes (none starts there)
 COAST_S = 0.5  # velocity decay time constant while unseen
 _FAR = 1e9
@@ -92,6 +101,9 @@ class Tracked:
     ids: IntArray
     xy: FloatArray
     confidence: FloatArray
+    history: list[tuple[int, list[tuple[int, float, float, float]]]] = field(
+        default_factory=list
+    )  # tracks confirmed by this scan: (id, their earlier detections: t_ns, x, y, score)
 
 
 @dataclass
@@ -113,6 +125,7 @@ class _Track:
     born: int = 0  # bag time it started
     scans: int = 1  # scans since it started (its first included)
     sums: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)  # n x y x² y²
+    history: list[tuple[int, float, float, float]] = field(default_factory=list)  # tentative
 
     def took(self, z: tuple[float, float]) -> None:
         """Count a detection it took in the sums of its positions (from its origin: no
@@ -224,10 +237,13 @@ class PeopleTracker:
                 _correct(t, obs[i], noise)
                 d[id(t)] = score[i]
                 t.took(obs[i])
+                if not t.confirmed and len(t.history) < HISTORY:
+                    t.history.append((t_ns, obs[i][0], obs[i][1], score[i]))
                 out[i] = t
             taken = {id(t) for t in out if t is not None}
             free = [t for t in free if id(t) not in taken]
         hit = {id(t) for t in took_pair + took_leg + took_weak if t is not None}
+        history: list[tuple[int, list[tuple[int, float, float, float]]]] = []
         for t in self.tracks:
             t.c = ALPHA * t.c + (1 - ALPHA) * d[id(t)]
             t.missed += 1
@@ -239,6 +255,10 @@ class PeopleTracker:
             t.scans += 1
             if not t.confirmed and t.hits >= self.confirm_hits and t.c >= CONFIRM_C:
                 t.confirmed = self._confirms(t, t_ns)
+                if t.confirmed:  # what it saw before, but for this scan's (reported below)
+                    history.append((t.id, [h for h in t.history if h[0] != t_ns]))
+            if t.confirmed:
+                t.history = []
         pair_ids = np.array([t.id if t and t.confirmed else 0 for t in took_pair], np.int64)
         leg_ids = np.array([t.id if t and t.confirmed else 0 for t in took_leg], np.int64)
         new = [k for k, t in enumerate(took_pair) if t is None]
@@ -262,6 +282,7 @@ class PeopleTracker:
             np.array([t.id for t in shown], np.int64),
             np.array([t.x[:2] for t in shown], np.float64).reshape(-1, 2),
             np.array([t.c for t in shown], np.float64),
+            [h for h in history if h[1]],
         )
 
     def _confirms(self, t: _Track, t_ns: int) -> bool:
@@ -338,6 +359,7 @@ class PeopleTracker:
         p = [0.0] * 16
         p[0] = p[5] = PAIR_NOISE**2
         p[10] = p[15] = 1.0
+        confirmed = self.confirm_hits <= 1 and paired
         self.tracks.append(
             _Track(
                 self.next_id,
@@ -346,10 +368,11 @@ class PeopleTracker:
                 (1 - ALPHA) * score,
                 1,
                 t_ns,
-                confirmed=self.confirm_hits <= 1 and paired,
+                confirmed=confirmed,
                 paired=paired,
                 origin=xy,
                 born=t_ns,
+                history=[] if confirmed else [(t_ns, xy[0], xy[1], score)],
             )
         )
         self.next_id += 1
@@ -364,8 +387,9 @@ class PeopleTracker:
 
 
 def _walks(t: _Track) -> bool:
-    """Whether a track's filtered speed is a walk (STILL_SPEED or more)."""
-    return math.hypot(t.x[2], t.x[3]) >= STILL_SPEED
+    """Whether a track walks: its filtered position is WALK_M or more from where it started
+    (a filtered speed would not do: two noisy detections of a chair's leg make one)."""
+    return math.hypot(t.x[0] - t.origin[0], t.x[1] - t.origin[1]) >= WALK_M
 
 
 def _correct(t: _Track, z: tuple[float, float], noise: float) -> None:

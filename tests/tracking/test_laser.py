@@ -74,3 +74,24 @@ def test_a_batch_is_tracked_as_scan_by_scan_with_each_scans_transform():
         assert ids.tolist() == [*r.pair_ids[take_p].tolist(), *r.leg_ids[take_l].tolist()]
         n_tracked += len(ids)
     assert n_tracked > 50 and len({i for _, _, ids in got for i in ids.tolist()} - {-1}) == 2
+
+
+def test_earlier_hands_on_what_each_track_saw_before_it_was_confirmed():
+    """track_scans(earlier=...): one entry per scan; the scans that confirmed a track give its
+    tentative detections (world positions, bag times before the scan's, its id); every
+    person's first reported position is then at the scan the track started, not where it was
+    confirmed."""
+    rng = np.random.default_rng(4)
+    found, placed = _batch(rng, 60)
+    stamps = [k * 100_000_000 for k in range(60)]
+    earlier: list = []
+    got = track_scans(PeopleTracker(), found, stamps, placed, earlier=earlier)
+    assert len(earlier) == len(got) == 60
+    handed = [(k, e) for k, e in enumerate(earlier) if len(e[0])]
+    assert handed  # both walkers were confirmed after a few scans
+    for k, (t, xy, sc, ids) in handed:
+        assert (t < stamps[k]).all() and np.isfinite(xy).all() and (sc >= 0.5).all()
+        first = {int(i): int(t[ids == i].min()) for i in np.unique(ids)}
+        for i, t0 in first.items():
+            shown = [stamps[j] for j, (_, _, g) in enumerate(got) if i in g.tolist()]
+            assert t0 < min(shown)  # reported earlier than the scans alone would

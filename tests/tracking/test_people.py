@@ -199,3 +199,27 @@ def test_a_walking_tentative_track_takes_weak_legs_a_still_one_does_not() -> Non
     _, hits_still = _walk(True, still=True)
     _, hits_still_none = _walk(False, still=True)
     assert hits_still == hits_still_none  # the weak legs added no hit
+
+
+def test_a_confirmed_track_hands_on_what_it_saw_while_tentative() -> None:
+    """The scan that confirms a track gives its earlier detections (bag time, position,
+    score), once: a person glimpsed for a few seconds keeps the seconds before the tracker was
+    sure. A pair is confirmed on its third hit and hands on the first two."""
+    tr = PeopleTracker(confirm_hits=3)
+    handed = []
+    for k in range(12):  # one leg-like segment walking at 1 m/s: confirmed once it moved 0.5 m
+        xy = np.array([[-2.0 + 0.1 * k, 3.0]])
+        out = tr.update(k * DT, xy, np.array([0.9]), np.zeros((0, 2)))
+        handed.append(out.history)
+    first = next(k for k, h in enumerate(handed) if h)
+    assert [len(h) for h in handed[first + 1 :]] == [0] * (11 - first)  # once
+    ((track, seen),) = handed[first]
+    assert track == 1  # the one track there is
+    assert [t for t, *_ in seen] == [k * DT for k in range(first)]  # every earlier scan's
+    assert [round(x, 6) for _, x, _, _ in seen] == [round(-2.0 + 0.1 * k, 6) for k in range(first)]
+    assert all(s == 0.9 for *_, s in seen)
+    tr = PeopleTracker(confirm_hits=3)
+    got = [step(tr, k, legs_of([(3.0, 0.0)])) for k in range(4)]
+    assert [len(g.history) for g in got] == [0, 0, 1, 0]
+    assert [t for t, *_ in got[2].history[0][1]] == [0, DT]
+    assert got[2].history[0][0] == got[2].ids[0]
