@@ -484,7 +484,7 @@ def _covered() -> dict[str, set[str]]:
     out["watch"] |= {"--quiet", "--config", "--serve", "--connect"}
     out["batch"] |= run_options | {"--scheduler", "--workers", "--out-dir", "--config", "--quiet"}
     for case in CASES:
-        out[case.command] |= {w for w in case.argv[1:] if w.startswith("--")}
+        out[case.command] |= {w.split("=")[0] for w in case.argv[1:] if w.startswith("--")}
     return out
 
 
