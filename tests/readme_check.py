@@ -121,6 +121,9 @@ RECIPES: dict[str, Recipe] = {
 }
 
 
+CRASH_MARKS = ("stack backtrace", "panicked at", "Traceback (most recent call last)")
+
+
 def blocks(document: Path) -> list[Block]:
     """Every fenced block of a document whose first line is a ``$ `` command."""
     lines = document.read_text().split("\n")
@@ -269,7 +272,10 @@ def main() -> int:
         if diff:
             failed += 1
             print("\n".join(diff[2:]))
-            if a.write:
+            if a.write and any(m in line for line in got for m in CRASH_MARKS):
+                print("  not written: the output has a crash in it (a viewer without a graphics")
+                print("  adapter? apt-get install mesa-vulkan-drivers)")
+            elif a.write:
                 texts[b.document][b.start : b.end] = got
     if a.write:
         for doc, lines in texts.items():
