@@ -87,32 +87,18 @@ def track_scans(
     out: list[tuple[FloatArray, FloatArray, IntArray]] = []
     for rows, stamp, tr in zip(found.rows, t_ns, placed, strict=True):
         is_leg = found.is_leg[rows]
-        all_sc = found.scores[rows]
-        weak = ~is_leg & (all_sc >= WEAK_LEG)
-        if tr is not None and not is_leg.any():  # most scans: nobody there
-            others = world[rows]
-            quiet = tracker.update(
-                stamp,
-                _NO_XY,
-                _NO_SCORES,
-                _NO_PAIRS,
-                others if len(others) else None,
-                world[rows][weak],
-                all_sc[weak],
-            )
-            out.append((_NO_XY, _NO_SCORES, _NO_IDS))
-            if earlier is not None:
-                earlier.append(_earlier(quiet.history))
-            continue
         sc = found.scores[rows][is_leg]
+        some = bool(is_leg.any())
         seen = found.centre[rows][is_leg]
-        pairs = pair_indices(seen)  # as the laser saw them
+        pairs = pair_indices(seen) if some else _NO_PAIRS  # as the laser saw them
         if tr is None:
             msc = split_pairs(seen, sc, pairs)[1]
             out.append((np.full((len(msc), 2), np.nan), msc, np.full(len(msc), -1, np.int64)))
             if earlier is not None:
                 earlier.append(_NO_EARLIER)
             continue
+        all_sc = found.scores[rows]
+        weak = ~is_leg & (all_sc >= WEAK_LEG)
         legs, others = world[rows][is_leg], world[rows][~is_leg]
         got = tracker.update(
             stamp,
@@ -125,6 +111,9 @@ def track_scans(
         )
         if earlier is not None:
             earlier.append(_earlier(got.history))
+        if not some:  # most scans: nobody there
+            out.append((_NO_XY, _NO_SCORES, _NO_IDS))
+            continue
         mid, msc, lone = split_pairs(legs, sc, pairs)
         take_p = got.pair_ids > 0
         take_l = np.ones(len(got.leg_ids), bool) if lone_legs else got.leg_ids > 0
