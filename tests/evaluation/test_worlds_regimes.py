@@ -20,7 +20,7 @@ def test_eval_prints_one_row_per_regime_per_source(tmp_path, capsys):
         "--regime",
         "fast-robot",
         "--duration",
-        "300",
+        "120",
         "--methods",
         "presence",
         "--jobs",
@@ -37,8 +37,8 @@ def test_eval_prints_one_row_per_regime_per_source(tmp_path, capsys):
         ("fast-robot", "laser", "presence", "2"),
     ]
     bags = sorted(p.name for p in tmp_path.glob("*.bag"))
-    assert bags == ["world0-fast-robot-300s.bag", "world1-fast-robot-300s.bag"]
-    truth = json.loads((tmp_path / "world0-fast-robot-300s.bag.truth.json").read_text())
+    assert bags == ["world0-fast-robot-120s.bag", "world1-fast-robot-120s.bag"]
+    truth = json.loads((tmp_path / "world0-fast-robot-120s.bag.truth.json").read_text())
     assert truth["regime"] == "fast-robot" and truth["drawn"]["motion"]["mode"] == "continuous"
     assert main([*argv, "--json"]) == 0  # the kept bags again
     doc = json.loads(capsys.readouterr().out)
