@@ -257,8 +257,7 @@ class PeopleTracker:
                 t.confirmed = self._confirms(t, t_ns)
                 if t.confirmed:  # what it saw before, but for this scan's (reported below)
                     history.append((t.id, [h for h in t.history if h[0] != t_ns]))
-            if t.confirmed:
-                t.history = []
+                    t.history = []
         pair_ids = np.array([t.id if t and t.confirmed else 0 for t in took_pair], np.int64)
         leg_ids = np.array([t.id if t and t.confirmed else 0 for t in took_leg], np.int64)
         new = [k for k, t in enumerate(took_pair) if t is None]

@@ -166,6 +166,7 @@ def _walk(weak: bool, still: bool = False) -> tuple[list[int], int]:
     and the tracker's hits on its one track."""
     from harstream.tracking.people import WEAK_LEG
 
+    assert WEAK_LEG <= 0.4  # the in-between scores are weak legs
     tr = PeopleTracker()
     shown = []
     for k in range(30):
@@ -173,7 +174,6 @@ def _walk(weak: bool, still: bool = False) -> tuple[list[int], int]:
         strong = k % 4 == 0
         none = np.zeros((0, 2))
         legs, sc = (at, np.array([0.6])) if strong else (none, np.zeros(0))
-        assert WEAK_LEG <= 0.4
         w = (none if strong else at) if weak else None
         out = tr.update(
             k * DT,
