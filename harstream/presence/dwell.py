@@ -3,18 +3,25 @@
 A track's speed at each detection is the least-squares slope of its positions over a window
 of ``window_s`` seconds centred on it (with fewer than 3 detections there: over the 4
 detections of the track nearest in time), with its standard error (the fit's own residual
-scatter, never under ``NOISE_FLOOR``, over the window's spread in time). A detection is
-**slow** below ``speed`` m/s. Slow detections in a row form a run.
+scatter, never under ``NOISE_FLOOR``, over the window's spread in time). A detection more than
+``OUTLIER_M`` off the line of its own window (a false alarm taken into the track, a hop to
+someone beside) votes in no speed: one such hop in a sitter's window read as a walk (given-noisy
+floors, 20 cm noise). A detection is **slow** below ``speed`` m/s. Slow detections in a row form
+a run.
 
 * A run that lasts ``min_s`` seconds or more (first to last detection, gaps included: a track
   re-found where it was is still the same run) is **dwell**.
 * A shorter run with motion seen on both sides (walk, pause, walk on) is **transit**: the pause
   of someone passing.
-* A shorter run at an end of its track (the track starts or ends slow: it is a glimpse, cut by
-  what the sensor saw, not by the person walking off) is evidence of someone staying, weighted
-  by how sure its speed is: each detection counts as dwell with the probability that its speed
-  is below ``speed`` (normal on the estimate and its error); a robot that never stops sees a
-  desk's sitter this way, a few seconds per pass.
+* A shorter run at an end of what was seen of its track (the track starts or ends slow, or is
+  lost for more than ``GAP_S`` just before or after the run: a glimpse, cut by what the sensor
+  saw, not by the person walking off) is evidence of someone staying, weighted by how sure its
+  speed is: each detection counts as dwell with the probability that its speed is below
+  ``speed`` (normal on the estimate and its error); a robot that never stops sees a desk's
+  sitter this way, a few seconds per pass. A track re-found where it was after the robot looked
+  away is one track, but what it did while unseen is not motion seen: the first detections
+  after a gap have a one-sided window, and one false alarm in it reads as fast (given-noisy
+  floors: a sitter's 4.9 s between two returns of the robot was transit).
 * A fast detection is **transit**: motion seen.
 * A detection whose speed cannot be told (a track of one instant) is **unknown**: neither.
 
@@ -22,13 +29,15 @@ Each detection stands for its sensor's period, or the time to its track's next d
 is longer and at most BRIDGE_S (a person missed for a few scans was there all along). Only
 dwell makes HARs (each detection's seconds times its weight); transit is kept and logged.
 
-Online: a detection is settled once the track's future it needs is known (``window_s / 2``
-seconds for its speed, up to ``min_s`` more for its run), or when the track ends, or at the end.
+Online: a detection is settled once the track's future it needs is known (``window_s``
+seconds for its speed: its window, and the windows that tell which detections in it vote; up to
+``min_s`` more for its run), or when the track ends, or at the end.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -38,6 +47,7 @@ from harstream.errors import ParameterError
 from harstream.observation import FloatArray, IntArray
 
 BoolArray = npt.NDArray[np.bool_]
+Sums = tuple[IntArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]
 
 NS = 1_000_000_000
 SPEED = 0.3  # m/s: slower is someone staying
@@ -47,6 +57,9 @@ TRACK_GONE_S = 60.0  # a track not seen for this long has ended (the chainer's s
 _KEEP = 4  # settled detections kept per track for later speeds
 NOISE_FLOOR = 0.02  # metres: the least position scatter a speed's error assumes
 BRIDGE_S = 1.0  # a track seen again this soon was there in between (missed scans, hidden legs)
+GAP_S = 2.0  # a track unseen this long (the chainer's gap for a moving track) was not seen moving
+OUTLIER_M = 0.6  # metres off its window's line: a detection votes in no speed (3 sigma of 20 cm)
+OUTLIER_MIN = 5  # ... where that window holds at least this many detections (a line to be off)
 
 
 @dataclass(frozen=True)
@@ -88,7 +101,7 @@ class _Track:
     done: int = 0  # detections [0, done) are settled
     run_start: int | None = None  # bag time of the current slow run's first detection
     run_dwell: bool = False
-    run_edge: bool = False  # the current slow run began with the track (nothing fast before)
+    run_edge: bool = False  # the current slow run began with the track or after a gap
     run: IntArray = field(default_factory=lambda: np.zeros(0, np.int64))  # its unsettled ones
 
 
@@ -173,7 +186,7 @@ class DwellClassifier:
         if ended or now_ns is None:
             ready = len(t)
         else:
-            ready = max(a, int(np.searchsorted(t, now_ns - self.window_s / 2 * NS, "right")))
+            ready = max(a, int(np.searchsorted(t, now_ns - self.window_s * NS, "right")))
         speed, error = self._speeds(t, rec.xy, a, ready)
         rec.p[a:ready] = p_slow(speed, error, self.speed)
         slow = speed < self.speed
@@ -185,11 +198,16 @@ class DwellClassifier:
         last_t = np.zeros(len(starts), np.int64)
         run_t0[has], last_t[has] = t[a + starts[has]], t[a + ends[has] - 1]
         full = has.copy()  # runs with a start: the open one the track was in, and any new one
-        edge = np.zeros(len(starts), bool)  # runs that began with the track
+        # runs at an edge of what was seen: begun with the track or after a gap, or closed by a
+        # fast detection after a gap (detection a - 1, settled, is kept: see _trim)
+        gap = GAP_S * NS
+        first = np.minimum(np.maximum(a + starts, 1), len(t) - 1)
+        begun = has & ((a + starts == 0) | (t[first] - t[first - 1] > gap))
         if rec.run_start is not None:
-            run_t0[0], full[0], edge[0] = rec.run_start, True, rec.run_edge
-        else:
-            edge[0] = a == 0 and bool(has[0])
+            run_t0[0], full[0], begun[0] = rec.run_start, True, rec.run_edge
+        closer = a + fast
+        edge = begun.copy()
+        edge[: len(fast)] |= t[closer] - t[np.maximum(closer - 1, 0)] > gap
         reached = has & (last_t - run_t0 >= self.min_s * NS)
         reached[0] |= rec.run_dwell
         seg: IntArray = np.cumsum(~slow) - ~slow  # the run each position is in (or closes)
@@ -209,7 +227,7 @@ class DwellClassifier:
         rec.run = np.concatenate([rec.run, waiting])
         if full[n_runs]:
             rec.run_start, rec.run_dwell = int(run_t0[n_runs]), bool(reached[n_runs])
-            rec.run_edge = bool(edge[n_runs])
+            rec.run_edge = bool(begun[n_runs])
         else:
             rec.run_start, rec.run_dwell, rec.run_edge = None, False, False
         rec.done = ready
@@ -225,7 +243,7 @@ class DwellClassifier:
             return
         t = rec.t
         first = t[rec.done] if rec.done < len(t) else t[-1]
-        cut = int(np.searchsorted(t, first - self.window_s / 2 * NS, "left"))
+        cut = int(np.searchsorted(t, first - self.window_s * NS, "left"))
         cut = min(cut, max(rec.done - _KEEP, 0), *(rec.run[:1].tolist() or [cut]))
         if cut <= 0:
             return
@@ -255,9 +273,17 @@ class DwellClassifier:
         run_t0 = t[first]
         run_t1 = np.zeros(len(run_t0), np.int64)
         np.maximum.at(run_t1, run[slow], t[slow])
+        # a run at an edge of what was seen: it touches its track's first or last detection,
+        # or the track was lost for GAP_S just before or after it
+        head, tail = at == start[g], at == (start + sizes - 1)[g]
+        gap = GAP_S * NS
+        before = head | (t - t[np.maximum(at - 1, 0)] > gap)
+        after = tail | (t[np.minimum(at + 1, len(t) - 1)] - t > gap)
+        last = slow & (np.r_[~slow[1:], True] | tail)
         edge = np.zeros(len(run_t0), bool)
-        np.logical_or.at(edge, run[slow], (at == start[g])[slow])
-        np.logical_or.at(edge, run[slow], (at == (start + sizes - 1)[g])[slow])
+        np.logical_or.at(edge, run[slow], (head | tail)[slow])
+        np.logical_or.at(edge, run[first], before[first])
+        np.logical_or.at(edge, run[last], after[last])
         long = run_t1 - run_t0 >= self.min_s * NS
         p = p_slow(speed, error, self.speed)
         weight = np.zeros(len(t))
@@ -290,12 +316,17 @@ class DwellClassifier:
         hi = np.searchsorted(placed, placed + half_ns, "right")
         ts = rel / NS
         xy = np.concatenate([r.xy for r in recs])
-        values = (ts, ts * ts, xy, ts[:, None] * xy, (xy * xy).sum(axis=1))
-        cums = [_own_cumsums(v, start, sizes) for v in values]
         li, hi_ = lo + g, hi + g  # the cumulative sums carry a leading 0 per track
-        st, stt, sx, stx, sqq = (c[hi_] - c[li] for c in cums)
+
+        def sums(vote: BoolArray) -> Sums:
+            cums = [_own_cumsums(v, start, sizes) for v in _terms(ts, xy, vote)]
+            return _between(cums, li, hi_)
+
+        every = sums(np.ones(len(ts), bool))
+        vote = _inliers(every, ts, xy)
+        n, st, stt, sx, stx, sqq = every if vote.all() else sums(vote)
         span = ts[np.maximum(hi - 1, lo)] - ts[lo]
-        speed, error, good = _fit(hi - lo, st, stt, sx, stx, sqq, span, half)
+        speed, error, good = _fit(n, st, stt, sx, stx, sqq, span, half)
         for i in np.flatnonzero(~good).tolist():
             r = recs[g[i]]
             speed[i], error[i] = _sparse_speed(r.t, r.xy, i - int(start[g[i]]))
@@ -313,17 +344,21 @@ class DwellClassifier:
         half_ns = round(half * NS)
         lo = np.searchsorted(t, t[a:b] - half_ns, "left")
         hi = np.searchsorted(t, t[a:b] + half_ns, "right")
-        base = int(lo.min())
-        lo, hi = lo - base, hi - base
+        k0, k1 = int(lo.min()), int(hi.max())  # the detections these windows hold: do they vote?
+        klo = np.searchsorted(t, t[k0:k1] - half_ns, "left")
+        khi = np.searchsorted(t, t[k0:k1] + half_ns, "right")
+        base = int(klo.min())
+        lo, hi, klo, khi = lo - base, hi - base, klo - base, khi - base
         ts, p = (t[base:] - t[a]) / NS, xy[base:]
-        c = np.concatenate([[0.0], np.cumsum(ts)])
-        cx = np.concatenate([[[0.0, 0.0]], np.cumsum(p, axis=0)])
-        ctt = np.concatenate([[0.0], np.cumsum(ts * ts)])
-        ctx = np.concatenate([[[0.0, 0.0]], np.cumsum(ts[:, None] * p, axis=0)])
-        cqq = np.concatenate([[0.0], np.cumsum((p * p).sum(axis=1))])
-        st, stt, sx, stx, sqq = (v[hi] - v[lo] for v in (c, ctt, cx, ctx, cqq))
+        vote = np.ones(len(ts), bool)
+        cums = [_cumsum0(v) for v in _terms(ts, p, vote)]
+        held = slice(k0 - base, k1 - base)
+        vote[held] = _inliers(_between(cums, klo, khi), ts[held], p[held])
+        if not vote.all():
+            cums = [_cumsum0(v) for v in _terms(ts, p, vote)]
+        n, st, stt, sx, stx, sqq = _between(cums, lo, hi)
         span = ts[np.maximum(hi - 1, lo)] - ts[lo]
-        speed, error, good = _fit(hi - lo, st, stt, sx, stx, sqq, span, half)
+        speed, error, good = _fit(n, st, stt, sx, stx, sqq, span, half)
         for k in np.flatnonzero(~good).tolist():  # a sparse stretch
             speed[k], error[k] = _sparse_speed(t, xy, a + k)
         return np.asarray(speed), np.asarray(error)
@@ -398,10 +433,46 @@ def _sparse_speed(t: IntArray, xy: FloatArray, i: int) -> tuple[float, float]:
     return float(np.hypot(*v)), scatter / float(np.sqrt(stt))
 
 
+def _terms(ts: FloatArray, p: FloatArray, vote: BoolArray) -> list[npt.NDArray[Any]]:
+    """What the window sums add up, of the voting detections: 1, t, t², x, t·x and |x|²."""
+    w = vote.astype(np.float64)
+    return [
+        vote.astype(np.int64),
+        ts * w,
+        ts * ts * w,
+        p * w[:, None],
+        ts[:, None] * p * w[:, None],
+        (p * p).sum(axis=1) * w,
+    ]
+
+
+def _cumsum0(v: npt.NDArray[Any]) -> npt.NDArray[Any]:
+    """Cumulative sums along the first axis with a leading 0."""
+    return np.concatenate([np.zeros((1, *v.shape[1:]), v.dtype), np.cumsum(v, axis=0)])
+
+
+def _between(cums: list[npt.NDArray[Any]], lo: IntArray, hi: IntArray) -> Sums:
+    """Window sums [lo, hi) from the cumulative sums of :func:`_terms`."""
+    n, st, stt, sx, stx, sqq = (c[hi] - c[lo] for c in cums)
+    return n, st, stt, sx, stx, sqq
+
+
+def _inliers(sums: Sums, t: FloatArray, xy: FloatArray) -> BoolArray:
+    """Which detections (times t, positions xy) vote: within OUTLIER_M of the least-squares
+    line of their own window (its sums), or in a window of fewer than OUTLIER_MIN detections."""
+    count, st, stt, sx, stx, _ = sums
+    n = count.astype(np.float64)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slope = (n[:, None] * stx - st[:, None] * sx) / (n * stt - st * st)[:, None]
+        line = sx / n[:, None] + slope * (t - st / n)[:, None]
+        off = np.hypot(*(xy - line).T)
+    return np.asarray(~((count >= OUTLIER_MIN) & (off > OUTLIER_M)))
+
+
 def _own_cumsums(v: FloatArray, start: IntArray, sizes: IntArray) -> FloatArray:
     """Each track's own cumulative sums of v (rows of tracks laid end to end), with a 0
     before each track's: a track's window sums are then exactly what it alone would give."""
-    zero = np.zeros((1, *v.shape[1:]))
+    zero = np.zeros((1, *v.shape[1:]), v.dtype)
     parts = []
     for a, m in zip(start.tolist(), sizes.tolist(), strict=True):
         parts += [zero, np.cumsum(v[a : a + m], axis=0)]

@@ -13,6 +13,14 @@ one time stamp of a position file). Each is matched to a live track by an optima
   track was last seen: a person sitting still whom the robot looks at again a minute later is
   the same track (a passer-by who ends up there is harmless: his own speed decides his dwell).
 
+The gate covers a noisy detector's scatter: with 20 cm of noise (given-noisy floors) two
+detections of someone sitting still, 0.1 s apart, are farther apart than a 0.4 m gate allows
+(0.65 m at 10 Hz) 7 % of the time, and each time a second track may start on the same person;
+a spare, unfed, takes a false alarm or a passer-by metres off (its gate grows with its gap) and
+jumps back, and the sitter's seconds read as motion. At 0.7 m that is 0.4 %. Seed 428's desk
+S2.3 (given-noisy): 78 tracks touched it at 0.4 m, 38 at 0.7 m, and its transit detections went
+from 268 to 165 (looked-at seeds 410-429, given-noisy: 49 -> 51 of 55 places).
+
 Detections left over start new tracks; ids are 1, 2, ... in order of appearance. This is the
 simplest tracker the dwell/transit split needs, for the camera and given positions; laser legs
 have a people tracker of their own (:mod:`harstream.tracking.people`).
@@ -32,7 +40,7 @@ from harstream.errors import require_positive
 from harstream.observation import FloatArray, IntArray
 
 NS = 1_000_000_000
-GATE = 0.4  # metres between two consecutive detections of a person, plus ...
+GATE = 0.7  # metres between two consecutive detections of a person (noise: above), plus ...
 MAX_SPEED = 2.5  # ... m/s times the time between them
 FIRST_SPEED = 1.5  # ... for a track seen once: a brisk walk
 MAX_GAP_S = 2.0

@@ -82,6 +82,67 @@ def test_a_sitter_seen_in_glimpses_is_one_run():
     assert sum(at.values()) == len(t)
 
 
+def _returns(rng, outlier: float = 1.5):
+    """A sitter the robot looks at three times, 40 s apart, for under ``min_s`` each; each look
+    begins with a false alarm ``outlier`` metres off taken into the track (its one-sided
+    window then reads fast), as on given-noisy floors."""
+    t = np.concatenate([np.round(np.arange(a, a + 4.8, 0.2), 1) for a in (0.0, 44.0, 88.0)])
+    xy = rng.normal((3.0, 3.0), 0.05, (len(t), 2))
+    xy[np.isin(t, (44.0, 88.0))] += outlier
+    return t, xy
+
+
+def test_a_sitter_between_two_looks_away_is_not_seen_walking():
+    """A short slow run closed by a fast detection after a gap: what the track did while
+    unseen is no motion seen, so it is a glimpse (weighted dwell), not the pause of a walk;
+    the same run with the motion seen (no gap) stays transit."""
+    t, xy = _returns(np.random.default_rng(2))
+    at, _ = _run(_track(t, xy, 1, 0))
+    labels = np.array([at[k] for k in range(len(t))])
+    # the false alarm and the detections whose window holds it are fast (transit), the rest of
+    # each look dwell: before, the middle look (44.8-48.6 s) was the pause of a walk
+    settled = (t % 44.0 > 0.7) | (t < 44.0)
+    assert labels[settled].all(), np.flatnonzero(settled & ~labels)
+    # seen throughout: a walk in, a 4 s pause, a walk out (the thesis's passer-by)
+    tt = np.round(np.arange(0, 12, 0.1), 1)
+    x = np.where(tt < 4, tt, np.where(tt < 8, 4.0, tt - 4.0))
+    walk, _ = _run(_track(tt, np.column_stack([x, 0 * x]), 2, 0))
+    pause = (tt > 4.5) & (tt < 7.5)
+    assert not any(walk[k] for k in np.flatnonzero(pause))
+
+
+def test_a_hop_onto_someone_else_does_not_vote_in_a_sitters_speed():
+    """Seed 428's track 162 (given-noisy), redrawn: two detections of a false alarm 1.1 m off,
+    the sitter for 4.5 s at 10 Hz with 20 cm noise, a last hop 1.4 m off. Least squares over
+    the window read the sitter's 4.5 s as fast or as a pause between two walks (transit); the
+    hops vote in no speed, and the sitter's glimpse is dwell."""
+    rng = np.random.default_rng(7)
+    t = np.round(np.r_[0.0, 0.1, np.arange(1.0, 5.55, 0.1), 6.1], 1)
+    xy = rng.normal((11.2, 3.9), 0.2, (len(t), 2))
+    xy[:2] = [[10.9, 4.9], [11.4, 5.0]]
+    xy[-1] = [10.8, 2.5]
+    at, _ = _run(_track(t, xy, 1, 0))
+    sitter = np.array([at[k] for k in range(2, len(t) - 1)])
+    assert sitter.mean() > 0.9, sitter.mean()
+
+
+def test_gaps_decide_the_same_online_as_at_once():
+    """Runs at a gap are decided the same settled every 0.5-7 s as all at once (one track
+    alone and several together take different paths)."""
+    rng = np.random.default_rng(3)
+    tracks = []
+    for tid in range(3):
+        t, xy = _returns(rng, outlier=float(rng.uniform(0.5, 2.0)))
+        t = t + tid * 0.03 + np.repeat(rng.uniform(0, 3, 3), len(t) // 3)
+        tracks.append(_track(t, xy, tid, 1000 * tid))
+    tracks += _wanderers(4)
+    at_once, _ = _online(DwellClassifier(), tracks, 1e6)
+    for every in (0.5, 2.0, 7.0):
+        online, _ = _online(DwellClassifier(), tracks, every)
+        assert online == at_once, every
+    assert 0 < sum(at_once.values()) < len(at_once)
+
+
 class _Untrimmed(DwellClassifier):
     """The reference: the same classifier with every detection kept."""
 
@@ -155,17 +216,28 @@ def test_nothing_settled_is_empty_arrays_of_the_right_kinds():
 
 def _reference_speeds(t: np.ndarray, xy: np.ndarray, window_s: float):
     """The module docstring's speeds, one detection at a time: the least-squares slope over
-    the detections within window_s / 2 (3 or more, spanning window_s / 4), else over the 4
-    nearest in time (earlier first on ties); inf when those share one time. And their
-    standard errors: the residual scatter (both axes, n - 2 degrees of freedom each, at
-    least NOISE_FLOOR; SPARSE_SCATTER with 2 detections) over the root of sum (t - mean)^2."""
-    from harstream.presence.dwell import NOISE_FLOOR, SPARSE_SCATTER
+    the voting detections within window_s / 2 (3 or more, the window spanning window_s / 4),
+    else over the 4 nearest in time (earlier first on ties); inf when those share one time.
+    A detection votes unless it lies over OUTLIER_M off the least-squares line of its own
+    window of OUTLIER_MIN or more. And their standard errors: the residual scatter (both axes,
+    n - 2 degrees of freedom each, at least NOISE_FLOOR; SPARSE_SCATTER with 2 detections)
+    over the root of sum (t - mean)^2."""
+    from harstream.presence.dwell import NOISE_FLOOR, OUTLIER_M, OUTLIER_MIN, SPARSE_SCATTER
 
     half = round(window_s / 2 * NS)
-    out, err = np.empty(len(t)), np.empty(len(t))
+    vote = np.ones(len(t), bool)
     for i in range(len(t)):
         w = np.flatnonzero(np.abs(t - t[i]) <= half)
-        if len(w) < 3 or (t[w].max() - t[w].min()) < half / 2:
+        s = (t[w] - t[i]) / NS
+        if len(w) >= OUTLIER_MIN and np.ptp(s) > 0:
+            a = np.vstack([s, np.ones(len(s))]).T
+            coef = np.linalg.lstsq(a, xy[w], rcond=None)[0]
+            vote[i] = np.hypot(*(xy[i] - coef[1])) <= OUTLIER_M
+    out, err = np.empty(len(t)), np.empty(len(t))
+    for i in range(len(t)):
+        near = np.abs(t - t[i]) <= half
+        w = np.flatnonzero(near & vote)
+        if len(w) < 3 or (t[near].max() - t[near].min()) < half / 2:
             w = np.argsort(np.abs(t - t[i]), kind="stable")[:4]
         s = (t[w] - t[i]) / NS
         if np.ptp(s) == 0:
@@ -204,15 +276,16 @@ def test_speeds_are_least_squares_slopes_over_the_window_or_the_nearest_four(rng
         assert np.allclose(part_error, error[150:170], rtol=1e-4, atol=1e-9)
 
 
-def test_a_detection_settles_once_half_a_window_of_its_future_is_known():
-    """Walking at 1 m/s, 1 detection a second: at bag time 10 s the detections up to 8 s
-    (10 - window_s / 2, inclusive) are settled as transit, the rest wait."""
+def test_a_detection_settles_once_a_window_of_its_future_is_known():
+    """Walking at 1 m/s, 1 detection a second: at bag time 10 s the detections up to 6 s
+    (10 - window_s, inclusive: its window, and the windows of those in it, which tell whether
+    they vote) are settled as transit, the rest wait."""
     t = np.arange(0.0, 11.0)
     clf = DwellClassifier(window_s=4.0)
     clf.add(*_track(t, np.column_stack([t, 0 * t]), 1, 0))
     got = clf.settle(10 * NS)
-    assert got.key.tolist() == list(range(9)) and not got.dwell.any()
-    assert clf.n_pending == 2
+    assert got.key.tolist() == list(range(7)) and not got.dwell.any()
+    assert clf.n_pending == 4
 
 
 def test_a_slow_run_not_yet_long_enough_waits_for_its_end():
@@ -231,21 +304,22 @@ def test_a_slow_run_not_yet_long_enough_waits_for_its_end():
 
 def test_settling_forgets_exactly_what_no_later_speed_needs():
     """What a track keeps after settle: from the earliest of (the first detection within
-    window_s / 2 before the first unsettled one, _KEEP before the first unsettled, the
-    current run's first)."""
-    # 1 Hz walk, settled to 4 s at 6 s: window reaches back to 3 s, _KEEP to 1 s -> from 1 s
-    t = np.arange(0.0, 7.0)
-    clf = DwellClassifier(window_s=4.0)
+    window_s before the first unsettled one, _KEEP before the first unsettled, the current
+    run's first)."""
+    # 1 Hz walk, 2 s window, settled to 8 s at 10 s: the window reaches back to 7 s, _KEEP
+    # to 5 s -> from 5 s
+    t = np.arange(0.0, 11.0)
+    clf = DwellClassifier(window_s=2.0)
     clf.add(*_track(t, np.column_stack([t, 0 * t]), 1, 0))
-    clf.settle(6 * NS)
-    assert clf._tracks[1].t[0] == 1 * NS and clf._tracks[1].done == 4
-    # 10 Hz walk settled to 8.0 s at 10 s: the window reaches back to exactly 6.1 s
+    clf.settle(10 * NS)
+    assert clf._tracks[1].t[0] == 5 * NS and clf._tracks[1].done == 4
+    # 10 Hz walk settled to 6.0 s at 10 s: the window reaches back to exactly 2.1 s
     t = np.round(np.arange(0.0, 10.05, 0.1), 1)
     clf = DwellClassifier(window_s=4.0)
     clf.add(*_track(t, np.column_stack([t, 0 * t]), 1, 0))
     clf.settle(10 * NS)
     rec = clf._tracks[1]
-    assert rec.t[0] == round(6.1 * NS) and rec.t[rec.done] == round(8.1 * NS)
+    assert rec.t[0] == round(2.1 * NS) and rec.t[rec.done] == round(6.1 * NS)
 
 
 def test_parameters_are_checked_by_name_and_zero_is_allowed_where_it_means_something():
@@ -313,7 +387,7 @@ def test_ready_detections_with_a_wider_window():
     t = np.arange(0.0, 11.0)
     clf = DwellClassifier(window_s=6.0)
     clf.add(*_track(t, np.column_stack([t, 0 * t]), 1, 0))
-    assert clf.settle(10 * NS).key.tolist() == list(range(8))  # up to 10 - 3 = 7 s
+    assert clf.settle(10 * NS).key.tolist() == list(range(5))  # up to 10 - 6 = 4 s
 
 
 def test_speeds_of_isolated_triplets_and_of_one_instant():
@@ -335,16 +409,16 @@ def test_speeds_of_isolated_triplets_and_of_one_instant():
 
 def test_a_pending_run_does_not_shorten_what_the_window_needs():
     """10 Hz: walking until 5 s, then standing (a run not yet min_s long). Settled to 6.0 s
-    at 8 s, the track keeps from 4.1 s (half a window before 6.1 s) though its run began
-    later and _KEEP would allow more to go."""
-    t = np.round(np.arange(0.0, 8.05, 0.1), 1)
+    at 10 s, the track keeps from 2.1 s (a window before 6.1 s) though its run began later
+    and _KEEP would allow more to go."""
+    t = np.round(np.arange(0.0, 10.05, 0.1), 1)
     x = np.minimum(t, 5.0)
     clf = DwellClassifier(window_s=4.0)
     clf.add(*_track(t, np.column_stack([x, 0 * x]), 1, 0))
-    clf.settle(8 * NS)
+    clf.settle(10 * NS)
     rec = clf._tracks[1]
-    assert len(rec.run) and rec.t[rec.run[0]] > round(4.1 * NS)
-    assert rec.t[0] == round(4.1 * NS)
+    assert len(rec.run) and rec.t[rec.run[0]] > round(2.1 * NS)
+    assert rec.t[0] == round(2.1 * NS)
 
 
 def test_tracks_settled_all_at_once_are_decided_bit_for_bit_as_one_by_one():

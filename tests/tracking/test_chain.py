@@ -63,3 +63,16 @@ def test_input_order_is_kept_and_bad_parameters_refused():
     assert ids[0] == ids[1] == ids[2] != ids[3]
     with pytest.raises(ParameterError, match="gate"):
         TrackChainer(gate=0.0)
+
+
+def test_the_gate_covers_a_noisy_detector_on_someone_still():
+    """20 cm of noise at 10 Hz (given-noisy floors): the third detection of someone sitting
+    still joins the track (a 0.4 m gate lost 7 % of them to new tracks on the same person)."""
+    rng = np.random.default_rng(5)
+    joined = 0
+    for _ in range(2000):
+        chain = TrackChainer()
+        xy = rng.normal((2.0, 3.0), 0.2, (3, 2))
+        ids = [int(chain.update(k * NS // 10, xy[k : k + 1])[0]) for k in range(3)]
+        joined += ids[2] == ids[1]
+    assert joined / 2000 > 0.98, joined
