@@ -373,9 +373,9 @@ EQUIVALENT: dict[tuple[str, str], str] = {
         "rec.run, rec.run_start, rec.run_dwell = [], None, True",
     ): _RESET,
     ("presence.dwell.xǁDwellClassifierǁ_decide", "rec.run = None"): _DELETED,
-    ("presence.dwell.xǁDwellClassifierǁ_speeds", "return np.zeros(1)"): _NO_READER,
+    ("presence.speeds.x_track_speeds", "return np.zeros(1)"): _NO_READER,
     (
-        "presence.dwell.xǁDwellClassifierǁ_speeds",
+        "presence.speeds.x_track_speeds",
         "lo = np.searchsorted(t, t[a:b] - half_ns, )",
     ): _LEFT,
     ("presence.model.xǁPresenceModelǁdetect", "local = np.zeros(len(t), None)"): _FLOAT_KEY,

@@ -1,13 +1,9 @@
 """Dwell or transit: which detections are someone staying, and which someone passing.
 
-A track's speed at each detection is the least-squares slope of its positions over a window
-of ``window_s`` seconds centred on it (with fewer than 3 detections there: over the 4
-detections of the track nearest in time), with its standard error (the fit's own residual
-scatter, never under ``NOISE_FLOOR``, over the window's spread in time). A detection more than
-``OUTLIER_M`` off the line of its own window (a false alarm taken into the track, a hop to
-someone beside) votes in no speed: one such hop in a sitter's window read as a walk (given-noisy
-floors, 20 cm noise). A detection is **slow** below ``speed`` m/s. Slow detections in a row form
-a run.
+A track's speed at each detection is a robust least-squares slope over a window of
+``window_s`` seconds centred on it, with its standard error (:mod:`harstream.presence.speeds`:
+a detection off its window's line, a hop onto someone else, votes in no speed). A detection is
+**slow** below ``speed`` m/s. Slow detections in a row form a run.
 
 * A run that lasts ``min_s`` seconds or more (first to last detection, gaps included: a track
   re-found where it was is still the same run) is **dwell**.
@@ -37,7 +33,6 @@ seconds for its speed: its window, and the windows that tell which detections in
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -45,6 +40,11 @@ from scipy.special import ndtr
 
 from harstream.errors import ParameterError
 from harstream.observation import FloatArray, IntArray
+from harstream.presence.speeds import (
+    NEAREST,
+    track_speeds,
+    tracks_speeds,
+)
 
 BoolArray = npt.NDArray[np.bool_]
 Sums = tuple[IntArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]
@@ -54,12 +54,9 @@ SPEED = 0.3  # m/s: slower is someone staying
 WINDOW_S = 4.0  # seconds of track the speed is measured over
 MIN_S = 5.0  # seconds a slow run must last to be dwell
 TRACK_GONE_S = 60.0  # a track not seen for this long has ended (the chainer's still gap)
-_KEEP = 4  # settled detections kept per track for later speeds
-NOISE_FLOOR = 0.02  # metres: the least position scatter a speed's error assumes
+_KEEP = NEAREST  # settled detections kept per track for later speeds
 BRIDGE_S = 1.0  # a track seen again this soon was there in between (missed scans, hidden legs)
 GAP_S = 2.0  # a track unseen this long (the chainer's gap for a moving track) was not seen moving
-OUTLIER_M = 0.6  # metres off its window's line: a detection votes in no speed (3 sigma of 20 cm)
-OUTLIER_MIN = 5  # ... where that window holds at least this many detections (a line to be off)
 
 
 @dataclass(frozen=True)
@@ -298,70 +295,12 @@ class DwellClassifier:
     def _speeds_of(
         self, recs: list[_Track]
     ) -> tuple[FloatArray, FloatArray, IntArray, IntArray, IntArray, IntArray] | None:
-        """The speeds and their errors of whole tracks laid end to end (each track's bit for
-        bit what :meth:`_speeds` gives it alone), each detection's track, the tracks' starts
-        and sizes, and the times; None when the tracks span too long to lay out in int64."""
-        sizes = np.array([len(r.t) for r in recs], np.int64)
-        start = np.concatenate([[0], np.cumsum(sizes)[:-1]])
-        g = np.repeat(np.arange(len(recs)), sizes)  # each detection's track
-        t = np.concatenate([r.t for r in recs])
-        rel = t - np.repeat(t[start], sizes)  # ns since the track's first detection
-        half = self.window_s / 2
-        half_ns = round(half * NS)
-        gap = int(rel.max()) + 2 * half_ns + 1  # tracks laid end to end, windows apart
-        if gap * len(recs) >= 1 << 62:
-            return None
-        placed = g * gap + rel
-        lo = np.searchsorted(placed, placed - half_ns, "left")
-        hi = np.searchsorted(placed, placed + half_ns, "right")
-        ts = rel / NS
-        xy = np.concatenate([r.xy for r in recs])
-        li, hi_ = lo + g, hi + g  # the cumulative sums carry a leading 0 per track
-
-        def sums(vote: BoolArray) -> Sums:
-            cums = [_own_cumsums(v, start, sizes) for v in _terms(ts, xy, vote)]
-            return _between(cums, li, hi_)
-
-        every = sums(np.ones(len(ts), bool))
-        vote = _inliers(every, ts, xy)
-        n, st, stt, sx, stx, sqq = every if vote.all() else sums(vote)
-        span = ts[np.maximum(hi - 1, lo)] - ts[lo]
-        speed, error, good = _fit(n, st, stt, sx, stx, sqq, span, half)
-        for i in np.flatnonzero(~good).tolist():
-            r = recs[g[i]]
-            speed[i], error[i] = _sparse_speed(r.t, r.xy, i - int(start[g[i]]))
-        return speed, error, g, start, sizes, t
+        """:func:`~harstream.presence.speeds.tracks_speeds` of whole tracks."""
+        return tracks_speeds([r.t for r in recs], [r.xy for r in recs], self.window_s)
 
     def _speeds(self, t: IntArray, xy: FloatArray, a: int, b: int) -> tuple[FloatArray, FloatArray]:
-        """(b - a,) speeds (m/s) of detections a..b-1 (inf where unknowable) and their
-        standard errors."""
-        if b <= a:
-            return np.zeros(0), np.zeros(0)
-        # Windows in integer nanoseconds and sums from the first detection a window reaches,
-        # in seconds from detection a: the same speeds whatever came before (so forgetting
-        # settled detections changes nothing) and no precision lost far into a long track.
-        half = self.window_s / 2
-        half_ns = round(half * NS)
-        lo = np.searchsorted(t, t[a:b] - half_ns, "left")
-        hi = np.searchsorted(t, t[a:b] + half_ns, "right")
-        k0, k1 = int(lo.min()), int(hi.max())  # the detections these windows hold: do they vote?
-        klo = np.searchsorted(t, t[k0:k1] - half_ns, "left")
-        khi = np.searchsorted(t, t[k0:k1] + half_ns, "right")
-        base = int(klo.min())
-        lo, hi, klo, khi = lo - base, hi - base, klo - base, khi - base
-        ts, p = (t[base:] - t[a]) / NS, xy[base:]
-        vote = np.ones(len(ts), bool)
-        cums = [_cumsum0(v) for v in _terms(ts, p, vote)]
-        held = slice(k0 - base, k1 - base)
-        vote[held] = _inliers(_between(cums, klo, khi), ts[held], p[held])
-        if not vote.all():
-            cums = [_cumsum0(v) for v in _terms(ts, p, vote)]
-        n, st, stt, sx, stx, sqq = _between(cums, lo, hi)
-        span = ts[np.maximum(hi - 1, lo)] - ts[lo]
-        speed, error, good = _fit(n, st, stt, sx, stx, sqq, span, half)
-        for k in np.flatnonzero(~good).tolist():  # a sparse stretch
-            speed[k], error[k] = _sparse_speed(t, xy, a + k)
-        return np.asarray(speed), np.asarray(error)
+        """:func:`~harstream.presence.speeds.track_speeds` of detections a..b-1."""
+        return track_speeds(t, xy, a, b, self.window_s)
 
 
 def _bridged(t: IntArray, seconds: FloatArray, i: IntArray, bridge_s: float) -> FloatArray:
@@ -381,99 +320,3 @@ def p_slow(speed: FloatArray, error: FloatArray, limit: float) -> FloatArray:
     with np.errstate(invalid="ignore", divide="ignore"):
         z = (limit - np.asarray(speed, np.float64)) / np.asarray(error, np.float64)
     return np.asarray(np.where(np.isfinite(speed), ndtr(np.nan_to_num(z, nan=0.0)), 0.0))
-
-
-def _fit(
-    count: IntArray,
-    st: FloatArray,
-    stt: FloatArray,
-    sx: FloatArray,
-    stx: FloatArray,
-    sqq: FloatArray,
-    span: FloatArray,
-    half: float,
-) -> tuple[FloatArray, FloatArray, BoolArray]:
-    """Least-squares speeds and their standard errors from each window's count and sums of
-    t, t², x, t·x and |x|² (NaN where the window is too sparse), and which windows were good
-    (3 detections over half of it). The error is the fit's residual scatter (both axes,
-    never under NOISE_FLOOR) over the root of the window's spread in time."""
-    n = count.astype(np.float64)
-    denom = n * stt - st * st  # n^2 var(t): > 0 wherever good
-    good = (n >= 3) & (span >= half / 2)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        slope = (n[:, None] * stx - st[:, None] * sx) / denom[:, None]
-        stt_c = denom / n  # sum of (t - mean t)^2
-        sxt_c = stx - st[:, None] * sx / n[:, None]
-        rss = sqq - (sx * sx).sum(axis=1) / n - (sxt_c * sxt_c).sum(axis=1) / stt_c
-        scatter = np.sqrt(np.maximum(rss, 0.0) / (2 * (n - 2)))
-        error = np.maximum(scatter, NOISE_FLOOR) / np.sqrt(stt_c)
-    speed = np.where(good, np.hypot(slope[:, 0], slope[:, 1]), np.nan)
-    return speed, np.where(good, error, np.nan), good
-
-
-SPARSE_SCATTER = 0.1  # metres: the scatter assumed where too few detections show their own
-
-
-def _sparse_speed(t: IntArray, xy: FloatArray, i: int) -> tuple[float, float]:
-    """Speed at detection i of a track from the _KEEP detections nearest in time (in integer
-    ns: a tie takes the earlier detection, exactly), and its standard error; inf when they
-    share one time."""
-    near = np.argsort(np.abs(t - t[i]), kind="stable")[:_KEEP]
-    tt, pp = (t[near] - t[i]) / NS, xy[near]
-    if np.ptp(tt) <= 0:
-        return float("inf"), float("inf")
-    tc = tt - tt.mean()  # sums to 0: the positions need no centring
-    stt = float((tc * tc).sum())
-    v = (tc[:, None] * pp).sum(axis=0) / stt
-    if len(near) > 2:
-        res = pp - pp.mean(axis=0) - tc[:, None] * v
-        scatter = max(float(np.sqrt((res * res).sum() / (2 * (len(near) - 2)))), NOISE_FLOOR)
-    else:
-        scatter = SPARSE_SCATTER
-    return float(np.hypot(*v)), scatter / float(np.sqrt(stt))
-
-
-def _terms(ts: FloatArray, p: FloatArray, vote: BoolArray) -> list[npt.NDArray[Any]]:
-    """What the window sums add up, of the voting detections: 1, t, t², x, t·x and |x|²."""
-    w = vote.astype(np.float64)
-    return [
-        vote.astype(np.int64),
-        ts * w,
-        ts * ts * w,
-        p * w[:, None],
-        ts[:, None] * p * w[:, None],
-        (p * p).sum(axis=1) * w,
-    ]
-
-
-def _cumsum0(v: npt.NDArray[Any]) -> npt.NDArray[Any]:
-    """Cumulative sums along the first axis with a leading 0."""
-    return np.concatenate([np.zeros((1, *v.shape[1:]), v.dtype), np.cumsum(v, axis=0)])
-
-
-def _between(cums: list[npt.NDArray[Any]], lo: IntArray, hi: IntArray) -> Sums:
-    """Window sums [lo, hi) from the cumulative sums of :func:`_terms`."""
-    n, st, stt, sx, stx, sqq = (c[hi] - c[lo] for c in cums)
-    return n, st, stt, sx, stx, sqq
-
-
-def _inliers(sums: Sums, t: FloatArray, xy: FloatArray) -> BoolArray:
-    """Which detections (times t, positions xy) vote: within OUTLIER_M of the least-squares
-    line of their own window (its sums), or in a window of fewer than OUTLIER_MIN detections."""
-    count, st, stt, sx, stx, _ = sums
-    n = count.astype(np.float64)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        slope = (n[:, None] * stx - st[:, None] * sx) / (n * stt - st * st)[:, None]
-        line = sx / n[:, None] + slope * (t - st / n)[:, None]
-        off = np.hypot(*(xy - line).T)
-    return np.asarray(~((count >= OUTLIER_MIN) & (off > OUTLIER_M)))
-
-
-def _own_cumsums(v: FloatArray, start: IntArray, sizes: IntArray) -> FloatArray:
-    """Each track's own cumulative sums of v (rows of tracks laid end to end), with a 0
-    before each track's: a track's window sums are then exactly what it alone would give."""
-    zero = np.zeros((1, *v.shape[1:]), v.dtype)
-    parts = []
-    for a, m in zip(start.tolist(), sizes.tolist(), strict=True):
-        parts += [zero, np.cumsum(v[a : a + m], axis=0)]
-    return np.concatenate(parts)

@@ -222,7 +222,7 @@ def _reference_speeds(t: np.ndarray, xy: np.ndarray, window_s: float):
     window of OUTLIER_MIN or more. And their standard errors: the residual scatter (both axes,
     n - 2 degrees of freedom each, at least NOISE_FLOOR; SPARSE_SCATTER with 2 detections)
     over the root of sum (t - mean)^2."""
-    from harstream.presence.dwell import NOISE_FLOOR, OUTLIER_M, OUTLIER_MIN, SPARSE_SCATTER
+    from harstream.presence.speeds import NOISE_FLOOR, OUTLIER_M, OUTLIER_MIN, SPARSE_SCATTER
 
     half = round(window_s / 2 * NS)
     vote = np.ones(len(t), bool)
