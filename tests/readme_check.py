@@ -89,6 +89,9 @@ RECIPES: dict[str, Recipe] = {
         slow=True,
     ),
     "harstream eval --worlds 20 --seed 2000 --jobs 2": Recipe(slow=True),
+    "harstream eval --worlds 20 --regime all --seed 430 --duration 1200 --methods presence": Recipe(
+        slow=True
+    ),
     "harstream eval --worlds 10 --regime all --seed 420 --duration 1200 --methods presence": Recipe(
         slow=True
     ),
