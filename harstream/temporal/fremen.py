@@ -83,13 +83,7 @@ class Fremen:
     def fit(self, t_ns: IntArray, state: FloatArray, weight: FloatArray) -> Fremen:
         """Fit on bins at bag times ``t_ns`` (their middles), their state (0..1: occupied, or a
         rate) and weight (0: not observed, ignored). No observed bin: the mean is 0."""
-        t = np.asarray(t_ns, np.int64)
-        y = np.asarray(state, np.float64)
-        w = np.asarray(weight, np.float64)
-        if not (t.shape == y.shape == w.shape and t.ndim == 1):
-            raise ParameterError("t_ns, state and weight must be 1-D arrays of one length")
-        seen = (w > 0) & np.isfinite(y)
-        t, y, w = t[seen], y[seen], w[seen]
+        t, y, w = observed(t_ns, state, weight)
         total = float(w.sum())
         if total <= 0:
             self.mean_, self.periods_s_, self.coef_ = 0.0, np.zeros(0), np.zeros((0, 2))
@@ -126,6 +120,20 @@ class Fremen:
         beta = np.concatenate([[self.mean_], self.coef_.reshape(-1)])
         p = _design(phase, self._k) @ beta
         return np.asarray(np.clip(p, 0.0, self.upper))
+
+
+def observed(
+    t_ns: IntArray, state: FloatArray, weight: FloatArray
+) -> tuple[IntArray, FloatArray, FloatArray]:
+    """The bins someone watched (weight > 0, a finite state): their times, states and weights
+    (the arrays checked to be 1-D and of one length)."""
+    t = np.asarray(t_ns, np.int64)
+    y = np.asarray(state, np.float64)
+    w = np.asarray(weight, np.float64)
+    if not (t.shape == y.shape == w.shape and t.ndim == 1):
+        raise ParameterError("t_ns, state and weight must be 1-D arrays of one length")
+    seen = (w > 0) & np.isfinite(y)
+    return t[seen], y[seen], w[seen]
 
 
 def _path(

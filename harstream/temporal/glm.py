@@ -27,7 +27,7 @@ from scipy.special import expit
 
 from harstream.errors import ParameterError
 from harstream.observation import FloatArray, IntArray
-from harstream.temporal.fremen import _phase
+from harstream.temporal.fremen import _phase, observed
 
 NS = 1_000_000_000
 DAY_S = 86_400
@@ -54,13 +54,8 @@ class HarmonicLogit:
     def fit(self, t_ns: IntArray, state: FloatArray, weight: FloatArray) -> HarmonicLogit:
         """Fit on bins at UTC ns ``t_ns`` (their middles), their state (0..1) and weight
         (0: not observed, ignored). No observed bin: p is 0.5 everywhere."""
-        t = np.asarray(t_ns, np.int64)
-        y = np.asarray(state, np.float64)
-        w = np.asarray(weight, np.float64)
-        if not (t.shape == y.shape == w.shape and t.ndim == 1):
-            raise ParameterError("t_ns, state and weight must be 1-D arrays of one length")
-        seen = (w > 0) & np.isfinite(y)
-        x, y, w = self._design(t[seen]), y[seen], w[seen]
+        t, y, w = observed(t_ns, state, weight)
+        x = self._design(t)
         beta = np.zeros(x.shape[1])
         if not len(y):
             self.coef_ = beta
