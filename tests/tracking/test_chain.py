@@ -67,7 +67,7 @@ def test_input_order_is_kept_and_bad_parameters_refused():
 
 def test_the_gate_covers_a_noisy_detector_on_someone_still():
     """20 cm of noise at 10 Hz (given-noisy floors): the third detection of someone sitting
-    still joins the track (a 0.4 m gate lost 7 % of them to new tracks on the same person)."""
+    still joins the track (with a 0.4 m gate 87 % did: the rest started new tracks on them)."""
     rng = np.random.default_rng(5)
     joined = 0
     for _ in range(2000):
