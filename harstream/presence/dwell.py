@@ -47,7 +47,6 @@ from harstream.presence.speeds import (
 )
 
 BoolArray = npt.NDArray[np.bool_]
-Sums = tuple[IntArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]
 
 NS = 1_000_000_000
 SPEED = 0.3  # m/s: slower is someone staying
@@ -278,7 +277,6 @@ class DwellClassifier:
         after = tail | (t[np.minimum(at + 1, len(t) - 1)] - t > gap)
         last = slow & (np.r_[~slow[1:], True] | tail)
         edge = np.zeros(len(run_t0), bool)
-        np.logical_or.at(edge, run[slow], (head | tail)[slow])
         np.logical_or.at(edge, run[first], before[first])
         np.logical_or.at(edge, run[last], after[last])
         long = run_t1 - run_t0 >= self.min_s * NS

@@ -24,8 +24,8 @@ observed bins that is FreMEn's own estimate.
 How many components: as many as the data bears, chosen by cross-validation over days (every
 FOLDS-th day held out in turn; the order, 0 to MAX_ORDER, with the least weighted squared error
 on the days held out), then refitted on every day. A desk used on weekdays 9-12 and 13-17:30
-needs few components when a patrol looks at it 6 times a day and a dozen at 48 (tests: a fixed
-3 gave AUC 0.87 at 24 looks a day, the chosen order 0.94).
+needs few components when a patrol looks at it 6 times a day and a dozen at 48 (the tests'
+desk, seeds 0-4, 24 looks a day: a fixed 3 gave AUC 0.87, the chosen order 0.94).
 
 >>> import numpy as np
 >>> t = np.arange(0, 14 * 96) * 900 * NS  # two weeks of 15-minute bins
