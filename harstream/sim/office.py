@@ -67,19 +67,12 @@ class Office:
     @property
     def furniture_segments(self) -> FloatArray:
         """(4 F, 4) edges of every furniture box, with (4 F,) their heights."""
-        segs = []
-        for d in self.furniture:
-            (cx, cy), (w, h) = d.centre, d.size
-            c = np.array(
-                [
-                    [cx - w / 2, cy - h / 2],
-                    [cx + w / 2, cy - h / 2],
-                    [cx + w / 2, cy + h / 2],
-                    [cx - w / 2, cy + h / 2],
-                ]
-            )
-            segs += [np.r_[c[k], c[(k + 1) % 4]] for k in range(4)]
-        return np.array(segs).reshape(-1, 4)
+        if not self.furniture:
+            return np.empty((0, 4))
+        centre = np.array([d.centre for d in self.furniture], dtype=float)[:, None, :]
+        half = np.array([d.size for d in self.furniture], dtype=float)[:, None, :] / 2
+        corners = centre + half * np.array([[-1.0, -1.0], [1.0, -1.0], [1.0, 1.0], [-1.0, 1.0]])
+        return np.concatenate([corners, np.roll(corners, -1, axis=1)], axis=2).reshape(-1, 4)
 
     @property
     def furniture_heights(self) -> FloatArray:

@@ -132,8 +132,10 @@ def beams_on_people(
     x, y, yaw = pose
     o = np.array([x + LASER_OFFSET[0] * math.cos(yaw), y + LASER_OFFSET[0] * math.sin(yaw)])
     centres = visible_legs(people_xy, heading, state, t_s, o, half_gap, hidden)
-    ok = np.isfinite(centres).all(axis=1)
     r_leg = scanner.leg_radius if leg_radius is None else leg_radius
+    # a leg beyond every return (ranges stop at range_max, noise is centimetres) has none on it
+    reach = scanner.range_max + r_leg + 1.0
+    ok = np.isfinite(centres).all(axis=1) & (np.hypot(*(centres - o).T) < reach)
     out = np.zeros(n_people, np.int64)
     r = np.asarray(ranges, np.float64)
     hit = np.isfinite(r)
