@@ -14,7 +14,8 @@ result is checked against harstream's (same kept set and cluster labels).
     python benchmarks/run.py [--full] [--timeout S]
 
 ``--full`` also runs the baselines where they take minutes (kdtree on Edinburgh, exact at 1e5)
-and the 24-hour patrol (benchmarks/patrol.py); ``--only SECTION`` runs one section.
+and the 24-hour patrol (benchmarks/patrol.py); ``--only SECTION`` runs one section (a month of
+patrols' series: ``--only month``, benchmarks/month.py).
 """
 
 from __future__ import annotations
@@ -33,6 +34,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from engine import bench_engine
 from evidence import bench_evidence
 from fleet import bench_fleet
+from month import bench_month
 from patrol import bench_patrol
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -169,7 +171,16 @@ def main() -> None:
     parser.add_argument("--child", nargs=3, help=argparse.SUPPRESS)
     parser.add_argument(
         "--only",
-        choices=("data", "recordings", "perception", "engine", "evidence", "patrol", "fleet"),
+        choices=(
+            "data",
+            "recordings",
+            "perception",
+            "engine",
+            "evidence",
+            "patrol",
+            "fleet",
+            "month",
+        ),
         help="run one section",
     )
     parser.add_argument("--no-memory", action="store_true", help="engine: skip the 60-min run")
@@ -195,6 +206,9 @@ def main() -> None:
         return
     if args.only == "fleet":
         bench_fleet(Path(os.environ.get("TMPDIR", "/tmp")) / "harstream-bench-fleet")
+        return
+    if args.only == "month":
+        bench_month(Path(os.environ.get("TMPDIR", "/tmp")) / "harstream-bench-month")
         return
     if args.only == "evidence":
         bench_evidence(Path(os.environ.get("TMPDIR", "/tmp")) / "harstream-bench-evidence")
@@ -240,6 +254,7 @@ def main() -> None:
         bench_engine(tmp, SHARED.parent / "laser", with_memory=not args.no_memory)
         bench_evidence(tmp / "evidence")
         bench_fleet(tmp / "fleet")
+        bench_month(tmp / "month")
         if args.full:  # about 30 minutes: a 24-hour patrol simulated and run
             bench_patrol(tmp / "patrol")
 

@@ -89,7 +89,7 @@ RECIPES: dict[str, Recipe] = {
         slow=True,
     ),
     "harstream eval --worlds 20 --seed 2000 --jobs 2": Recipe(slow=True),
-    "harstream eval --worlds 20 --regime all --seed 430 --duration 1200 --methods presence": Recipe(
+    "harstream eval --worlds 30 --regime all --seed 430 --duration 1200 --methods presence": Recipe(
         slow=True
     ),
     "harstream eval --worlds 10 --regime all --seed 420 --duration 1200 --methods presence": Recipe(
@@ -113,6 +113,8 @@ RECIPES: dict[str, Recipe] = {
         shared=True
     ),
     "harstream simulate office.csv --format positions --duration 3600": Recipe(),
+    "harstream simulate weeks.csv --format positions --days 21 --seed 7": Recipe(slow=True),
+    "harstream eval --forecast --worlds 20 --seed 100": Recipe(slow=True),
     "harstream simulate office.bag --duration 60 --seed 1": Recipe(),
     "harstream simulate site.bag --duration 120 --seed 4": Recipe(),
     "head -c 1372874 demo_stationary_simple_environment.bag > half.bag": Recipe(

@@ -31,6 +31,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "train-legs": ("legs", "train the leg classifier, report held-out P/R"),
     "legs": ("legs", "legs and people per scan (laser frame)"),
     "regions": ("regions", "find HARs in position files"),
+    "forecast": ("forecast", "when each HAR is used: fit per time bin, forecast, score"),
     "eval": (
         "evaluate",
         "HARs against truth: marked places, the thesis's tables, or simulated worlds",

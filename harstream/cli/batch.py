@@ -159,6 +159,7 @@ def summary_doc(result: BatchResult, cfg: RunConfig, workers: int) -> dict[str, 
     the HARs, the workers and the time each phase took."""
     from harstream.cli.regions import presence_params
     from harstream.sinks.geojson import event_json, har_json
+    from harstream.temporal.cells import series_json
 
     runs = [
         {
@@ -187,6 +188,7 @@ def summary_doc(result: BatchResult, cfg: RunConfig, workers: int) -> dict[str, 
         "runs": runs,
         "positions": sum(x.positions for x in result.runs),
         "hars": [har_json(h) for h in result.hars],
+        "series": series_json(result.model.bins, result.hars),
         "events": [event_json(e) for e in result.events],
         "workers": workers,
         "seconds": {k: round(v, 3) for k, v in result.seconds.items()},

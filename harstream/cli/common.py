@@ -74,6 +74,10 @@ REGION_KEYS = (
     "no_range_limit",
     "map",
 )
+# the presence method's alone (forecast: the thesis method keeps no time bins)
+PRESENCE_KEYS = tuple(
+    k for k in REGION_KEYS if k not in ("method", "theta", "eps", "min_pts", "peak_quantile")
+)
 
 
 def add_config_option(p: argparse.ArgumentParser) -> None:

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -24,6 +25,7 @@ from harstream.cli.common import (
     add_config_option,
     add_input_options,
     add_run_options,
+    config_of,
     options_of,
 )
 from harstream.engine.regions import RegionsResult
@@ -108,6 +110,21 @@ def register(sub: Any) -> None:
         help="what each world pins, comma-separated, or all: one row per regime per source "
         f"and method; of: {', '.join(REGIMES)} (default)",
     )
+    w.add_argument(
+        "--forecast",
+        action="store_true",
+        help="weeks of patrols instead: each HAR's forecast of the last week against the "
+        "schedules (per place kind: FreMEn, day profiles and both baselines)",
+    )
+    w.add_argument(
+        "--days", type=arg(COUNT), default=21, help="with --forecast: days per world (21)"
+    )
+    w.add_argument(
+        "--fit-days",
+        type=arg(COUNT),
+        default=14,
+        help="with --forecast: the first days fitted, the rest forecast (14)",
+    )
     w.add_argument("--jobs", type=arg(COUNT), help="worker processes (default: 2 or the cores)")
     w.add_argument(
         "--keep", type=arg(PATH), metavar="DIR", help="keep (and reuse) the worlds' bags here"
@@ -119,6 +136,10 @@ def register(sub: Any) -> None:
 
 def run(args: argparse.Namespace) -> int:
     """Run the subcommand."""
+    if args.forecast:
+        if not args.worlds:
+            raise UsageError("--forecast needs --worlds N")
+        return run_forecasts(args)
     if args.worlds:
         return run_worlds(args)
     if not args.positions or args.regions is None:
@@ -200,6 +221,53 @@ def run_worlds(args: argparse.Namespace) -> int:
         f"regimes: {', '.join(regimes)} (the presence defaults were tuned on seeds >= 1000)"
     )
     print(format_summary(rows))
+    return 0
+
+
+def run_forecasts(args: argparse.Namespace) -> int:
+    """``eval --forecast --worlds N``."""
+    import tempfile
+    from dataclasses import asdict
+
+    from harstream.evaluation.forecasts import (
+        evaluate_forecasts,
+        format_forecasts,
+        summarise_forecasts,
+    )
+    from harstream.evaluation.worlds import default_jobs
+
+    if args.fit_days >= args.days:
+        raise UsageError(f"--fit-days ({args.fit_days}) must be less than --days ({args.days})")
+    cfg = config_of(args)
+    if cfg.method != "presence":
+        raise UsageError("--forecast needs the presence method")
+
+    def progress(done: int, total: int) -> None:
+        sys.stderr.write(f"harstream eval: {done}/{total} worlds\n")
+
+    with tempfile.TemporaryDirectory(prefix="harstream-weeks-") as tmp:
+        scores = evaluate_forecasts(
+            args.worlds,
+            args.seed,
+            args.keep or Path(tmp),
+            args.days,
+            args.fit_days,
+            cfg.presence,
+            args.jobs or default_jobs(),
+            progress,
+        )
+    rows = summarise_forecasts(scores)
+    if args.json:
+        print(json_text({"summary": rows, "places": [asdict(s) for s in scores]}), end="")
+        return 0
+    last = args.seed + args.worlds - 1
+    print(
+        f"{args.worlds} simulated floors, seeds {args.seed}..{last}, {args.days} days each: "
+        f"HARs found on the first {args.fit_days}, each forecast on every bin of the rest "
+        "against who was there (Brier / AUC; 'beats both': FreMEn's Brier under the mean's "
+        "and the week-before's)"
+    )
+    print(format_forecasts(rows))
     return 0
 
 

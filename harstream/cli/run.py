@@ -27,6 +27,7 @@ from harstream.engine.values import PATH, arg
 from harstream.errors import HarstreamError, ParameterError
 from harstream.presence.result import PresenceResult
 from harstream.sinks.geojson import event_json, har_json
+from harstream.temporal.cells import series_json
 
 NS = 1_000_000_000
 
@@ -288,6 +289,7 @@ def summary_json(
         "messages": result.stats.messages,
         "reclusterings": result.stats.reclusterings,
         "hars": [har_json(h) for h in r.hars],
+        "series": series_json(getattr(r, "bins", None), r.hars),
         "events": [event_json(e) for e in result.events],
         "wall_s": round(result.stats.seconds, 3),
         "interrupted": result.stats.interrupted,

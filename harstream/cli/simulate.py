@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from harstream.cli import help_of
-from harstream.engine.values import INTEGER, PATH, POSITIVE, arg, choice, names_of
+from harstream.engine.values import COUNT, INTEGER, PATH, POSITIVE, arg, choice, names_of
 from harstream.sim.recording import SENSORS
 from harstream.sim.regimes import REGIMES
 
@@ -38,6 +38,14 @@ def register(sub: Any) -> None:
     )
     p.add_argument("--duration", type=arg(POSITIVE), default=300.0, help="seconds (default 300)")
     p.add_argument("--seed", type=arg(INTEGER), default=0, help="simulator seed (0)")
+    p.add_argument(
+        "--days",
+        type=arg(COUNT),
+        metavar="N",
+        help="with --format positions: N days of a random floor whose places follow weekly "
+        "schedules, patrolled a few to many times a day (t,x,y,robot_x,robot_y in UTC "
+        "seconds from Monday 2026-03-02); the schedules and who was there when in the truth",
+    )
     p.add_argument(
         "--layout",
         type=arg(choice(("office", "random"))),
@@ -77,6 +85,8 @@ def run(args: argparse.Namespace) -> int:
     layout = args.layout or ("random" if args.regime else "office")
     if args.regime and layout != "random":
         raise UsageError("--regime needs --layout random")
+    if args.days is not None:
+        return write_weeks(args)
     if args.format == "positions":
         if args.regime or layout != "office":
             raise UsageError("--format positions simulates the office only")
@@ -116,6 +126,28 @@ def run(args: argparse.Namespace) -> int:
             f"places: {len(places) - 1} marked, must-find: {', '.join(must) or 'none'} "
             f"(laser), {', '.join(given) or 'none'} (given positions)"
         )
+    return 0
+
+
+def write_weeks(args: argparse.Namespace) -> int:
+    """``simulate OUT --format positions --days N``."""
+    from harstream.errors import UsageError
+    from harstream.sim.weeks import simulate_weeks
+
+    if args.format != "positions" or args.regime or args.layout == "office":
+        raise UsageError("--days needs --format positions (a random floor, no --regime)")
+    truth = simulate_weeks(args.out, args.days, args.seed)
+    from collections import Counter
+
+    count = Counter(p["kind"] for p in truth["places"])
+    kinds = ", ".join(f"{n} {kind}" for kind, n in count.items())
+    dep = truth["deployment"]
+    print(
+        f"wrote {args.out} ({args.days} days, {len(truth['patrols'])} patrols: "
+        f"{dep['patrols_per_day']} a day at {dep['speed_m_s']:.2f} m/s)"
+    )
+    print(f"places: {kinds} (their schedules, and who was there when, in the truth)")
+    print(f"truth: {args.out}.truth.json")
     return 0
 
 

@@ -129,6 +129,21 @@ def _duration(value: Any) -> float:
     return seconds
 
 
+def _utc_ns(value: Any) -> int:
+    """An ISO 8601 time in UTC (``2026-03-16T00:00:00Z``; a date alone is its midnight) as
+    int nanoseconds since the epoch; an offset other than Z (or +00:00) is refused, not
+    guessed."""
+    from datetime import UTC, datetime, timedelta
+
+    t = str(value).strip()
+    when = datetime.fromisoformat(t[:-1] + "+00:00" if t[-1:] in ("Z", "z") else t)
+    if when.tzinfo is None:  # no zone written: UTC, as the help says
+        when = when.replace(tzinfo=UTC)
+    if when.utcoffset() != timedelta(0):
+        raise ValueError(value)
+    return (when - datetime(1970, 1, 1, tzinfo=UTC)) // timedelta(microseconds=1) * 1000
+
+
 def choice(options: Iterable[str]) -> Kind:
     """One of ``options``."""
     names = tuple(options)
@@ -237,6 +252,7 @@ NATURAL = number(at_least=0, integer=True)
 INTEGER = number(integer=True)
 POSITIVE_OR_AUTO = or_auto(POSITIVE)
 DURATION = Kind("a duration (90s, 30m, 12h, 7d) or seconds > 0", _duration)
+UTC_TIME = Kind("an ISO 8601 UTC time, e.g. 2026-03-16T00:00:00Z", _utc_ns)
 PATH = Kind("a path", _path)
 BEARINGS = Kind("MIN,MAX degrees, -180 <= MIN < MAX <= 180", _bearings)
 FILE = Kind("an existing file", _existing)

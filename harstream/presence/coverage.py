@@ -35,6 +35,7 @@ from harstream.geometry.tf import Transform
 from harstream.observation import FloatArray, IntArray
 from harstream.presence.tiles import TileGrid
 from harstream.sources.convert import Scan, directions
+from harstream.temporal.cells import CellBins
 
 DISC_RAYS = 180  # rays of a robot's view disc
 CAMERA_COLUMNS = 4  # a camera view's polygon takes every 4th image column
@@ -212,17 +213,26 @@ class Coverage:
     seconds looked in all (``looked``: every view's seconds, summed, observed or not, in one
     cell of a grid like ``grid``: it decays, merges and is saved the same way)."""
 
-    def __init__(self, grid: TileGrid, looked: TileGrid | None = None) -> None:
+    def __init__(
+        self, grid: TileGrid, looked: TileGrid | None = None, bins: CellBins | None = None
+    ) -> None:
         self.grid = grid
         if looked is None:
             looked = TileGrid(grid.cell, half_life_ns=grid.half_life_ns)
         self.looked = looked
+        self.bins = bins  # also, per time bin, the seconds each cell was watched
         self._discs: dict[tuple[int, int, float], FloatArray] = {}
         self._discs_map: OccupancyMap | None = None
 
     def __getstate__(self) -> dict[str, Any]:
         """A run's saved state holds the grids, not the ray-cast cache (made again as needed)."""
-        return {"grid": self.grid, "looked": self.looked, "_discs": {}, "_discs_map": None}
+        return {
+            "grid": self.grid,
+            "looked": self.looked,
+            "bins": self.bins,
+            "_discs": {},
+            "_discs_map": None,
+        }
 
     @property
     def looked_s(self) -> float:
@@ -242,6 +252,14 @@ class Coverage:
         its cells for its seconds, at its bag time."""
         if not views:
             return
+        if self.bins is not None:  # views of different time bins are drawn apart
+            b = np.asarray(t_ns, np.int64) // self.bins.bin_ns
+            if len(b) > 1 and b[0] != b[-1]:
+                for part in np.split(np.arange(len(b)), np.flatnonzero(np.diff(b)) + 1):
+                    idx = part.tolist()
+                    at = np.asarray(t_ns)[part]
+                    self.add([views[i] for i in idx], np.asarray(seconds)[part], at)
+                return
         groups = [[v] if isinstance(v, np.ndarray) else list(v) for v in views]
         secs = np.asarray(seconds, np.float64)
         allp = np.vstack([p for g in groups for p in g]) / self.grid.cell
@@ -280,6 +298,8 @@ class Coverage:
                 r0, c0, layer = _union([_filled(v, s) for v in px])
                 acc[r0 : r0 + layer.shape[0], c0 : c0 + layer.shape[1]] += layer
         self.grid.add_raster(i0, j0, acc.T, t_ns)
+        if self.bins is not None:
+            self.bins.add_observed(i0, j0, acc.T, t_ns)
 
     def disc(
         self,

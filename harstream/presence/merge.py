@@ -28,6 +28,7 @@ from harstream.observation import FloatArray
 from harstream.presence.model import PresenceModel
 from harstream.presence.params import PresenceParams
 from harstream.presence.tiles import TileGrid
+from harstream.temporal.cells import CellBins
 
 GRIDS = ("dwell", "transit", "count", "first", "last")  # besides the coverage's
 
@@ -37,6 +38,7 @@ class Part:
     """What one run contributes to the merged regions."""
 
     grids: dict[str, TileGrid]  # GRIDS, "coverage" and "looked" (the coverage's total)
+    bins: CellBins  # observed and dwell seconds per cell per time bin
     n_valid: int
     n_dwell: int
     sources: set[str]
@@ -52,6 +54,7 @@ def part_of(model: PresenceModel) -> Part:
     grids["looked"] = model.coverage.looked
     return Part(
         grids,
+        model.bins,
         model._n_valid,
         model._n_dwell,
         set(model.sources),
@@ -77,6 +80,10 @@ def merged(parts: list[Part], params: PresenceParams) -> PresenceModel:
             model.coverage.looked = total
         else:
             setattr(model, name, total)
+    bins = parts[0].bins
+    for p in parts[1:]:
+        bins = bins.merge(p.bins)
+    model.bins = model.coverage.bins = bins
     model._n_valid = sum(p.n_valid for p in parts)
     model._n_dwell = sum(p.n_dwell for p in parts)
     model.sources = set().union(*(p.sources for p in parts))

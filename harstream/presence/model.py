@@ -31,6 +31,7 @@ from harstream.presence.reach import DetectorReach
 from harstream.presence.regions import Field, outline, passes, regions, smooth
 from harstream.presence.result import DWELL, TRANSIT, UNKNOWN, CellTable, PresenceResult, cell_key
 from harstream.presence.tiles import TileGrid
+from harstream.temporal.cells import CellBins
 from harstream.tracking.chain import TrackChainer
 
 NS = 1_000_000_000
@@ -53,7 +54,8 @@ class PresenceModel:
         self.params = params
         self.heatmap = heatmap
         cell, hl = params.cell, params.half_life_ns
-        self.coverage = Coverage(TileGrid(cell, half_life_ns=hl))
+        self.bins = CellBins(cell)  # when: observed and dwell seconds per cell per 15 min
+        self.coverage = Coverage(TileGrid(cell, half_life_ns=hl), bins=self.bins)
         self.dwell = TileGrid(cell, half_life_ns=hl)
         self.transit = TileGrid(cell, half_life_ns=hl)
         self.count = TileGrid(cell, half_life_ns=hl)  # dwell detections
@@ -124,7 +126,9 @@ class PresenceModel:
         views: list[View] = []
         secs: list[float] = []
         times: list[int] = []
-        alone: dict[tuple[int, int, int | None], int] = {}  # messages that saw nobody share a view
+        alone: dict[
+            tuple[int, int, int | None, int], int
+        ] = {}  # messages that saw nobody share a view
         cells = self.coverage.grid.cell_of(np.nan_to_num(poses[:, :2], nan=0.0))
         step = 2 * math.pi / DISC_RAYS
         for k, (pose, s, stamp) in enumerate(
@@ -133,10 +137,11 @@ class PresenceModel:
             if s <= 0 or not np.isfinite(pose[:2]).all():
                 continue
             sectors = self._sectors if math.isfinite(pose[2]) else None
-            key = (
+            key = (  # (and one time bin: a series keeps when it was watched)
                 int(cells[k, 0]),
                 int(cells[k, 1]),
                 None if sectors is None else round(pose[2] / step),
+                stamp // self.bins.bin_ns,
             )
             if len(seen[k]) == 0 and key in alone:
                 secs[alone[key]] += s
@@ -172,6 +177,7 @@ class PresenceModel:
         i0, j0 = np.floor(np.asarray(lo) / c).astype(np.int64).tolist()
         i1, j1 = np.floor(np.asarray(hi) / c).astype(np.int64).tolist()
         self.coverage.grid.add_raster(i0, j0, np.full((i1 - i0 + 1, j1 - j0 + 1), seconds), t_ns)
+        self.bins.add_span(lo, hi, t_ns - round(seconds * NS), t_ns)
         self.coverage.look(np.array([seconds]), t_ns)
         self.observer = "fixed"
 
@@ -224,6 +230,7 @@ class PresenceModel:
         some = w > 0
         if some.any():  # each detection's seconds times the share of it that is dwell
             self.dwell.add_points(s.xy[some], s.seconds[some] * w[some], s.t_ns[some])
+            self.bins.add_dwell(s.xy[some], s.seconds[some] * w[some], s.t_ns[some])
         d = s.dwell
         if d.any():  # the positions labelled dwell (at least half of it): a HAR's count
             xy, t = s.xy[d], s.t_ns[d]
@@ -400,4 +407,5 @@ class PresenceModel:
             self.sigma_note,
             self.observer,
             self.totals(),
+            bins=self.bins,
         )

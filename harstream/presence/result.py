@@ -11,6 +11,7 @@ import numpy.typing as npt
 from harstream.clustering.hars import Har
 from harstream.observation import FloatArray, IntArray, Observations
 from harstream.presence.params import PresenceParams
+from harstream.temporal.cells import CellBins
 
 DWELL, TRANSIT, UNKNOWN = "dwell", "transit", "unknown"
 
@@ -32,6 +33,8 @@ class PresenceResult:
         totals: seconds observed (summed over cells' area, m2 s), dwell and transit
             person-seconds, grid tiles.
         seconds: wall time per stage.
+        bins: observed and dwell seconds per cell per time bin (a place's series: see
+            :mod:`harstream.temporal.cells`).
     """
 
     obs: Observations
@@ -46,6 +49,7 @@ class PresenceResult:
     observer: str
     totals: dict[str, float]
     seconds: dict[str, float] = field(default_factory=dict)
+    bins: CellBins | None = None
 
     @property
     def kept(self) -> npt.NDArray[np.bool_]:

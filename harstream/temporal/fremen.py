@@ -2,30 +2,32 @@
 
 Frequency Map Enhancement (Krajník et al., "FreMEn: Frequency Map Enhancement for Long-Term
 Mobile Robot Autonomy", T-RO 2017) models a state s(t) of a place — here: someone dwells in a
-HAR during bin t — by its mean and the strongest components of its spectrum,
+HAR during bin t — by its mean and the strongest components of its spectrum over candidate
+periods. The candidates here are a day, a week and their harmonics (``PERIODS_S``: 24, 12, 8, 6
+h; 7 days and its harmonics down to 28 h). Only bins someone watched count, each with its weight
+(the share of the bin that was watched): a bin nobody watched is missing, not empty.
 
-    p(t) = γ₀ + Σⱼ (aⱼ cos ωⱼt + bⱼ sin ωⱼt),   clipped to [0, 1],
+Two departures from the paper, both forced by patrol data (measured on `eval --forecast`'s
+tuning worlds, seeds 0-5, 50 HARs, the third week forecast on every bin; the mean baseline's
+Brier score 0.162):
 
-over candidate frequencies ω_k = 2πk / WEEK, k = 1 .. ``harmonics``: a week and its harmonics,
-which hold a day's (k = 7, 14, ...); the default 42 reaches periods of 4 hours. Only bins
-someone watched count, each with its weight (the share of the bin that was watched): a bin
-nobody watched is missing, not empty.
+* **Log-odds.** The components add in log-odds, p(t) = σ(γ₀ + Σⱼ aⱼ cos ωⱼt + bⱼ sin ωⱼt),
+  fitted by Newton's method with a ridge (``RIDGE`` of the total weight) on every component.
+  A weekday office is "daytime" *times* "weekday": in probability that product needs a
+  component at every sideband of the day's harmonics, which a few patrols a day cannot pin;
+  in log-odds it is one term each. Linear components chosen among 42 harmonics of a week, the
+  sum clipped to [0, 1] (harstream's first FreMEn): Brier 0.162, AUC 0.70; these candidates in
+  log-odds: 0.101, 0.87. The week's harmonics up to the sixth make a weekend a weekend: with
+  three, a weekday desk's Saturday morning was forecast 0.21 (truth 0.03), with six 0.05.
+* **Candidates, not every harmonic of the week.** Choosing among all 42 harmonics of a week
+  (down to 4 h) from bins a robot watches only by day aliases (one desk's first choice was a
+  12-hour period that put it busy at 3 a.m.): in log-odds too, Brier 0.147-0.152.
 
-A robot patrols at some hours and not at others, so the observed bins are not spread evenly
-over the periods, and over them the components are not orthogonal: FreMEn's spectrum (each
-frequency's correlation with the state) then leaks one component into another, and a place
-never watched at night gets whatever the day's leakage says. So the frequencies are chosen one
-at a time, each the strongest of the spectrum of what the mean and the components chosen so far
-leave unexplained, and after each choice the mean and every chosen component are refitted by
-weighted least squares over the observed bins (orthogonal matching pursuit; a small ridge,
-``RIDGE`` of the total weight, keeps a component the bins cannot pin near zero). On evenly
-observed bins that is FreMEn's own estimate.
-
-How many components: as many as the data bears, chosen by cross-validation over days (every
-FOLDS-th day held out in turn; the order, 0 to MAX_ORDER, with the least weighted squared error
-on the days held out), then refitted on every day. A desk used on weekdays 9-12 and 13-17:30
-needs few components when a patrol looks at it 6 times a day and a dozen at 48 (the tests'
-desk, seeds 0-4, 24 looks a day: a fixed 3 gave AUC 0.87, the chosen order 0.94).
+The components are chosen one at a time, each the strongest of the spectrum of what the model
+so far leaves unexplained (w·(s − p)), and all refitted after each choice; ``order`` keeps
+that many (default: every candidate — choosing fewer by cross-validation over days cost 0.005
+Brier on the tuning worlds, with a day's four and a week's three harmonics: with a ridge the
+weak ones do no harm). ``periods_s_`` lists them strongest first.
 
 >>> import numpy as np
 >>> t = np.arange(0, 14 * 96) * 900 * NS  # two weeks of 15-minute bins
@@ -33,93 +35,107 @@ desk, seeds 0-4, 24 looks a day: a fixed 3 gave AUC 0.87, the chosen order 0.94)
 >>> busy = ((hour >= 9) & (hour < 17)).astype(float)  # someone there 9 to 5, every day
 >>> model = Fremen().fit(t, busy, np.ones(len(t)))
 >>> p = model.predict(np.array([10, 22]) * 3600 * NS)  # 10:00 and 22:00 on day 0
->>> bool(p[0] > 0.8 and p[1] < 0.2)
-True
+>>> bool(p[0] > 0.8 and p[1] < 0.2), int(model.periods_s_[0])
+(True, 86400)
 """
 
 from __future__ import annotations
 
 import numpy as np
+from scipy.special import expit
 
 from harstream.errors import ParameterError
 from harstream.observation import FloatArray, IntArray
 
 NS = 1_000_000_000
-WEEK_S = 7 * 86_400
-HARMONICS = 42  # candidate frequencies k / week, k = 1..42: periods from a week down to 4 h
-MAX_ORDER = 16  # periodic components at most (the order is chosen by cross-validation)
-FOLDS = 4  # days held out in turn: day index modulo FOLDS
-RIDGE = 1e-3  # of the total weight, on every component (not the mean)
+DAY_S = 86_400
+WEEK_S = 7 * DAY_S
+PERIODS_S = (
+    *(DAY_S // k for k in (1, 2, 3, 4)),  # 24, 12, 8, 6 h
+    *(WEEK_S // k for k in (1, 2, 3, 4, 5, 6)),  # 7, 3.5, 2.3, 1.75, 1.4, 1.17 days
+)
+RIDGE = 1e-2  # of the total weight, on every component (not the mean)
+ITERATIONS = 50
 
 
 class Fremen:
     """A FreMEn model of one place's state (see the module docstring).
 
-    ``order``: the number of periodic components (None: chosen by cross-validation over days).
-    Parameters are stored as given; :meth:`fit` sets ``mean_`` (γ₀), ``periods_s_`` (the chosen
-    components' periods, in the order chosen) and ``coef_`` ((order, 2): each one's cosine and
-    sine amplitudes)."""
+    Args:
+        order: how many of the candidate components to keep, strongest first (None: all).
+        periods_s: the candidate periods (whole seconds).
+        ridge: the penalty on every component's amplitudes, as a share of the total weight.
+
+    :meth:`fit` sets ``mean_`` (the watched bins' weighted share occupied), ``periods_s_`` (the
+    components kept, in the order chosen) and ``coef_`` ((1 + 2 · order,): the log-odds'
+    intercept, then each component's cosine and sine amplitude)."""
 
     def __init__(
         self,
         *,
         order: int | None = None,
-        harmonics: int = HARMONICS,
-        period_s: float = WEEK_S,
-        upper: float | None = 1.0,
+        periods_s: tuple[int, ...] = PERIODS_S,
+        ridge: float = RIDGE,
     ) -> None:
         if order is not None and not (isinstance(order, int) and order >= 0):
             raise ParameterError(f"order must be an integer >= 0 or None, got {order!r}")
-        if not (isinstance(harmonics, int) and harmonics >= 1):
-            raise ParameterError(f"harmonics must be an integer >= 1, got {harmonics!r}")
-        if not (np.isfinite(period_s) and period_s > 0):
-            raise ParameterError(f"period_s must be a finite number > 0, got {period_s!r}")
-        self.order, self.harmonics, self.period_s, self.upper = order, harmonics, period_s, upper
+        if not periods_s or not all(isinstance(p, int) and p > 0 for p in periods_s):
+            raise ParameterError(f"periods_s must be whole seconds > 0, got {periods_s!r}")
+        if not (np.isfinite(ridge) and ridge > 0):
+            raise ParameterError(f"ridge must be a finite number > 0, got {ridge!r}")
+        self.order, self.periods_s, self.ridge = order, tuple(periods_s), float(ridge)
         self.mean_ = 0.0
-        self.periods_s_ = np.zeros(0)
-        self.coef_ = np.zeros((0, 2))
-        self._k: list[int] = []  # the chosen harmonics of period_s
+        self.periods_s_ = np.zeros(0, np.int64)
+        self.coef_ = np.zeros(1)
+        self._empty = True
 
     def fit(self, t_ns: IntArray, state: FloatArray, weight: FloatArray) -> Fremen:
-        """Fit on bins at bag times ``t_ns`` (their middles), their state (0..1: occupied, or a
-        rate) and weight (0: not observed, ignored). No observed bin: the mean is 0."""
+        """Fit on bins at UTC ns ``t_ns`` (their middles), their state (0..1) and weight (0: not
+        observed, ignored). No observed bin: p is 0 everywhere."""
         t, y, w = observed(t_ns, state, weight)
         total = float(w.sum())
-        if total <= 0:
-            self.mean_, self.periods_s_, self.coef_ = 0.0, np.zeros(0), np.zeros((0, 2))
-            self._k = []
+        self._empty = total <= 0
+        if self._empty:
+            self.mean_, self.periods_s_, self.coef_ = 0.0, np.zeros(0, np.int64), np.zeros(1)
             return self
-        phase = _phase(t, self.period_s)  # (n,) radians of the base period, exactly reduced
-        order = self.order if self.order is not None else self._cross_validated(t, phase, y, w)
-        chosen, beta = _path(phase, y, w, min(order, self.harmonics), self.harmonics)[-1]
-        self.mean_ = float(beta[0])
-        self.periods_s_ = self.period_s / np.array(chosen, np.float64)
-        self.coef_ = beta[1:].reshape(-1, 2)
-        self._k = chosen
+        self.mean_ = float((w * y).sum() / total)
+        columns = {p: _columns(t, p) for p in self.periods_s}
+        chosen: list[int] = []
+        beta = self._logistic(_design(len(t), [], columns), y, w)
+        order = len(self.periods_s) if self.order is None else min(self.order, len(columns))
+        for _ in range(order):
+            resid = w * (y - expit(_design(len(t), chosen, columns) @ beta))
+            left = [p for p in self.periods_s if p not in chosen]
+            strength = [float(np.hypot(*(resid @ columns[p]))) for p in left]
+            chosen.append(left[int(np.argmax(strength))])
+            beta = self._logistic(_design(len(t), chosen, columns), y, w)
+        self.periods_s_ = np.array(chosen, np.int64)
+        self.coef_ = beta
         return self
 
-    def _cross_validated(self, t: IntArray, phase: FloatArray, y: FloatArray, w: FloatArray) -> int:
-        """The order with the least weighted squared error on days held out (see the module)."""
-        fold = (t // (86_400 * NS)) % FOLDS
-        if len(np.unique(fold)) < 2:  # under two days: nothing to hold out
-            return 0
-        top = min(MAX_ORDER, self.harmonics)
-        err = np.zeros(top + 1)
-        for f in np.unique(fold).tolist():
-            out = fold == f
-            fits = _path(phase[~out], y[~out], w[~out], top, self.harmonics)
-            for o, (ks, beta) in enumerate(fits):
-                err[o] += float((w[out] * (_design(phase[out], ks) @ beta - y[out]) ** 2).sum())
-            err[len(fits) :] = np.inf  # (a path that stopped early: nothing left to explain)
-        return int(np.argmin(err))
-
     def predict(self, t_ns: IntArray) -> FloatArray:
-        """The state at bag times ``t_ns``: the probability that the place is occupied (or the
-        rate), clipped to [0, upper]."""
-        phase = _phase(np.asarray(t_ns, np.int64), self.period_s)
-        beta = np.concatenate([[self.mean_], self.coef_.reshape(-1)])
-        p = _design(phase, self._k) @ beta
-        return np.asarray(np.clip(p, 0.0, self.upper))
+        """The probability that the place is occupied at UTC ns ``t_ns``."""
+        t = np.asarray(t_ns, np.int64).reshape(-1)
+        if self._empty:
+            return np.zeros(len(t))
+        periods = self.periods_s_.tolist()
+        columns = {p: _columns(t, p) for p in periods}
+        return np.asarray(expit(_design(len(t), periods, columns) @ self.coef_))
+
+    def _logistic(self, x: FloatArray, y: FloatArray, w: FloatArray) -> FloatArray:
+        """Newton's method on the log-likelihood with the ridge on all but the intercept."""
+        total = float(w.sum())
+        penalty = np.full(x.shape[1], self.ridge * total)
+        penalty[0] = 1e-9 * total
+        beta = np.zeros(x.shape[1])
+        for _ in range(ITERATIONS):
+            p = expit(x @ beta)
+            hessian = (x.T * (w * p * (1 - p))) @ x + np.diag(penalty)
+            step = np.linalg.solve(hessian, x.T @ (w * (y - p)) - penalty * beta)
+            beta = beta + step
+            if float(np.abs(step).max()) < 1e-8:
+                break
+        return beta
 
 
 def observed(
@@ -136,52 +152,19 @@ def observed(
     return t[seen], y[seen], w[seen]
 
 
-def _path(
-    phase: FloatArray, y: FloatArray, w: FloatArray, order: int, harmonics: int
-) -> list[tuple[list[int], FloatArray]]:
-    """The fits of orders 0 .. ``order`` (fewer when nothing is left to explain): each the
-    harmonics chosen so far and the refitted mean and amplitudes (see the module)."""
-    total = float(w.sum())
-    k_all = np.arange(1, harmonics + 1)
-    angle = np.outer(phase, k_all)
-    cos, sin = np.cos(angle), np.sin(angle)  # real: numpy's real @ complex is 1000x slower
-    chosen: list[int] = []
-    beta = np.array([float((w * y).sum() / total)])
-    fits: list[tuple[list[int], FloatArray]] = [([], beta)]
-    for _ in range(order):
-        resid = y - _design(phase, chosen) @ beta
-        wr = w * resid
-        spectrum = np.hypot(wr @ cos, wr @ sin) / total
-        spectrum[[k - 1 for k in chosen]] = -1.0
-        k = int(k_all[int(np.argmax(spectrum))])
-        if spectrum[k - 1] <= 1e-12:  # nothing left to explain
-            break
-        chosen = [*chosen, k]
-        beta = _weighted_ridge(_design(phase, chosen), y, w, RIDGE * total)
-        fits.append((chosen, beta))
-    return fits
+def phase(t_ns: IntArray, period_s: int) -> FloatArray:
+    """Radians of a whole-second period at UTC ns (reduced in integer ns: epoch-sized times
+    keep their precision)."""
+    p_ns = int(period_s) * NS
+    return np.asarray((np.asarray(t_ns, np.int64) % p_ns) / p_ns * 2 * np.pi)
 
 
-def _phase(t_ns: IntArray, period_s: float) -> FloatArray:
-    """Radians of ``period_s`` at bag times (reduced in integer ns where the period is whole
-    seconds: epoch-sized times keep their precision)."""
-    if float(period_s).is_integer():
-        p_ns = int(period_s) * NS
-        return np.asarray((t_ns % p_ns) / p_ns * 2 * np.pi)
-    return np.asarray(np.mod(t_ns / NS / period_s, 1.0) * 2 * np.pi)
+def _columns(t_ns: IntArray, period_s: int) -> FloatArray:
+    """(n, 2): cos and sin of the period's phase."""
+    a = phase(t_ns, period_s)
+    return np.column_stack([np.cos(a), np.sin(a)])
 
 
-def _design(phase: FloatArray, ks: list[int]) -> FloatArray:
-    """Columns 1, cos kφ, sin kφ for each chosen harmonic k."""
-    cols = [np.ones(len(phase))]
-    for k in ks:
-        cols += [np.cos(k * phase), np.sin(k * phase)]
-    return np.column_stack(cols)
-
-
-def _weighted_ridge(x: FloatArray, y: FloatArray, w: FloatArray, ridge: float) -> FloatArray:
-    """Weighted least squares with a ridge on every column but the first (the mean)."""
-    xtw = x.T * w
-    a = xtw @ x
-    a[np.arange(1, len(a)), np.arange(1, len(a))] += ridge
-    return np.asarray(np.linalg.solve(a, xtw @ y))
+def _design(n: int, periods: list[int], columns: dict[int, FloatArray]) -> FloatArray:
+    """Columns 1, then cos and sin of each period, in order."""
+    return np.column_stack([np.ones(n), *(columns[p] for p in periods)])

@@ -73,6 +73,18 @@ class BinSeries:
             out.observed_s[at] += other.observed_s
         return out
 
+    def rebin(self, bin_ns: int) -> BinSeries:
+        """The same seconds in bins of ``bin_ns`` (a whole multiple of this series' bins)."""
+        if bin_ns == self.bin_ns:
+            return self
+        if not (isinstance(bin_ns, int) and bin_ns > 0 and bin_ns % self.bin_ns == 0):
+            raise ParameterError(
+                f"bins of {bin_ns / NS:g} s are not a whole number of {self.bin_ns / NS:g} s bins"
+            )
+        out = BinSeries(bin_ns)
+        out.add(self.starts_ns, self.dwell_s, self.observed_s)
+        return out
+
     def states(
         self, min_observed_s: float = 0.0
     ) -> tuple[IntArray, FloatArray, FloatArray, FloatArray]:

@@ -15,12 +15,13 @@ one time stamp of a position file). Each is matched to a live track by an optima
 
 The gate covers a noisy detector's scatter: with 20 cm of noise (given-noisy floors) two
 detections of someone sitting still, 0.1 s apart, are farther apart than a 0.4 m gate allows
-(0.65 m at 10 Hz) 7 % of the time (their distance is Rayleigh, σ 0.28 m), and each time a
-second track may start on the same person; a spare, unfed, takes a false alarm or a passer-by metres off (its gate grows with its gap) and
-jumps back, and the sitter's seconds read as motion. At 0.7 m that is 0.4 % (the test: 87 % of a
-sitter's third detections joined its track at 0.4 m, over 98 % at 0.7 m). Seed 428's desk
-S2.3 (given-noisy): 78 tracks touched it at 0.4 m, 38 at 0.7 m, and its transit detections went
-from 268 to 165 (looked-at seeds 410-429, given-noisy: 49 -> 51 of 55 places).
+(0.65 m at 10 Hz) 7 % of the time (their distance is Rayleigh, σ 0.28 m), and each time a second
+track may start on the same person; a spare, unfed, takes a false alarm or a passer-by metres
+off (its gate grows with its gap) and jumps back, and the sitter's seconds read as motion. At
+0.7 m that is 0.4 % (the test: 87 % of a sitter's third detections joined its track at 0.4 m,
+over 98 % at 0.7 m). Seed 428's desk S2.3 (given-noisy): 78 tracks touched it at 0.4 m, 38 at
+0.7 m, and its transit detections went from 268 to 165 (looked-at seeds 410-429, given-noisy: 49
+-> 51 of 55 places).
 
 Detections left over start new tracks; ids are 1, 2, ... in order of appearance. This is the
 simplest tracker the dwell/transit split needs, for the camera and given positions; laser legs

@@ -59,7 +59,8 @@ def _same_as_the_run(state, ref):
     whole = json.loads((ref / "run.summary.json").read_text())
     watched_summary = json.loads((state / "summary.json").read_text())
     assert whole["hars"], "the reference run should find HARs"
-    for key in ("hars", "events", "by_status", "positions", "messages"):
+    assert whole["series"]["hars"] and whole["series"]["bin_s"] == 900
+    for key in ("hars", "series", "events", "by_status", "positions", "messages"):
         assert watched_summary[key] == whole[key], key
     assert (state / "positions.csv").read_bytes() == (ref / "run.positions.csv").read_bytes()
 
@@ -113,6 +114,13 @@ def test_killed_between_parts_and_restarted_it_ends_as_one_run(office, tmp_path)
     _watch_to_the_end(args)
     _same_as_the_run(state, ref)
     assert json.loads((state / "summary.json").read_text())["leg_model"] == "real+sim"
+    # the state folder forecasts its HARs from the series it kept
+    code = main(["forecast", str(state), "--horizon", "1h", "--out", str(tmp_path / "f.json")])
+    assert code == 0
+    doc = json.loads((tmp_path / "f.json").read_text())
+    whole = json.loads((ref / "run.summary.json").read_text())["series"]
+    assert [h["id"] for h in doc["hars"]] == [h["id"] for h in whole["hars"]]
+    assert doc["hars"][0]["bins"][0][3] == pytest.approx(whole["hars"][0]["observed_s"][0])
     doc = json.loads((state / "state.json").read_text())
     assert doc["finished"] and doc["runs"] == 3
     assert doc["inputs"] == [{"path": str(growing), "bytes_read": len(data), "done": True}]

@@ -49,13 +49,16 @@ def _scores(seed: int, patrols: int):
     )
 
 
-def test_a_weekly_schedule_is_forecast_better_than_both_baselines():
-    """Two weeks fitted, the third forecast, on the bins a patrol looked at 24 times a day (at
-    6 a day, 112 bins over two weeks, the order chosen swings from 0 to 10: too few to tell)."""
+@pytest.mark.parametrize("patrols", [6, 24])
+def test_a_weekly_schedule_is_forecast_better_than_both_baselines(patrols):
+    """Two weeks fitted, the third forecast, on the bins a patrol looked at 6 or 24 times a
+    day (and twice a night)."""
+    areas = []
     for seed in range(5):
-        fremen, mean, week, area = _scores(seed, patrols=24)
+        fremen, mean, week, area = _scores(seed, patrols=patrols)
         assert fremen < mean and fremen < week, (seed, fremen, mean, week)
-        assert area >= 0.9, (seed, area)
+        areas.append(area)
+    assert np.mean(areas) >= (0.87 if patrols == 6 else 0.92), areas
 
 
 def test_only_watched_bins_count():
@@ -67,6 +70,7 @@ def test_only_watched_bins_count():
     model = Fremen(order=0).fit(mid, state, watched.astype(float))
     assert model.mean_ == pytest.approx(state[watched].mean())
     assert model.mean_ > 1.5 * state[watched].sum() / len(state)
+    assert model.predict(mid[:1])[0] == pytest.approx(model.mean_, rel=1e-6)  # order 0: the mean
     empty = Fremen().fit(mid, state, np.zeros(len(mid)))
     assert empty.mean_ == 0.0 and np.all(empty.predict(mid[:3]) == 0.0)
 
@@ -84,7 +88,13 @@ def test_components_are_the_schedules_periods():
 
 
 def test_parameters_are_checked():
-    for bad in ({"order": -1}, {"order": 1.5}, {"harmonics": 0}, {"period_s": 0.0}):
+    for bad in (
+        {"order": -1},
+        {"order": 1.5},
+        {"periods_s": ()},
+        {"periods_s": (1.5,)},
+        {"ridge": 0.0},
+    ):
         with pytest.raises(ParameterError):
             Fremen(**bad)  # type: ignore[arg-type]
     with pytest.raises(ParameterError, match="one length"):

@@ -7,7 +7,7 @@ import numpy as np
 
 from harstream.sim.schedule import DAY, draw_schedules
 from harstream.temporal.fremen import Fremen
-from harstream.temporal.glm import HarmonicLogit
+from harstream.temporal.profile import DayProfile
 from harstream.temporal.scores import auc, brier, week_before
 
 BIN = 900 * 1_000_000_000
@@ -34,19 +34,19 @@ def _forecast(seed: int, kind: str, patrols: int = 12):
         brier(week_before(mid[test], mid[train & watched], state[train & watched], mean), y),
     )
     got = {}
-    for name, model in (("fremen", Fremen()), ("logit", HarmonicLogit())):
+    for name, model in (("fremen", Fremen()), ("profile", DayProfile())):
         p = model.fit(mid[train], state[train], w).predict(mid[test])
         got[name] = (brier(p, y), auc(p, y))
     return got, base
 
 
 def test_desks_are_forecast_better_than_both_baselines():
-    wins = {"fremen": 0, "logit": 0}
+    wins = {"fremen": 0, "profile": 0}
     areas = []
     for seed in range(10):
         got, base = _forecast(seed, "desk")
         for name, (b, _) in got.items():
             wins[name] += b < min(base)
-        areas.append(got["logit"][1])
-    assert wins["fremen"] >= 9 and wins["logit"] >= 9, wins
+        areas.append(got["fremen"][1])
+    assert wins["fremen"] >= 9 and wins["profile"] >= 9, wins
     assert np.mean(areas) > 0.85, areas
