@@ -39,6 +39,7 @@ from harstream.temporal.series import BIN_NS, NS, BinSeries
 
 OBSERVED_CELL = 1.0  # metres: the side of a cell whose observed seconds a bin keeps
 PENDING = 200_000  # rows added before they are summed into the kept table
+PARTS = 32  # pending arrays joined (not summed) into one when there are this many
 _OFF = 1 << 31
 
 
@@ -67,6 +68,9 @@ class _Table:
         self._pending += len(code)
         if self._pending >= PENDING:
             self.compact()
+        elif len(self._parts) >= PARTS:  # a few arrays, not thousands, in a snapshot
+            b, c, v = (np.concatenate(a) for a in zip(*self._parts, strict=True))
+            self._parts = [(b, c, v)]
 
     def rows(self) -> tuple[IntArray, IntArray, FloatArray]:
         """Every row, kept and pending (bin, code, seconds; a (bin, code) may repeat)."""

@@ -427,13 +427,13 @@ CASES: list[Case] = [
         lambda out, so: "(2 days" in so and (out / "wk.csv.truth.json").exists(),
     ),
     Case(
-        ("forecast", "{out}/wk4.csv", "--format", "csv", "--train-until",
-         "2026-03-05T00:00:00Z", "--horizon", "1d", "--bin", "30m", "--out", "{out}/f.json",
+        ("forecast", "{out}/wk1.csv", "--format", "csv", "--train-until",
+         "2026-03-02T14:00:00Z", "--horizon", "1d", "--bin", "30m", "--out", "{out}/f.json",
          "--config", "{out}/presence.toml", "--rate-threshold", "0.05", "--min-observed", "10",
          "--view-range", "6", "--dwell-speed", "0.3", "--dwell-min", "5", "--half-life", "7d",
          "--sigma", "0.5", "--max-range", "7", "--no-range-limit", "--map", "{map}"),
         lambda out, so: json.loads((out / "f.json").read_text())["bin_s"] == 1800
-        and "HAR(s); fitted on watched 30-minute bins before 2026-03-05T00:00:00Z" in so,
+        and "HAR(s); fitted on watched 30-minute bins before 2026-03-02T14:00:00Z" in so,
     ),
     Case(
         ("eval-people", "{sim}", "--truth", "{truth}", "--topic", "/scan", "--model", "real+sim",
@@ -470,8 +470,8 @@ def _prepare(case: Case, files: dict[str, str], out: Path) -> None:
     if "{out}/pos.csv" in words:
         argv = ["simulate", str(out / "pos.csv"), "--format", "positions", "--duration", "600"]
         assert _main(argv)[0] == 0
-    if "{out}/wk4.csv" in words:
-        argv = ["simulate", str(out / "wk4.csv"), "--format", "positions", "--days", "4"]
+    if "{out}/wk1.csv" in words:
+        argv = ["simulate", str(out / "wk1.csv"), "--format", "positions", "--days", "1"]
         assert _main([*argv, "--seed", "3"])[0] == 0
     if "{out}/presence.toml" in words:
         (out / "presence.toml").write_text("rate_threshold = 0.08\n")

@@ -45,9 +45,10 @@ def test_a_place_gets_its_own_dwell_and_the_mean_of_the_seconds_it_was_watched()
     assert tiny.observed_s[0] == 30.0
 
 
-@pytest.mark.parametrize("pending", [7, 200_000])
-def test_two_runs_bins_add_up_to_one_fed_both(monkeypatch, pending):
+@pytest.mark.parametrize(("pending", "parts"), [(7, 32), (200_000, 2), (200_000, 32)])
+def test_two_runs_bins_add_up_to_one_fed_both(monkeypatch, pending, parts):
     monkeypatch.setattr(cells_module, "PENDING", pending)  # summed often, or only when read
+    monkeypatch.setattr(cells_module, "PARTS", parts)  # pending arrays joined often, or not
     rng = np.random.default_rng(1)
     a, b, both = CellBins(0.2), CellBins(0.2), CellBins(0.2)
     for target in (a, both):
@@ -60,6 +61,7 @@ def test_two_runs_bins_add_up_to_one_fed_both(monkeypatch, pending):
         assert x.first == y.first
         np.testing.assert_allclose(x.observed_s, y.observed_s, rtol=1e-6, atol=1e-6)
         np.testing.assert_allclose(x.dwell_s, y.dwell_s, rtol=1e-6, atol=1e-6)
+    assert len(both.observed._parts) < max(parts, 2) + 1  # what a snapshot writes stays few
     with pytest.raises(ParameterError):
         a.merge(CellBins(0.2, bin_ns=2 * BIN))
 
