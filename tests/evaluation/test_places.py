@@ -82,7 +82,7 @@ def test_eval_worlds_command(tmp_path, capsys):
         "--seed",
         "7",
         "--duration",
-        "240",
+        "180",
         "--sources",
         "positions",
         "--methods",
