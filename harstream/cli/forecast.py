@@ -217,9 +217,12 @@ def _from_positions(args: argparse.Namespace, cfg: Any) -> tuple[list[Any], Any,
 
 
 def _from_recordings(paths: list[Path], cfg: Any, until: int | None) -> tuple[list[Any], Any, int]:
+    from dataclasses import replace
+
     from harstream.engine.stream import Engine
     from harstream.sources.recording import Recording
 
+    cfg = replace(cfg, heatmap=False)  # nothing is drawn
     everything = Engine(cfg).run(paths)
     if until is None:
         return everything.regions.hars, everything.regions.bins, everything.end_ns
