@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -84,6 +85,8 @@ class RegionUpdate:
             presence, ``track`` (N,) their track ids.
         n_used, n_valid: positions behind the HARs (kept, or dwell) and valid positions so far.
         heatmaps: name -> heatmap (``density``; presence also ``coverage`` and ``rate``).
+        forecasts: presence, the final update of a run that draws: each HAR's series and
+            FreMEn's fit of it (:class:`harstream.temporal.forecast.PlaceForecast`).
     """
 
     t_ns: int
@@ -95,6 +98,7 @@ class RegionUpdate:
     n_valid: int
     heatmaps: dict[str, Heatmap] = field(default_factory=dict)
     track: IntArray | None = None
+    forecasts: dict[int, Any] = field(default_factory=dict)  # HAR id -> PlaceForecast
 
 
 def build_hars(xy: FloatArray, t_ns: IntArray, labels: IntArray) -> list[Har]:

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Iterator
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import numpy.typing as npt
@@ -68,6 +68,7 @@ class Clustering:
     heatmaps: dict[str, Heatmap]
     positions_per_s: float
     method: str = "presence"
+    forecasts: dict[int, Any] = field(default_factory=dict)  # HAR id -> PlaceForecast
 
 
 @dataclass

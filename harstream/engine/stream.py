@@ -473,7 +473,16 @@ class Engine:
         self.sink.regions(
             t_ns,
             Clustering(
-                t_ns, up.hars, up.events, n, up.n_valid, up.n_used, up.heatmaps, rate, method
+                t_ns,
+                up.hars,
+                up.events,
+                n,
+                up.n_valid,
+                up.n_used,
+                up.heatmaps,
+                rate,
+                method,
+                up.forecasts,
             ),
         )
 

@@ -32,6 +32,7 @@ from harstream.presence.regions import Field, outline, passes, regions, smooth
 from harstream.presence.result import DWELL, TRANSIT, UNKNOWN, CellTable, PresenceResult, cell_key
 from harstream.presence.tiles import TileGrid
 from harstream.temporal.cells import CellBins
+from harstream.temporal.forecast import PlaceForecast, forecast_place
 from harstream.tracking.chain import TrackChainer
 
 NS = 1_000_000_000
@@ -323,7 +324,12 @@ class PresenceModel:
             self._n_valid,
             self._heatmaps(f) if self.heatmap else {},
             settled.track,
+            self._forecasts(hars, t_ns) if final and self.heatmap else {},
         )
+
+    def _forecasts(self, hars: list[Har], t_ns: int) -> dict[int, PlaceForecast]:
+        """Each HAR's series and FreMEn's fit of all of it, up to ``t_ns`` (for the pictures)."""
+        return {h.id: forecast_place(self.bins.series(h.polygon), t_ns, t_ns) for h in hars}
 
     def _har(self, f: Field, idx: IntArray, label: int) -> Har:
         """The provisional HAR of one region of cells."""

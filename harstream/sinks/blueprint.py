@@ -63,6 +63,7 @@ def default_blueprint(
         rrb.TimeSeriesView(origin=E.METRIC_RATE, name="positions per second"),
         rrb.TimeSeriesView(origin=E.METRIC_KEPT, name="share kept or dwelling (0-1)"),
         rrb.TimeSeriesView(origin=E.METRIC_HARS, name="number of HARs"),
+        rrb.TimeSeriesView(origin=E.HAR_RATES, name="rate per HAR: observed, forecast"),
     )
     left = (
         rrb.Vertical(rrb.Spatial2DView(origin=E.CAMERA, name="camera"), metrics, row_shares=[3, 2])

@@ -26,6 +26,7 @@ METRICS = "metrics"
 METRIC_RATE = "metrics/positions_per_s"  # new positions per second of bag time
 METRIC_KEPT = "metrics/kept_fraction"
 METRIC_HARS = "metrics/hars"
+HAR_RATES = "metrics/har_rate"  # per HAR: observed and forecast rate per time bin
 EVENTS = "events"  # TextLog of HAR events
 HAR_TABLE = "hars_table"  # TextDocument (markdown) at each re-clustering
 LEGEND = "legend"  # TextDocument (markdown): heatmap units and scale, colours, at each one

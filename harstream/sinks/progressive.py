@@ -82,6 +82,12 @@ class ProgressiveSink(RerunSink):
         self.segments = [Path(p) for p in state["segments"]]
         self._next, self._end = None, state["end"]
 
+    def _series_since(self) -> int | None:
+        """A segment holds its own time only: the HARs' rates from its start."""
+        if self._segment is None or self._end is None:
+            return None
+        return int(self._end - self._segment[1])
+
     def _roll(self) -> None:
         """Finish this segment and open the next, when a re-clustering has ended it."""
         if self._next is None:

@@ -6,6 +6,7 @@ colours and sizes are in :mod:`style`, the entity paths in :mod:`entities`.
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -81,6 +82,30 @@ def send_positions(
                 columns=rr.Points3D.columns(
                     positions=xyz, class_ids=codes[block].astype(np.uint16)
                 ).partition(np.ones(len(block), int)),
+            )
+
+
+def send_har_rates(
+    rec: rr.RecordingStream, har_id: int, f: Any, t_ns: int, since_ns: int | None = None
+) -> None:
+    """A HAR's rate per time bin on the bag timeline, each at its bin's end (the last one at
+    ``t_ns``, the update's time; none before ``since_ns``): the one observed (dwell / observed
+    seconds, where it was watched) and FreMEn's expected rate."""
+    step = int(f.starts_ns[1] - f.starts_ns[0]) if len(f.starts_ns) > 1 else 0
+    at = np.minimum(f.starts_ns + step, t_ns)
+    keep = (at >= (since_ns if since_ns is not None else at.min(initial=0))) & (f.starts_ns < t_ns)
+    seen = keep & np.isfinite(f.observed_s) & (np.nan_to_num(f.observed_s) > 0)
+    observed = np.nan_to_num(f.dwell_s[seen]) / f.observed_s[seen]
+    for path, t, v, style in (
+        (f"{E.HAR_RATES}/{har_id}/observed", at[seen], observed, rr.SeriesPoints),
+        (f"{E.HAR_RATES}/{har_id}/forecast", at[keep], f.rate[keep], rr.SeriesLines),
+    ):
+        rec.log(path, style(names=f"HAR {har_id} {path.rsplit('/', 1)[1]}"), static=True)
+        for s in range(0, len(t), BLOCK):
+            rec.send_columns(
+                path,
+                indexes=[time_column(t[s : s + BLOCK])],
+                columns=rr.Scalars.columns(scalars=np.asarray(v[s : s + BLOCK], np.float64)),
             )
 
 

@@ -35,6 +35,7 @@ from harstream.sinks.rerun_draw import (
     log_hars,
     log_statics,
     log_status_context,
+    send_har_rates,
     send_positions,
     time_column,
 )
@@ -253,7 +254,13 @@ class RerunSink:
         frac = c.n_kept / c.n_valid if c.n_valid else math.nan
         self.rec.log(E.METRIC_KEPT, rr.Scalars(frac))
         self.rec.log(E.METRIC_HARS, rr.Scalars(float(len(c.hars))))
+        for har_id, f in c.forecasts.items():
+            send_har_rates(self.rec, har_id, f, t_ns, self._series_since())
         self._count("regions")
+
+    def _series_since(self) -> int | None:
+        """The earliest bag time this file takes HARs' rates at (None: any)."""
+        return None
 
     def _see(self, xy: FloatArray) -> None:
         ok = xy[np.isfinite(xy).all(axis=1)]

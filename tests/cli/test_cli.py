@@ -283,6 +283,9 @@ def test_demo_writes_everything(tmp_path):
     assert rrd["rows"]["/world/positions/dwell"] > 0
     for entity in ("world/coverage", "world/rate", "world/density"):
         assert rrd["rows"]["/" + entity] > 0, entity
+    for h in hars:  # each HAR's observed and forecast rate per time bin, on the bag timeline
+        for kind in ("observed", "forecast"):
+            assert rrd["rows"][f"/metrics/har_rate/{h['id']}/{kind}"] > 0, (h["id"], kind)
     assert rrd["strips"] and len(rrd["strips"][-1][1]) > 0
     assert "rerun " in proc.stdout and "HARs in the corridor: none" in proc.stdout
     # the README's table: rooms A, B, D and the kitchen are visited in 5 minutes, room C not

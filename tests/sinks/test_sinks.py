@@ -172,6 +172,7 @@ def test_the_blueprint_looks_down_on_the_map_plots_each_metric_and_follows_the_e
     with_camera = {v.name for v in _views(default_blueprint((0.0, 0.0, 20.0, 10.0), True))}
     without = {v.name for v in _views(default_blueprint((0.0, 0.0, 20.0, 10.0), False))}
     metrics = {"positions per second", "share kept or dwelling (0-1)", "number of HARs"}
+    metrics |= {"rate per HAR: observed, forecast"}
     assert without >= {"map (top-down)", "HAR events"} | metrics and "camera" not in without
     assert with_camera == without | {"camera"}
     (world,) = [
