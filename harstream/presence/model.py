@@ -324,7 +324,7 @@ class PresenceModel:
             self._n_valid,
             self._heatmaps(f) if self.heatmap else {},
             settled.track,
-            self._forecasts(hars, t_ns) if final and self.heatmap else {},
+            self._forecasts(hars, t_ns) if final else {},
         )
 
     def _forecasts(self, hars: list[Har], t_ns: int) -> dict[int, PlaceForecast]:
