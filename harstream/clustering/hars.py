@@ -85,7 +85,7 @@ class RegionUpdate:
             presence, ``track`` (N,) their track ids.
         n_used, n_valid: positions behind the HARs (kept, or dwell) and valid positions so far.
         heatmaps: name -> heatmap (``density``; presence also ``coverage`` and ``rate``).
-        forecasts: presence, the final update: each HAR's series and
+        forecasts: presence, the final update of a run that draws: each HAR's series and
             FreMEn's fit of it (:class:`harstream.temporal.forecast.PlaceForecast`).
     """
 

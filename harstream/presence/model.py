@@ -324,12 +324,15 @@ class PresenceModel:
             self._n_valid,
             self._heatmaps(f) if self.heatmap else {},
             settled.track,
-            self._forecasts(hars, t_ns) if final else {},
+            self._forecasts(hars, t_ns) if final and self.heatmap else {},
         )
 
     def _forecasts(self, hars: list[Har], t_ns: int) -> dict[int, PlaceForecast]:
         """Each HAR's series and FreMEn's fit of all of it, up to ``t_ns`` (for the pictures)."""
-        return {h.id: forecast_place(self.bins.series(h.polygon), t_ns, t_ns) for h in hars}
+        return {
+            h.id: forecast_place(self.bins.series(h.polygon), t_ns, t_ns, compare=False)
+            for h in hars
+        }
 
     def _har(self, f: Field, idx: IntArray, label: int) -> Har:
         """The provisional HAR of one region of cells."""

@@ -61,9 +61,11 @@ def forecast_place(
     train_until_ns: int,
     end_ns: int,
     min_observed_s: float = MIN_OBSERVED_S,
+    compare: bool = True,
 ) -> PlaceForecast:
     """Fit on the series' watched bins that end by ``train_until_ns``; forecast every bin up to
-    ``end_ns`` (see the module docstring)."""
+    ``end_ns`` (see the module docstring); ``compare``: the other methods and every score too
+    (else FreMEn alone, ``others`` and ``scores`` empty: a picture's)."""
     bin_ns = series.bin_ns
     first = series.first if len(series.dwell_s) else train_until_ns // bin_ns
     last = max(first + len(series.dwell_s), -(-end_ns // bin_ns))  # bins first .. last - 1
@@ -86,6 +88,12 @@ def forecast_place(
     rates = dwell[train & (state > 0)] / observed[train & (state > 0)]
     rate = p * (float(rates.mean()) if len(rates) else 0.0)
 
+    if not compare:
+        observed[~(np.nan_to_num(observed) > 0)] = np.nan
+        dwell[np.isnan(observed)] = np.nan
+        return PlaceForecast(
+            starts, p, rate, {}, observed, dwell, {}, int(train.sum()), int(test.sum())
+        )
     others = {
         "profile": DayProfile().fit(mid, state, weight).predict(mid),
         "mean": np.full(len(mid), mean),

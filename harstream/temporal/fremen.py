@@ -130,8 +130,11 @@ class Fremen:
         beta = np.zeros(x.shape[1])
         for _ in range(ITERATIONS):
             p = expit(x @ beta)
+            gradient = x.T @ (w * (y - p)) - penalty * beta
+            if float(np.abs(gradient).max()) < 1e-9 * total:  # (a place always or never used
+                break  # has no finite optimum: its log-odds grow until p stops changing)
             hessian = (x.T * (w * p * (1 - p))) @ x + np.diag(penalty)
-            step = np.linalg.solve(hessian, x.T @ (w * (y - p)) - penalty * beta)
+            step = np.linalg.solve(hessian, gradient)
             beta = beta + step
             if float(np.abs(step).max()) < 1e-8:
                 break
