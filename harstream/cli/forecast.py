@@ -198,22 +198,16 @@ def _from_state(folder: Path) -> tuple[list[tuple[int, Any, Any]], int]:
 
 def _from_positions(args: argparse.Namespace, cfg: Any) -> tuple[list[Any], Any, int]:
     from harstream.cli.common import load_inputs
-    from harstream.presence.batch import find_presence
+    from harstream.presence.batch import hars_before
 
-    args.positions = args.inputs
+    args.positions = args.inputs  # (load_inputs reads the position files' option)
     obs, track, occupancy = load_inputs(args)
     if len(obs) == 0:
         raise ParameterError("the position files hold no position")
-    end = int(obs.t_ns.max())
-    before = obs.t_ns < (end + 1 if args.train_until is None else args.train_until)
-    if not before.any():
-        raise ParameterError("no position before --train-until")
-    everything = find_presence(obs, cfg.presence, occupancy, track)
-    if args.train_until is None:
-        return everything.hars, everything.bins, end
-    keep = np.flatnonzero(before)
-    fitted = find_presence(obs.take(keep), cfg.presence, occupancy, track[keep])
-    return fitted.hars, everything.bins, end
+    if args.train_until is not None and not (obs.t_ns < args.train_until).any():
+        raise ParameterError("no position before --train-until")  # (before any work)
+    hars, bins = hars_before(obs, cfg.presence, args.train_until, occupancy, track)
+    return hars, bins, int(obs.t_ns.max())
 
 
 def _from_recordings(paths: list[Path], cfg: Any, until: int | None) -> tuple[list[Any], Any, int]:

@@ -63,7 +63,7 @@ def score_world(
     seed: int, days: int, fit_days: int, workdir: Path, params: PresenceParams
 ) -> list[PlaceForecastScore]:
     """Simulate (or reuse) one world, forecast its HARs, score every place."""
-    from harstream.presence.batch import find_presence
+    from harstream.presence.batch import hars_before
     from harstream.sources.positions import read_positions
 
     path = world_csv(seed, days, workdir)
@@ -71,10 +71,7 @@ def score_world(
     obs, track = read_positions(path, "csv")
     until = truth["epoch_ns"] + fit_days * DAY
     end = truth["epoch_ns"] + days * DAY
-    keep = np.flatnonzero(obs.t_ns < until)
-    hars = find_presence(obs.take(keep), params, None, track[keep]).hars
-    bins = find_presence(obs, params, None, track).bins
-    assert bins is not None
+    hars, bins = hars_before(obs, params, until, None, track)
     bin_ns = int(truth["bin_ns"])
     out = []
     claimed: set[int] = set()
@@ -90,7 +87,7 @@ def score_world(
         f = forecast_place(bins.series(har.polygon).rebin(bin_ns), until, end)
         state = np.zeros(days * DAY // bin_ns)
         state[place["occupied"]] = 1.0
-        first = (truth["epoch_ns"]) // bin_ns
+        first = truth["epoch_ns"] // bin_ns
         idx = f.starts_ns // bin_ns - first
         test = (f.starts_ns >= until) & (idx >= 0) & (idx < len(state))
         y = state[idx[test]]

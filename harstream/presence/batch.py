@@ -15,13 +15,15 @@ import time
 
 import numpy as np
 
-from harstream.errors import SourceError
+from harstream.clustering.hars import Har
+from harstream.errors import ParameterError, SourceError
 from harstream.geometry.occupancy import OccupancyMap
 from harstream.observation import IntArray, Observations
 from harstream.preprocess.reject import KEPT, preprocess
 from harstream.presence.model import PresenceModel
 from harstream.presence.params import MAX_PERIOD_S, PresenceParams
 from harstream.presence.result import DWELL, TRANSIT, UNKNOWN, PresenceResult
+from harstream.temporal.cells import CellBins
 
 NS = 1_000_000_000
 MARGIN = 1.0  # metres a fixed observer sees beyond the data's extent
@@ -68,6 +70,26 @@ def find_presence(
     result = model.result(obs, status, tracks)
     result.seconds = {"presence": time.perf_counter() - clock}
     return result
+
+
+def hars_before(
+    obs: Observations,
+    params: PresenceParams,
+    until_ns: int | None,
+    occupancy: OccupancyMap | None = None,
+    track: IntArray | None = None,
+) -> tuple[list[Har], CellBins]:
+    """What a forecast fits: the HARs of the positions before ``until_ns`` (None: all of
+    them) and the time bins of every position (the bins after it are what it is scored on)."""
+    everything = find_presence(obs, params, occupancy, track)
+    assert everything.bins is not None
+    if until_ns is None:
+        return everything.hars, everything.bins
+    keep = np.flatnonzero(obs.t_ns < until_ns)
+    if len(keep) == 0:
+        raise ParameterError("no position before --train-until")
+    known = None if track is None else np.asarray(track)[keep]
+    return find_presence(obs.take(keep), params, occupancy, known).hars, everything.bins
 
 
 def _fixed_view(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
