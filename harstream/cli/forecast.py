@@ -12,7 +12,7 @@ import numpy as np
 
 from harstream.cli import help_of
 from harstream.cli.common import PRESENCE_KEYS, add_config_option, add_run_options, config_of
-from harstream.engine.values import DURATION, PATH, UTC_TIME, arg, choice
+from harstream.engine.values import DURATION, PATH, TIMEZONE, UTC_TIME, arg, choice
 from harstream.errors import ParameterError, UsageError
 from harstream.sources.positions import FORMATS
 
@@ -26,8 +26,9 @@ def register(sub: Any) -> None:
         "forecast",
         help=help_of("forecast"),
         description="Find the HARs on what is before --train-until, fit when each one is used "
-        "(FreMEn over a day, a week and their harmonics, from the bins that were watched only; "
-        "day profiles of weekdays and weekends beside it), forecast every bin up to the "
+        "(FreMEn: a day's harmonics for working days and for the others, a level per day of the "
+        "week, from the bins that were watched only; day profiles of weekdays and weekends "
+        "beside it), forecast every bin up to the "
         "horizon, and score the watched bins after --train-until against the mean and the same "
         "bin a week before.",
     )
@@ -68,6 +69,14 @@ def register(sub: Any) -> None:
         metavar="DURATION",
         help="bin length, a multiple of 15m (default 15m)",
     )
+    p.add_argument(
+        "--timezone",
+        type=arg(TIMEZONE),
+        metavar="ZONE",
+        help="the office's local time, whose midnights start the models' days and whose "
+        "weekdays they learn: a zone name (Europe/Berlin) or an offset (UTC+9, -05:00); "
+        "default: each HAR's quietest time starts its days",
+    )
     p.add_argument("--out", type=arg(PATH), metavar="F.json", help="write every bin as JSON")
     add_run_options(p, PRESENCE_KEYS)
     add_config_option(p)
@@ -88,9 +97,11 @@ def run(args: argparse.Namespace) -> int:
     until = args.train_until if args.train_until is not None else end_ns + 1
     horizon_end = until + round(args.horizon * NS)
     out: dict[str, Any] = {"bin_s": bin_ns // NS, "train_until_ns": until, "hars": []}
+    if args.timezone is not None:
+        out["timezone"] = args.timezone.name
     rows = []
     for har_id, outline, series in places:
-        f = forecast_place(series.rebin(bin_ns), until, horizon_end)
+        f = forecast_place(series.rebin(bin_ns), until, horizon_end, clock=args.timezone)
         out["hars"].append(
             {
                 "id": har_id,

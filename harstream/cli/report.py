@@ -6,7 +6,7 @@ import argparse
 from typing import Any
 
 from harstream.cli import help_of
-from harstream.engine.values import PATH, arg
+from harstream.engine.values import PATH, TIMEZONE, arg
 
 
 def register(sub: Any) -> None:
@@ -18,7 +18,9 @@ def register(sub: Any) -> None:
         "beside its .rrd (<stem>.summary.json, .hars.geojson, the positions table): what was "
         "read, the method and parameters, the HARs, a plan of them over the map and heatmap, "
         "viewer snapshots at the end and when each HAR appeared (where a viewer can start), "
-        "each HAR's presence over time, counts by status and source, events and warnings.",
+        "each HAR's presence over time, when each HAR is used (weekday by hour, observed beside "
+        "forecast, for runs a day long or more), counts by status and source, events and "
+        "warnings.",
     )
     p.add_argument("recording", type=arg(PATH), metavar="RECORDING.rrd")
     p.add_argument("--out", type=arg(PATH), metavar="F.html", help="default <stem>.report.html")
@@ -28,6 +30,14 @@ def register(sub: Any) -> None:
     p.add_argument(
         "--no-snapshots", action="store_true", help="no viewer pictures (the plan is drawn anyway)"
     )
+    p.add_argument(
+        "--timezone",
+        type=arg(TIMEZONE),
+        metavar="ZONE",
+        help="local hours and weekdays of the week pictures: a zone name (Europe/Berlin) or "
+        "an offset (UTC+9, -05:00); default: UTC for the pictures, and each HAR's quietest time "
+        "starts the forecast's days",
+    )
     p.set_defaults(run=run)
 
 
@@ -35,7 +45,9 @@ def run(args: argparse.Namespace) -> int:
     """Run the subcommand."""
     from harstream.sinks.report import write_report
 
-    path, done = write_report(args.recording, args.out, args.summary, not args.no_snapshots)
+    path, done = write_report(
+        args.recording, args.out, args.summary, not args.no_snapshots, args.timezone
+    )
     for note in done.notes:
         print(f"harstream report: note: {note}")
     print(f"wrote {path}")

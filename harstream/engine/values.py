@@ -144,6 +144,17 @@ def _utc_ns(value: Any) -> int:
     return (when - datetime(1970, 1, 1, tzinfo=UTC)) // timedelta(microseconds=1) * 1000
 
 
+def _timezone(value: Any) -> Any:
+    """A :class:`harstream.temporal.clock.Clock` (an IANA zone name or an offset from UTC)."""
+    from harstream.errors import ParameterError
+    from harstream.temporal.clock import parse_timezone
+
+    try:
+        return parse_timezone(str(value))
+    except ParameterError:
+        raise ValueError(value) from None
+
+
 def choice(options: Iterable[str]) -> Kind:
     """One of ``options``."""
     names = tuple(options)
@@ -253,6 +264,7 @@ INTEGER = number(integer=True)
 POSITIVE_OR_AUTO = or_auto(POSITIVE)
 DURATION = Kind("a duration (90s, 30m, 12h, 7d) or seconds > 0", _duration)
 UTC_TIME = Kind("an ISO 8601 UTC time, e.g. 2026-03-16T00:00:00Z", _utc_ns)
+TIMEZONE = Kind("a time zone: a name (Europe/Berlin) or an offset (UTC+9, -05:00)", _timezone)
 PATH = Kind("a path", _path)
 BEARINGS = Kind("MIN,MAX degrees, -180 <= MIN < MAX <= 180", _bearings)
 FILE = Kind("an existing file", _existing)

@@ -3,7 +3,8 @@
 For multi-day recordings (issue 29) every place gets a weekly schedule of its kind, and the
 truth of a forecast is each schedule's probability that someone dwells there at a moment:
 
-* **desk**: weekdays from a start (7:30-10:00) to an end (16:00-19:00), most with a lunch gap
+* **desk**: its working days (Monday-Friday; for a third of desks four or three of them, or
+  Tuesday-Saturday) from a start (7:30-10:00) to an end (16:00-19:00), most with a lunch gap
   (30-60 min from 12:00-13:00), present in 75-95 % of that time; weekends and nights nearly empty;
   a worker may change habits half-way (from some day on, hours shifted by 1-2 h);
 * **meeting**: one or two weekdays, a block of 1-2 h between 9:00 and 17:00;
@@ -11,7 +12,8 @@ truth of a forecast is each schedule's probability that someone dwells there at 
 * **irregular** (the lounge sofa): now and then, any day, 8:00-20:00.
 
 Holidays (a weekday in about 20 of them) leave every place empty but for its background. Times
-are UTC; a day starts at midnight UTC. Deterministic by seed.
+are the office's local time: a day starts at its local midnight, ``epoch_ns`` (a Monday's, in
+UTC ns; :mod:`harstream.sim.weeks` draws the office's offset from UTC). Deterministic by seed.
 
 >>> s = draw_schedules(["desk"], np.random.default_rng(0), days=21)[0]
 >>> monday_11, saturday_11 = 11 * HOUR, (5 * 24 + 11) * HOUR
@@ -22,7 +24,7 @@ True
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -52,7 +54,7 @@ class Block:
 @dataclass(frozen=True)
 class Schedule:
     """A place's week: its blocks (before ``change_day``, and ``changed`` from that day on, both
-    counted from ``epoch_ns``, a Monday at midnight UTC), its background and its holidays."""
+    counted from ``epoch_ns``, a Monday's local midnight), its background and its holidays."""
 
     kind: str
     blocks: tuple[Block, ...]
@@ -82,8 +84,11 @@ class Schedule:
         return asdict(self)
 
 
-def draw_schedules(kinds: list[str], rng: np.random.Generator, days: int) -> list[Schedule]:
-    """One schedule per place kind (of KINDS), the floor's holidays shared, over ``days``."""
+def draw_schedules(
+    kinds: list[str], rng: np.random.Generator, days: int, epoch_ns: int = MONDAY_NS
+) -> list[Schedule]:
+    """One schedule per place kind (of KINDS), the floor's holidays shared, over ``days`` from
+    ``epoch_ns`` (the local midnight of a Monday, as UTC ns)."""
     if days < 1:
         raise ParameterError(f"days must be >= 1, got {days!r}")
     bad = sorted(set(kinds) - set(KINDS))
@@ -92,13 +97,13 @@ def draw_schedules(kinds: list[str], rng: np.random.Generator, days: int) -> lis
     weekdays = [d for d in range(days) if d % 7 < 5]
     n_off = int(rng.binomial(len(weekdays), HOLIDAY_SHARE)) if weekdays else 0
     holidays = tuple(sorted(int(d) for d in rng.choice(weekdays, n_off, replace=False)))
-    return [_draw(k, rng, days, holidays) for k in kinds]
+    return [replace(_draw(k, rng, days, holidays), epoch_ns=epoch_ns) for k in kinds]
 
 
 def _draw(kind: str, rng: np.random.Generator, days: int, holidays: tuple[int, ...]) -> Schedule:
     week = (0, 1, 2, 3, 4)
     if kind == "desk":
-        blocks = _desk(rng, week)
+        blocks = _desk(rng, _workdays(rng))
         change = None
         changed: tuple[Block, ...] = ()
         if days >= 14 and rng.random() < 0.3:  # a new habit from half-way on
@@ -126,6 +131,18 @@ def _draw(kind: str, rng: np.random.Generator, days: int, holidays: tuple[int, .
         return Schedule(kind, blocks, BACKGROUND, holidays)
     every = tuple(range(7))  # irregular: now and then, any day
     return Schedule(kind, (Block(every, 8.0, 20.0, float(rng.uniform(0.1, 0.3))),), BACKGROUND)
+
+
+def _workdays(rng: np.random.Generator) -> tuple[int, ...]:
+    """A desk's working week: Monday-Friday (65 %), four of them (20 %), three (5 %), or
+    Tuesday-Saturday (10 %)."""
+    u = rng.random()
+    if u < 0.65:
+        return (0, 1, 2, 3, 4)
+    if u < 0.9:
+        n = 4 if u < 0.85 else 3
+        return tuple(sorted(int(d) for d in rng.choice(5, n, replace=False)))
+    return (1, 2, 3, 4, 5)
 
 
 def _desk(rng: np.random.Generator, week: tuple[int, ...]) -> tuple[Block, ...]:

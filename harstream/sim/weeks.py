@@ -9,7 +9,9 @@ occupied place has someone at one of its seats for the whole bin (at a kitchen t
 each other seat taken too with probability 0.4). Nobody else stays anywhere:
 people walk the corridor (transit) while the robot is out.
 
-What the deployment draws from the seed (the robot and detector are not harstream's to choose):
+The office's offset from UTC is drawn from the seed (UTC-8 to UTC+10; the schedules and the
+patrols keep local hours, the file UTC stamps). What the deployment draws from the seed (the
+robot and detector are not harstream's to choose):
 patrols per day (2-12, at any hour from 6:00 to 22:00, a night patrol now and then), the
 robot's speed (0.3-1.0 m/s), how long it stops to look at each place (0-30 s, from 1.5-3.5 m
 on the way from its room's door), a fixed loop
@@ -41,7 +43,8 @@ BIN_NS = 900 * NS
 HZ = 2.0  # the robot's position and the detector's reports per second
 WALKERS_PER_MIN = 0.5  # people crossing the corridor while the robot is out
 WALK_SPEED = 1.2
-TRUTH_FORMAT = "harstream-weeks-3"
+TRUTH_FORMAT = "harstream-weeks-4"
+UTC_OFFSETS_H = (-8.0, -7.0, -6.0, -5.0, -3.0, 0.0, 0.0, 1.0, 1.0, 2.0, 3.0, 5.5, 8.0, 9.0, 10.0)
 
 
 def simulate_weeks(path: Path, days: int, seed: int) -> dict[str, Any]:
@@ -51,9 +54,11 @@ def simulate_weeks(path: Path, days: int, seed: int) -> dict[str, Any]:
     rng = np.random.default_rng(seed)
     lay = random_layout(seed)
     places = _places(lay)
-    schedules = draw_schedules([p["kind"] for p in places], rng, days)
+    utc_offset_h = float(np.random.default_rng([seed, 29]).choice(UTC_OFFSETS_H))
+    epoch = MONDAY_NS - int(utc_offset_h * HOUR)  # local midnight of the first Monday
+    schedules = draw_schedules([p["kind"] for p in places], rng, days, epoch)
     n_bins = days * DAY // BIN_NS
-    mid = MONDAY_NS + np.arange(n_bins, dtype=np.int64) * BIN_NS + BIN_NS // 2
+    mid = epoch + np.arange(n_bins, dtype=np.int64) * BIN_NS + BIN_NS // 2
     state = np.array([rng.random(n_bins) < s.probability(mid) for s in schedules])
     seated = [_seated(rng, len(p["seats"]), n_bins) for p in places]
     dep = _deployment(rng)
@@ -62,21 +67,22 @@ def simulate_weeks(path: Path, days: int, seed: int) -> dict[str, Any]:
     rows: list[np.ndarray] = []
     patrols = []
     for day in range(days):
-        for start in _patrol_starts(rng, dep, day):
+        for start in _patrol_starts(rng, dep, epoch + day * DAY):
             if dep["fixed_loop"] is False:
                 order = list(range(len(stops)))  # a room's places in a row
             t, robot = _patrol_path(lay, [stops[k] for k in order], start, dep, rng)
-            if len(t) == 0 or t[-1] >= MONDAY_NS + days * DAY:
+            if len(t) == 0 or t[-1] >= epoch + days * DAY:
                 continue
             patrols.append([int(t[0]), int(t[-1])])
-            rows.append(_detections(t, robot, places, state, seated, dep, lay, rng))
+            rows.append(_detections(t, epoch, robot, places, state, seated, dep, lay, rng))
     table = np.vstack(rows) if rows else np.zeros((0, 5))
     _write_csv(path, table)
     truth = {
         "format": TRUTH_FORMAT,
         "seed": seed,
         "days": days,
-        "epoch_ns": MONDAY_NS,
+        "epoch_ns": epoch,
+        "utc_offset_h": utc_offset_h,
         "bin_ns": BIN_NS,
         "deployment": dep,
         "patrols": patrols,
@@ -164,12 +170,12 @@ def _stops(
     return out
 
 
-def _patrol_starts(rng: np.random.Generator, dep: dict[str, Any], day: int) -> list[int]:
+def _patrol_starts(rng: np.random.Generator, dep: dict[str, Any], midnight: int) -> list[int]:
     n = int(dep["patrols_per_day"])
     hours = np.sort(rng.uniform(6.0, 22.0, n))
     if rng.random() < dep["night_patrols"]:
         hours = np.r_[hours, rng.uniform(22.0, 30.0)]  # before 6:00 the next day
-    return [MONDAY_NS + day * DAY + int(h * HOUR) for h in hours.tolist()]
+    return [midnight + int(h * HOUR) for h in hours.tolist()]
 
 
 def _patrol_path(
@@ -208,6 +214,7 @@ def _walk(pts: np.ndarray, speed: float) -> np.ndarray:
 
 def _detections(
     t: np.ndarray,
+    epoch: int,
     robot: np.ndarray,
     places: list[dict[str, Any]],
     state: np.ndarray,
@@ -218,7 +225,7 @@ def _detections(
 ) -> np.ndarray:
     """Rows t_s, x, y, robot_x, robot_y of one patrol: every stamp once with nobody (x, y NaN)
     unless the detector found someone then (a row per person found)."""
-    b = (t - MONDAY_NS) // BIN_NS
+    b = (t - epoch) // BIN_NS
     people: list[np.ndarray] = []  # (T, 2) per candidate, NaN where absent
     for k, p in enumerate(places):
         for j, xy in enumerate(p["seats"]):

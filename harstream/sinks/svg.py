@@ -64,3 +64,41 @@ def bar_chart(
                 f"<text x='{x:.1f}' y='{height - 5}' font-size='10'>{escape(labels[i])}</text>"
             )
     return "".join(out) + "</svg>"
+
+
+WEEKDAYS = ("Mon", "Tue", "Wed", "Thu", "Fri", "Sat", "Sun")
+
+
+def week_heatmap(values: npt.NDArray[np.float64], title: str, cell: int = 14) -> str:
+    """A weekday × hour grid (7, 24) of values in 0..1, darker for more; NaN grey (nobody
+    watched). Each cell's value is its tooltip."""
+    left, top = 34, 18
+    width, height = left + 24 * cell + 4, top + 7 * cell + 16
+    out = [
+        f"<svg width='{width}' height='{height}' role='img'>"
+        f"<rect width='{width}' height='{height}' fill='white'/>"
+        f"<text x='{left}' y='12' font-size='11'>{escape(title)}</text>"
+    ]
+    for d in range(7):
+        y = top + d * cell
+        out.append(f"<text x='2' y='{y + cell - 3}' font-size='10'>{WEEKDAYS[d]}</text>")
+        for h in range(24):
+            v = float(values[d, h])
+            fill = "#bbb" if not np.isfinite(v) else _green(v)
+            tip = "not watched" if not np.isfinite(v) else f"{v:.2f}"
+            out.append(
+                f"<rect x='{left + h * cell}' y='{y}' width='{cell - 1}' height='{cell - 1}' "
+                f"fill='{fill}'><title>{WEEKDAYS[d]} {h:02d}:00: {tip}</title></rect>"
+            )
+    out += [
+        f"<text x='{left + h * cell}' y='{height - 3}' font-size='10'>{h:02d}</text>"
+        for h in range(0, 24, 3)
+    ]
+    return "".join(out) + "</svg>"
+
+
+def _green(v: float) -> str:
+    """White (0) to dark green (1)."""
+    v = min(max(v, 0.0), 1.0)
+    r, g, b = (round(255 + (c - 255) * v) for c in (0, 100, 40))
+    return f"#{r:02x}{g:02x}{b:02x}"

@@ -29,6 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from harstream.observation import FloatArray, IntArray
+from harstream.temporal.clock import Clock
 from harstream.temporal.fremen import Fremen
 from harstream.temporal.profile import DayProfile
 from harstream.temporal.scores import auc, brier, week_before
@@ -62,10 +63,12 @@ def forecast_place(
     end_ns: int,
     min_observed_s: float = MIN_OBSERVED_S,
     compare: bool = True,
+    clock: Clock | None = None,
 ) -> PlaceForecast:
     """Fit on the series' watched bins that end by ``train_until_ns``; forecast every bin up to
     ``end_ns`` (see the module docstring); ``compare``: the other methods and every score too
-    (else FreMEn alone, ``others`` and ``scores`` empty: a picture's)."""
+    (else FreMEn alone, ``others`` and ``scores`` empty: a picture's); ``clock``: the local time
+    the models' days follow (None: each place's quietest time starts its days)."""
     bin_ns = series.bin_ns
     first = series.first if len(series.dwell_s) else train_until_ns // bin_ns
     last = max(first + len(series.dwell_s), -(-end_ns // bin_ns))  # bins first .. last - 1
@@ -82,7 +85,7 @@ def forecast_place(
     test = seen & (starts >= train_until_ns)
     weight = np.where(train, share, 0.0)
 
-    fremen = Fremen().fit(mid, state, weight)
+    fremen = Fremen(clock=clock).fit(mid, state, weight)
     p = fremen.predict(mid)
     mean = float(np.average(state[train], weights=share[train])) if train.any() else 0.0
     rates = dwell[train & (state > 0)] / observed[train & (state > 0)]
@@ -95,7 +98,7 @@ def forecast_place(
             starts, p, rate, {}, observed, dwell, {}, int(train.sum()), int(test.sum())
         )
     others = {
-        "profile": DayProfile().fit(mid, state, weight).predict(mid),
+        "profile": DayProfile(clock=clock).fit(mid, state, weight).predict(mid),
         "mean": np.full(len(mid), mean),
         "week": week_before(mid, mid[train], state[train], mean),
     }

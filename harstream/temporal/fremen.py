@@ -3,40 +3,45 @@
 Frequency Map Enhancement (Krajník et al., "FreMEn: Frequency Map Enhancement for Long-Term
 Mobile Robot Autonomy", T-RO 2017) models a state s(t) of a place — here: someone dwells in a
 HAR during bin t — by its mean and the strongest components of its spectrum over candidate
-periods. The candidates here are a day, a week and their harmonics (``PERIODS_S``: 24, 12, 8, 6
-h; 7 days and its harmonics down to 28 h). Only bins someone watched count, each with its weight
-(the share of the bin that was watched): a bin nobody watched is missing, not empty.
+periods. Only bins someone watched count, each with its weight (the share of the bin that was
+watched): a bin nobody watched is missing, not empty.
 
-Two departures from the paper, both forced by patrol data (measured on `eval --forecast`'s
-tuning worlds, seeds 0-5, 50 HARs, the third week forecast on every bin; the mean baseline's
-Brier score 0.162):
+Here the components add in **log-odds**, p(t) = σ(γ₀ + Σⱼ aⱼ cos ωⱼt + bⱼ sin ωⱼt), fitted by
+Newton's method with a ridge (``RIDGE`` of the total weight) on all but the mean, and the week
+enters as **kinds of day**, not as harmonics of a week:
 
-* **Log-odds.** The components add in log-odds, p(t) = σ(γ₀ + Σⱼ aⱼ cos ωⱼt + bⱼ sin ωⱼt),
-  fitted by Newton's method with a ridge (``RIDGE`` of the total weight) on every component.
-  A weekday office is "daytime" *times* "weekday": in probability that product needs a
-  component at every sideband of the day's harmonics, which a few patrols a day cannot pin;
-  in log-odds it is one term each. Linear components chosen among 42 harmonics of a week, the
-  sum clipped to [0, 1] (harstream's first FreMEn): Brier 0.162, AUC 0.70; these candidates in
-  log-odds: 0.101, 0.87. The week's harmonics up to the sixth make a weekend a weekend: with
-  three, a weekday desk's Saturday morning was forecast 0.21 (truth 0.03), with six 0.05.
-* **Candidates, not every harmonic of the week.** Choosing among all 42 harmonics of a week
-  (down to 4 h) from bins a robot watches only by day aliases (one desk's first choice was a
-  12-hour period that put it busy at 3 a.m.): in log-odds too, Brier 0.147-0.152.
+* a **day** (local midnight to midnight) has its harmonics (``HARMONICS``: 24, 12, 8 and 6 h),
+  one set for the place's working days and one for its other days, and each day of the week
+  its own level (a ridge pulls it to the mean);
+* a day of the week is a **working day** when, on its busiest date, the place was used at least
+  ``SPLIT`` times as often as the day's harmonics alone expected, relative to the busiest day of
+  the week (the busiest date, so a holiday does not make a Tuesday a day off);
+* the day starts at **local midnight** of a given :class:`~harstream.temporal.clock.Clock`, or,
+  without one, at the place's quietest time (:func:`quiet_offset_s`): a robot's UTC stamps do
+  not say where the office is.
+
+Why not the week's harmonics (measured on `eval --forecast`'s tuning worlds, seeds 0-15: 114
+scheduled HARs, the third week forecast on every bin; part-time desks, Tuesday-Saturday weeks
+and offices from UTC-8 to UTC+10 among them): a day's 4 and a week's 6 harmonics in log-odds,
+AUC 0.900 and Brier 0.089 (the week's harmonics on two weeks of a few looks a day overfit: with
+none, a weekend indicator alone did better); these components 0.910 and 0.082. Components of
+the sum clipped to [0, 1] instead of log-odds (harstream's first FreMEn): AUC 0.70. A weekday
+office is "daytime" *times* "weekday": in probability that product needs a component at every
+sideband of the day's harmonics; in log-odds it is one term each.
 
 The components are chosen one at a time, each the strongest of the spectrum of what the model
-so far leaves unexplained (w·(s − p)), and all refitted after each choice; ``order`` keeps
-that many (default: every candidate — choosing fewer by cross-validation over days cost 0.005
-Brier on the tuning worlds, with a day's four and a week's three harmonics: with a ridge the
-weak ones do no harm). ``periods_s_`` lists them strongest first.
+so far leaves unexplained (w·(s − p)), and all refitted after each choice; ``order`` keeps that
+many (default: every one, fitted at once and listed by amplitude; with a ridge the weak ones do
+no harm). ``components_`` lists them strongest first as (kind of day, period s).
 
 >>> import numpy as np
 >>> t = np.arange(0, 14 * 96) * 900 * NS  # two weeks of 15-minute bins
 >>> hour = (t // (3600 * NS)) % 24
 >>> busy = ((hour >= 9) & (hour < 17)).astype(float)  # someone there 9 to 5, every day
->>> model = Fremen().fit(t, busy, np.ones(len(t)))
+>>> model = Fremen(clock=UTC).fit(t, busy, np.ones(len(t)))
 >>> p = model.predict(np.array([10, 22]) * 3600 * NS)  # 10:00 and 22:00 on day 0
->>> bool(p[0] > 0.8 and p[1] < 0.2), int(model.periods_s_[0])
-(True, 86400)
+>>> bool(p[0] > 0.8 and p[1] < 0.2), model.components_[0], model.working_days_
+(True, ('working', 86400), (0, 1, 2, 3, 4, 5, 6))
 """
 
 from __future__ import annotations
@@ -46,16 +51,15 @@ from scipy.special import expit
 
 from harstream.errors import ParameterError
 from harstream.observation import FloatArray, IntArray
+from harstream.temporal.clock import UTC, Clock
 
 NS = 1_000_000_000
 DAY_S = 86_400
-WEEK_S = 7 * DAY_S
-PERIODS_S = (
-    *(DAY_S // k for k in (1, 2, 3, 4)),  # 24, 12, 8, 6 h
-    *(WEEK_S // k for k in (1, 2, 3, 4, 5, 6)),  # 7, 3.5, 2.3, 1.75, 1.4, 1.17 days
-)
-RIDGE = 1e-2  # of the total weight, on every component (not the mean)
+HARMONICS = 4  # of a day: 24, 12, 8, 6 h
+RIDGE = 1e-2  # of the total weight, on every component and day level (not the mean)
+SPLIT = 0.5  # a working day: used at least this share of the busiest day's rate
 ITERATIONS = 50
+KINDS = ("working", "other")
 
 
 class Fremen:
@@ -63,29 +67,34 @@ class Fremen:
 
     Args:
         order: how many of the candidate components to keep, strongest first (None: all).
-        periods_s: the candidate periods (whole seconds).
+        harmonics: the day's harmonics per kind of day (24 h / 1 .. 24 h / harmonics).
         ridge: the penalty on every component's amplitudes, as a share of the total weight.
+        clock: local time (days start at its midnight); None: each place's quietest time.
 
-    :meth:`fit` sets ``mean_`` (the watched bins' weighted share occupied), ``periods_s_`` (the
-    components kept, in the order chosen) and ``coef_`` ((1 + 2 · order,): the log-odds'
-    intercept, then each component's cosine and sine amplitude)."""
+    :meth:`fit` sets ``mean_`` (the watched bins' weighted share occupied), ``clock_`` (the
+    clock used), ``working_days_`` (0 Monday .. 6 Sunday of ``clock_``), ``components_`` and
+    ``coef_`` (the log-odds' intercept, the levels of Tuesday .. Sunday, then each component's
+    cosine and sine amplitude)."""
 
     def __init__(
         self,
         *,
         order: int | None = None,
-        periods_s: tuple[int, ...] = PERIODS_S,
+        harmonics: int = HARMONICS,
         ridge: float = RIDGE,
+        clock: Clock | None = None,
     ) -> None:
         if order is not None and not (isinstance(order, int) and order >= 0):
             raise ParameterError(f"order must be an integer >= 0 or None, got {order!r}")
-        if not periods_s or not all(isinstance(p, int) and p > 0 for p in periods_s):
-            raise ParameterError(f"periods_s must be whole seconds > 0, got {periods_s!r}")
+        if not (isinstance(harmonics, int) and 1 <= harmonics <= 24):
+            raise ParameterError(f"harmonics must be an integer 1..24, got {harmonics!r}")
         if not (np.isfinite(ridge) and ridge > 0):
             raise ParameterError(f"ridge must be a finite number > 0, got {ridge!r}")
-        self.order, self.periods_s, self.ridge = order, tuple(periods_s), float(ridge)
+        self.order, self.harmonics, self.ridge, self.clock = order, harmonics, float(ridge), clock
         self.mean_ = 0.0
-        self.periods_s_ = np.zeros(0, np.int64)
+        self.clock_: Clock = clock or UTC
+        self.working_days_: tuple[int, ...] = tuple(range(7))
+        self.components_: list[tuple[str, int]] = []
         self.coef_ = np.zeros(1)
         self._empty = True
 
@@ -93,24 +102,36 @@ class Fremen:
         """Fit on bins at UTC ns ``t_ns`` (their middles), their state (0..1) and weight (0: not
         observed, ignored). No observed bin: p is 0 everywhere."""
         t, y, w = observed(t_ns, state, weight)
-        total = float(w.sum())
-        self._empty = total <= 0
+        self._empty = float(w.sum()) <= 0
+        self.components_, self.working_days_ = [], tuple(range(7))
         if self._empty:
-            self.mean_, self.periods_s_, self.coef_ = 0.0, np.zeros(0, np.int64), np.zeros(1)
+            self.mean_, self.coef_ = 0.0, np.zeros(1)
             return self
-        self.mean_ = float((w * y).sum() / total)
-        columns = {p: _columns(t, p) for p in self.periods_s}
-        chosen: list[int] = []
-        beta = self._logistic(_design(len(t), [], columns), y, w)
-        order = len(self.periods_s) if self.order is None else min(self.order, len(columns))
-        for _ in range(order):
-            resid = w * (y - expit(_design(len(t), chosen, columns) @ beta))
-            left = [p for p in self.periods_s if p not in chosen]
-            strength = [float(np.hypot(*(resid @ columns[p]))) for p in left]
+        w = w / float(w.mean())  # an average watched bin weighs 1
+        self.mean_ = float((w * y).sum() / w.sum())
+        self.clock_ = self.clock or Clock("inferred", quiet_offset_s(t, y, w))
+        local = self.clock_.local_ns(t)
+        every = [(KINDS[0], DAY_S // k) for k in range(1, self.harmonics + 1)]
+        one_kind = self._logistic(self._design(local, every), y, w, every)
+        expected = expit(self._design(local, every) @ one_kind)
+        self.working_days_ = _working_days(local, y, w, expected)
+        candidates = [(kind, p) for kind in self._kinds() for _, p in every]
+        if self.order is None:  # every one: one fit, then strongest (amplitude) first
+            beta = self._logistic(self._design(local, candidates), y, w, candidates)
+            amp = np.hypot(beta[7::2], beta[8::2])
+            rank = np.argsort(-amp, kind="stable")
+            self.components_ = [candidates[i] for i in rank.tolist()]
+            self.coef_ = np.r_[beta[:7], np.column_stack([beta[7::2], beta[8::2]])[rank].ravel()]
+            return self
+        chosen: list[tuple[str, int]] = []
+        beta = self._logistic(self._design(local, []), y, w, [])
+        for _ in range(min(self.order, len(candidates))):
+            resid = w * (y - expit(self._design(local, chosen) @ beta))
+            left = [c for c in candidates if c not in chosen]
+            strength = [float(np.hypot(*(resid @ self._columns(local, c)))) for c in left]
             chosen.append(left[int(np.argmax(strength))])
-            beta = self._logistic(_design(len(t), chosen, columns), y, w)
-        self.periods_s_ = np.array(chosen, np.int64)
-        self.coef_ = beta
+            beta = self._logistic(self._design(local, chosen), y, w, chosen)
+        self.components_, self.coef_ = chosen, beta
         return self
 
     def predict(self, t_ns: IntArray) -> FloatArray:
@@ -118,14 +139,37 @@ class Fremen:
         t = np.asarray(t_ns, np.int64).reshape(-1)
         if self._empty:
             return np.zeros(len(t))
-        periods = self.periods_s_.tolist()
-        columns = {p: _columns(t, p) for p in periods}
-        return np.asarray(expit(_design(len(t), periods, columns) @ self.coef_))
+        local = self.clock_.local_ns(t)
+        return np.asarray(expit(self._design(local, self.components_) @ self.coef_))
 
-    def _logistic(self, x: FloatArray, y: FloatArray, w: FloatArray) -> FloatArray:
-        """Newton's method on the log-likelihood with the ridge on all but the intercept."""
+    def _kinds(self) -> tuple[str, ...]:
+        return KINDS if 0 < len(self.working_days_) < 7 else KINDS[:1]
+
+    def _columns(self, local_ns: IntArray, component: tuple[str, int]) -> FloatArray:
+        """(n, 2): cos and sin of the component's period, zero on the other kind of day."""
+        kind, period = component
+        a = phase(local_ns, period)
+        gate = np.ones(len(local_ns))
+        if len(self._kinds()) == 2:
+            working = np.isin(weekday(local_ns), self.working_days_)
+            gate = (working if kind == KINDS[0] else ~working).astype(np.float64)
+        return np.column_stack([np.cos(a) * gate, np.sin(a) * gate])
+
+    def _design(self, local_ns: IntArray, components: list[tuple[str, int]]) -> FloatArray:
+        """Columns 1, each day of the week but Monday, then each component's cos and sin."""
+        day = weekday(local_ns)
+        levels = [(day == d).astype(np.float64) for d in range(1, 7)]
+        parts = [self._columns(local_ns, c) for c in components]
+        return np.column_stack([np.ones(len(local_ns)), *levels, *parts])
+
+    def _logistic(
+        self, x: FloatArray, y: FloatArray, w: FloatArray, components: list[tuple[str, int]]
+    ) -> FloatArray:
+        """Newton's method on the log-likelihood with the ridge on all but the intercept: the
+        day levels' RIDGE, the k-th harmonic's k² RIDGE (a smooth day)."""
         total = float(w.sum())
-        penalty = np.full(x.shape[1], self.ridge * total)
+        k = np.array([DAY_S // period for _, period in components], np.float64)
+        penalty = self.ridge * total * np.r_[0.0, np.ones(6), np.repeat(k**2, 2)]
         penalty[0] = 1e-9 * total
         beta = np.zeros(x.shape[1])
         for _ in range(ITERATIONS):
@@ -139,6 +183,46 @@ class Fremen:
             if float(np.abs(step).max()) < 1e-8:
                 break
         return beta
+
+
+def quiet_offset_s(t_ns: IntArray, state: FloatArray, weight: FloatArray) -> int:
+    """An offset from UTC (seconds, a multiple of 15 min in (-12 h, 12 h]) whose midnight falls
+    in the middle of the place's quietest hours: per UTC hour the weighted share of watched bins
+    with someone there (an hour nobody watched counts as quiet), averaged over ±3 h round the
+    clock; the middle of the run of hours at its minimum."""
+    t = np.asarray(t_ns, np.int64)
+    hour = ((t // (3600 * NS)) % 24).astype(np.intp)
+    w = np.asarray(weight, np.float64)
+    busy = np.bincount(hour, w * np.asarray(state, np.float64), 24)
+    share = busy / (np.bincount(hour, w, 24) + 4.0)  # 4 pseudo-bins of nobody
+    smooth = np.array([share[np.arange(h - 3, h + 4) % 24].mean() for h in range(24)])
+    low = smooth <= smooth.min() + 1e-12
+    start = int(np.argmin(smooth))
+    while low[(start - 1) % 24] and (start - 1) % 24 != int(np.argmin(smooth)):
+        start -= 1  # back to where the quiet run begins
+    length = 1
+    while length < 24 and low[(start + length) % 24]:
+        length += 1
+    middle_h = (start + (length - 1) / 2) % 24
+    offset = -round(middle_h * 4) * 900
+    return int((offset + 12 * 3600) % (24 * 3600) - 12 * 3600) or 0
+
+
+def _working_days(
+    local_ns: IntArray, y: FloatArray, w: FloatArray, expected: FloatArray
+) -> tuple[int, ...]:
+    """The days of the week whose busiest date's used / expected (each +1) is at least SPLIT of
+    the busiest day's; a day never watched joins the commoner kind."""
+    date = np.asarray(local_ns // (DAY_S * NS))
+    dates, inverse = np.unique(date, return_inverse=True)
+    ratio = (np.bincount(inverse, w * y) + 1.0) / (np.bincount(inverse, w * expected) + 1.0)
+    best = np.full(7, -1.0)
+    np.maximum.at(best, (dates + 3) % 7, ratio)
+    known = best >= 0
+    working = known & (best >= SPLIT * best.max())
+    if not known.all():
+        working[~known] = working[known].mean() >= 0.5
+    return tuple(int(d) for d in np.flatnonzero(working))
 
 
 def observed(
@@ -156,18 +240,12 @@ def observed(
 
 
 def phase(t_ns: IntArray, period_s: int) -> FloatArray:
-    """Radians of a whole-second period at UTC ns (reduced in integer ns: epoch-sized times
-    keep their precision)."""
+    """Radians of a whole-second period at ns (reduced in integer ns: epoch-sized times keep
+    their precision)."""
     p_ns = int(period_s) * NS
     return np.asarray((np.asarray(t_ns, np.int64) % p_ns) / p_ns * 2 * np.pi)
 
 
-def _columns(t_ns: IntArray, period_s: int) -> FloatArray:
-    """(n, 2): cos and sin of the period's phase."""
-    a = phase(t_ns, period_s)
-    return np.column_stack([np.cos(a), np.sin(a)])
-
-
-def _design(n: int, periods: list[int], columns: dict[int, FloatArray]) -> FloatArray:
-    """Columns 1, then cos and sin of each period, in order."""
-    return np.column_stack([np.ones(n), *(columns[p] for p in periods)])
+def weekday(local_ns: IntArray) -> IntArray:
+    """0 Monday .. 6 Sunday of local ns (1970-01-01 was a Thursday)."""
+    return np.asarray((np.asarray(local_ns, np.int64) // (DAY_S * NS) + 3) % 7)

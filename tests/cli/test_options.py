@@ -431,8 +431,10 @@ CASES: list[Case] = [
          "2026-03-02T14:00:00Z", "--horizon", "1d", "--bin", "30m", "--out", "{out}/f.json",
          "--config", "{out}/presence.toml", "--rate-threshold", "0.05", "--min-observed", "10",
          "--view-range", "6", "--dwell-speed", "0.3", "--dwell-min", "5", "--half-life", "7d",
-         "--sigma", "0.5", "--max-range", "7", "--no-range-limit", "--map", "{map}"),
+         "--sigma", "0.5", "--max-range", "7", "--no-range-limit", "--map", "{map}",
+         "--timezone", "Europe/Berlin"),
         lambda out, so: json.loads((out / "f.json").read_text())["bin_s"] == 1800
+        and json.loads((out / "f.json").read_text())["timezone"] == "Europe/Berlin"
         and "HAR(s); fitted on watched 30-minute bins before 2026-03-02T14:00:00Z" in so,
     ),
     Case(
@@ -453,7 +455,7 @@ CASES: list[Case] = [
     ),
     Case(
         ("report", "{out}/r.rrd", "--out", "{out}/review.html", "--summary",
-         "{out}/r.summary.json", "--no-snapshots"),
+         "{out}/r.summary.json", "--no-snapshots", "--timezone", "UTC+9"),
         lambda out, so: (out / "review.html").stat().st_size > 0,
     ),
     Case(

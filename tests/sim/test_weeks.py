@@ -37,7 +37,9 @@ def test_detections_are_where_and_when_the_truth_says_someone_was(week):
     path, truth = week
     obs, track = read_positions(path, "csv")
     assert (track == -1).all() and np.isfinite(obs.robot_xy).all()
-    assert obs.t_ns.min() >= MONDAY_NS and obs.t_ns.max() < MONDAY_NS + 7 * DAY
+    epoch = truth["epoch_ns"]  # the office's local Monday midnight, its offset drawn
+    assert epoch == MONDAY_NS - round(truth["utc_offset_h"] * 3600) * 10**9
+    assert obs.t_ns.min() >= epoch and obs.t_ns.max() < epoch + 7 * DAY
     seen = np.isfinite(obs.xy).all(axis=1)
     assert 0 < seen.sum() < len(obs)  # stamps with nobody in view are rows too
     # while on patrol only: every row lies in one of the truth's patrols (the file's ms)
@@ -46,7 +48,7 @@ def test_detections_are_where_and_when_the_truth_says_someone_was(week):
     assert inside.any(axis=1).all()
     for place in truth["places"]:
         at = seen & contains(np.array(place["polygon"]), np.nan_to_num(obs.xy, nan=1e9))
-        bins = np.unique((obs.t_ns[at] - MONDAY_NS) // BIN_NS)
+        bins = np.unique((obs.t_ns[at] - epoch) // BIN_NS)
         occupied = set(place["occupied"])
         # a place's detections fall in its occupied bins (but for passers-by)
         if len(bins) and place["kind"] == "desk":

@@ -238,3 +238,58 @@ def test_without_a_map_the_view_is_fitted_to_where_the_robot_and_the_people_were
     assert sink.extent() == (1.0, 2.0, 4.0, 4.0)  # a map wins
     sink.close()
     assert default_blueprint(sink.extent()) is not None
+
+
+def test_a_week_of_patrols_gets_a_week_heatmap_per_har_in_local_hours(sim_run, tmp_path):
+    """A run's summary with a week of series (a simulated week of patrols through the presence
+    model, as a watch's summary holds it): per HAR an observed and a forecast weekday × hour
+    grid, the unwatched nights grey, the hours in the --timezone given (the office's: UTC+9)."""
+    from harstream.presence.batch import find_presence
+    from harstream.presence.params import PresenceParams
+    from harstream.sim.weeks import simulate_weeks
+    from harstream.sources.positions import read_positions
+    from harstream.temporal.cells import series_json
+
+    _, out = sim_run
+    csv = tmp_path / "wk.csv"
+    assert simulate_weeks(csv, 7, 4)["utc_offset_h"] == 9.0
+    obs, track = read_positions(csv, "csv")
+    found = find_presence(obs, PresenceParams(), None, track)
+    assert found.hars
+    summary = json.loads(out["summary"].read_text())
+    summary["hars"] = [{**summary["hars"][0], "id": h.id} for h in found.hars]
+    summary["series"] = series_json(found.bins, found.hars)
+    doc = tmp_path / "week.summary.json"
+    doc.write_text(json.dumps(summary))
+    target = tmp_path / "week.html"
+    argv = ["report", str(out["rrd"]), "--summary", str(doc), "--out", str(target)]
+    assert main([*argv, "--no-snapshots", "--timezone", "UTC+9"]) == 0
+    html = target.read_text()
+    assert "When each HAR is used" in html and "Hours in UTC+09:00" in html
+    section = html[html.index("When each HAR is used") :]
+    grids = re.findall(r"<svg[^>]*>.*?</svg>", section)
+    assert len(grids) >= 2 * len(found.hars)
+    observed, forecast = grids[0], grids[1]
+    assert observed.count("<rect x=") == forecast.count("<rect x=") == 168
+    assert observed.count("not watched") > 24  # the nights: nobody patrolled
+    assert "not watched" not in forecast  # a forecast for every hour
+    # the hours are local: in UTC the same observed grid is nine hours earlier
+    utc = tmp_path / "utc.html"
+    assert main([*argv[:-2], "--out", str(utc), "--no-snapshots", "--timezone", "UTC"]) == 0
+    in_utc = re.findall(r"<svg[^>]*>.*?</svg>", utc.read_text())
+    in_utc = [g for g in in_utc if g.count("<rect x=") == 168]
+    assert np.array_equal(
+        np.roll(_grid(in_utc[0]).ravel(), 9), _grid(observed).ravel(), equal_nan=True
+    )
+    # a desk: its forecast busy on weekdays' working hours, not at the weekend
+    busy = [_grid(g)[:5, 10:16].mean() - _grid(g)[5:, 10:16].mean() for g in grids[1::2]]
+    assert max(busy) > 0.4, busy
+    short = tmp_path / "short.html"
+    assert main(["report", str(out["rrd"]), "--out", str(short), "--no-snapshots"]) == 0
+    assert "span less than a day" in short.read_text()
+
+
+def _grid(svg: str) -> np.ndarray:
+    """(7, 24) of a week heatmap's cell titles (NaN: not watched)."""
+    cells = re.findall(r"<title>\w+ \d\d:00: ([^<]+)</title>", svg)
+    return np.array([np.nan if c == "not watched" else float(c) for c in cells]).reshape(7, 24)

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from harstream.errors import ParameterError
+from harstream.temporal.clock import parse_timezone
 from harstream.temporal.fremen import Fremen
 from harstream.temporal.scores import auc, brier, week_before
 
@@ -70,29 +71,61 @@ def test_only_watched_bins_count():
     model = Fremen(order=0).fit(mid, state, watched.astype(float))
     assert model.mean_ == pytest.approx(state[watched].mean())
     assert model.mean_ > 1.5 * state[watched].sum() / len(state)
-    assert model.predict(mid[:1])[0] == pytest.approx(model.mean_, rel=1e-6)  # order 0: the mean
+    q = model.predict(MONDAY + np.array([3, 11]) * 3600 * NS)  # order 0: the day levels alone
+    assert q[0] == pytest.approx(q[1]) and model.components_ == []
     empty = Fremen().fit(mid, state, np.zeros(len(mid)))
     assert empty.mean_ == 0.0 and np.all(empty.predict(mid[:3]) == 0.0)
 
 
-def test_components_are_the_schedules_periods():
-    """Weekdays 9-17:30, with the order the data bears: the week is a component, Saturday
-    morning is forecast empty and Monday morning busy."""
+def test_the_working_days_are_the_schedules_and_saturday_is_empty():
+    """Weekdays 9-17:30: Monday to Friday are the working days, the day's period is the
+    strongest component, Saturday morning is forecast empty and Monday morning busy."""
     mid, state, watched = _desk(2, patrols=24)
     model = Fremen().fit(mid, state, watched.astype(float))
     hour = 3600 * NS
     monday_10, monday_3, saturday_10 = MONDAY + 10 * hour, MONDAY + 3 * hour, MONDAY + 130 * hour
     p = model.predict(np.array([monday_10, monday_3, saturday_10]))
     assert p[0] > 0.6 and p[1] < 0.2 and p[2] < 0.2, p
-    assert 7 * 86_400 in model.periods_s_.tolist()  # the week
+    assert model.working_days_ == (0, 1, 2, 3, 4)
+    assert model.components_[0] == ("working", 86_400)
+
+
+@pytest.mark.parametrize("offset_h", [-8.0, 5.5, 9.0])
+def test_an_office_in_another_time_zone_needs_no_time_zone(offset_h):
+    """The same desk kept in local hours of UTC-8, UTC+5:30 or UTC+9: without a clock the days
+    start at its quiet time and the working days are still Monday-Friday (local); Saturday's
+    local morning is empty."""
+    mid, state, watched = _desk(2, patrols=24)
+    utc = mid - round(offset_h * 3600) * NS
+    model = Fremen().fit(utc, state, watched.astype(float))
+    assert model.working_days_ == (0, 1, 2, 3, 4), model.clock_
+    off = (model.clock_.offset_s - offset_h * 3600 + 12 * 3600) % 86_400 - 12 * 3600
+    assert abs(off) <= 6 * 3600, model.clock_  # its midnight within 6 h of the local one
+    saturday_10, monday_10 = MONDAY + 130 * 3600 * NS, MONDAY + 10 * 3600 * NS
+    q = model.predict(np.array([saturday_10, monday_10]) - round(offset_h * 3600) * NS)
+    assert q[0] < 0.2 < 0.6 < q[1], q
+    told = Fremen(clock=parse_timezone(f"{offset_h:+g}" if offset_h % 1 == 0 else "+05:30"))
+    assert told.fit(utc, state, watched.astype(float)).working_days_ == (0, 1, 2, 3, 4)
+
+
+def test_a_part_time_desk_has_its_days_off():
+    """Used Monday, Tuesday and Thursday only: Wednesday and Friday are forecast empty."""
+    mid, state, watched = _desk(3, patrols=24)
+    day = ((mid - MONDAY) // (86_400 * NS)) % 7
+    state = np.where(np.isin(day, [2, 4]), 0.0, state)
+    model = Fremen().fit(mid, state, watched.astype(float))
+    assert model.working_days_ == (0, 1, 3)
+    wednesday_10, thursday_10 = (MONDAY + (d * 24 + 10) * 3600 * NS for d in (2, 3))
+    q = model.predict(np.array([wednesday_10, thursday_10]))
+    assert q[0] < 0.2 < 0.6 < q[1], q
 
 
 def test_parameters_are_checked():
     for bad in (
         {"order": -1},
         {"order": 1.5},
-        {"periods_s": ()},
-        {"periods_s": (1.5,)},
+        {"harmonics": 0},
+        {"harmonics": 2.5},
         {"ridge": 0.0},
     ):
         with pytest.raises(ParameterError):
