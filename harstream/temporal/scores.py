@@ -16,7 +16,6 @@
 from __future__ import annotations
 
 import numpy as np
-from scipy.stats import rankdata
 
 from harstream.observation import FloatArray, IntArray
 
@@ -36,8 +35,23 @@ def auc(p: FloatArray, state: FloatArray) -> float:
     n_pos, n_neg = int(s.sum()), int((~s).sum())
     if n_pos == 0 or n_neg == 0:
         return float("nan")
-    ranks = rankdata(p)
+    ranks = _average_ranks(p)
     return float((ranks[s].sum() - n_pos * (n_pos + 1) / 2) / (n_pos * n_neg))
+
+
+def _average_ranks(x: FloatArray) -> FloatArray:
+    """1-based ranks, ties sharing their mean rank (scipy's ``rankdata``, whose module costs a
+    second to import in every process that forecasts)."""
+    order = np.argsort(x, kind="stable")
+    xs = x[order]
+    new = np.r_[True, xs[1:] != xs[:-1]]
+    group = np.cumsum(new) - 1
+    starts = np.flatnonzero(new)
+    ends = np.r_[starts[1:], len(xs)]
+    mean_rank = (starts + 1 + ends) / 2.0  # ranks starts+1 .. ends
+    ranks = np.empty(len(xs))
+    ranks[order] = mean_rank[group]
+    return ranks
 
 
 def week_before(

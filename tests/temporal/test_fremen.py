@@ -138,6 +138,13 @@ def test_scores():
     assert brier(np.array([0.5, 0.5]), np.array([1.0, 0.0])) == 0.25
     assert auc(np.array([0.2, 0.2, 0.9]), np.array([0, 1, 1])) == 0.75  # a tie counts half
     assert np.isnan(auc(np.array([0.2]), np.array([1])))
+    from scipy.stats import mannwhitneyu
+
+    rng = np.random.default_rng(0)
+    for _ in range(50):  # ties and all: the Mann-Whitney U over the counts of each kind
+        p, y = rng.integers(0, 4, 40) / 4, rng.random(40) < 0.4
+        u = mannwhitneyu(p[y], p[~y]).statistic
+        assert auc(p, y) == pytest.approx(u / (y.sum() * (~y).sum()))
     past = np.array([5, 9]) * BIN
     t = past + 7 * 96 * BIN
     got = week_before(np.r_[t, t[-1] + BIN], past, np.array([1.0, 0.0]), 0.3)
