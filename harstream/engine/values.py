@@ -220,7 +220,8 @@ def _path(value: Any) -> Path:
 def _existing(value: Any) -> Path:
     path = _path(value)
     if not path.is_file():
-        raise KindError(f"no such file: {path}" if not path.exists() else f"not a file: {path}")
+        shown = str(path) if str(path).isprintable() else repr(str(path))  # one line, always
+        raise KindError(f"no such file: {shown}" if not path.exists() else f"not a file: {shown}")
     return path
 
 

@@ -80,16 +80,28 @@ def hars_before(
     track: IntArray | None = None,
 ) -> tuple[list[Har], CellBins]:
     """What a forecast fits: the HARs of the positions before ``until_ns`` (None: all of
-    them) and the time bins of every position (the bins after it are what it is scored on)."""
-    everything = find_presence(obs, params, occupancy, track)
-    assert everything.bins is not None
+    them) and the time bins of every position (the bins after it are what it is scored on).
+
+    The positions before and after ``until_ns`` are found apart, as two recordings would be,
+    and their bins added (each position read once: a stay across ``until_ns`` is two)."""
     if until_ns is None:
+        everything = find_presence(obs, params, occupancy, track)
+        assert everything.bins is not None
         return everything.hars, everything.bins
-    keep = np.flatnonzero(obs.t_ns < until_ns)
-    if len(keep) == 0:
+    before = np.asarray(obs.t_ns < until_ns)
+    if not before.any():
         raise ParameterError("no position before --train-until")
-    known = None if track is None else np.asarray(track)[keep]
-    return find_presence(obs.take(keep), params, occupancy, known).hars, everything.bins
+    parts = []
+    for rows in (np.flatnonzero(before), np.flatnonzero(~before)):
+        if len(rows):
+            known = None if track is None else np.asarray(track)[rows]
+            parts.append(find_presence(obs.take(rows), params, occupancy, known))
+    bins = parts[0].bins
+    assert bins is not None
+    for later in parts[1:]:
+        assert later.bins is not None
+        bins = bins.merge(later.bins)
+    return parts[0].hars, bins
 
 
 def _fixed_view(xy: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -40,37 +40,56 @@ class Source(Protocol):
 class _Decoder:
     """A typestore over the recording's own definitions, and which topics it can decode.
 
-    Made when first asked for (a fifth of a second): what only lists topics and counts
-    (``harstream info``) never pays it."""
+    Made when first asked for (a fifth of a second, most of it rosbags compiling each type's
+    decoder): what only lists topics and counts (``harstream info``) never pays it, and
+    recordings with the same definitions (a watch's bags, a batch's) share one store and its
+    compiled decoders. A definition that arrives once the store is made (a record-by-record
+    read) gives this recording a store of its own."""
 
     def __init__(self, ros1_data: bool) -> None:
         self._ros1 = ros1_data
         self._store: Any = None
-        self._pending: list[tuple[str, str, str]] = []
+        self._shared = False
+        self._defs: list[tuple[str, str, str]] = []
 
     @property
     def store(self) -> Any:
         if self._store is None:
-            self._store = base_store(self._ros1)
-            for args in self._pending:
-                self._register(*args)
-            self._pending.clear()
+            self._store = _store_of(self._ros1, tuple(self._defs))
+            self._shared = True
         return self._store
 
     def add(self, msgtype: str, text: str, encoding: str = "msg") -> None:
         if not text.strip():
             return
+        self._defs.append((msgtype, text, encoding))
         if self._store is None:
-            self._pending.append((msgtype, text, encoding))
+            return
+        if self._shared:  # never change a store others decode with
+            self._store, self._shared = _new_store(self._ros1, tuple(self._defs)), False
         else:
-            self._register(msgtype, text, encoding)
+            _register(self._store, msgtype, text, encoding)
 
-    def _register(self, msgtype: str, text: str, encoding: str) -> None:
-        if encoding.endswith("idl"):
-            with contextlib.suppress(Exception):
-                self._store.register(get_types_from_idl(text))
-        else:
-            register_definition(self._store, msgtype, text)
+
+@functools.lru_cache(maxsize=8)
+def _store_of(ros1: bool, defs: tuple[tuple[str, str, str], ...]) -> Any:
+    """One store per set of definitions in a process (see :class:`_Decoder`)."""
+    return _new_store(ros1, defs)
+
+
+def _new_store(ros1: bool, defs: tuple[tuple[str, str, str], ...]) -> Any:
+    store = base_store(ros1)
+    for msgtype, text, encoding in defs:
+        _register(store, msgtype, text, encoding)
+    return store
+
+
+def _register(store: Any, msgtype: str, text: str, encoding: str) -> None:
+    if encoding.endswith("idl"):
+        with contextlib.suppress(Exception):
+            store.register(get_types_from_idl(text))
+    else:
+        register_definition(store, msgtype, text)
 
 
 class RosbagsSource:

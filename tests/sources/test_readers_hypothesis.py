@@ -12,7 +12,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, example, given, settings
 from hypothesis import strategies as st
 
 from harstream.engine.config import KEYS, build_config, read_values
@@ -226,6 +226,7 @@ config_keys = st.sampled_from([*KEYS, "what"])
 
 @SETTINGS
 @given(st.dictionaries(config_keys, config_values, max_size=5))
+@example({"model": "\n"})  # a path of a newline: "no such file: '\n'", on one line
 def test_config_values_of_anything(values):
     """Any value of any option, as a config file gives it: a valid configuration or one
     HarstreamError line."""
