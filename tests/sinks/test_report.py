@@ -243,7 +243,7 @@ def test_without_a_map_the_view_is_fitted_to_where_the_robot_and_the_people_were
 def test_a_week_of_patrols_gets_a_week_heatmap_per_har_in_local_hours(sim_run, tmp_path):
     """A run's summary with a week of series (a simulated week of patrols through the presence
     model, as a watch's summary holds it): per HAR an observed and a forecast weekday × hour
-    grid, the unwatched nights grey, the hours in the --timezone given (the office's: UTC+9)."""
+    grid, the unwatched nights grey, the hours in the --timezone given (the office's: UTC-3)."""
     from harstream.presence.batch import find_presence
     from harstream.presence.params import PresenceParams
     from harstream.sim.weeks import simulate_weeks
@@ -252,7 +252,7 @@ def test_a_week_of_patrols_gets_a_week_heatmap_per_har_in_local_hours(sim_run, t
 
     _, out = sim_run
     csv = tmp_path / "wk.csv"
-    assert simulate_weeks(csv, 7, 4)["utc_offset_h"] == 9.0
+    assert simulate_weeks(csv, 7, 5)["utc_offset_h"] == -3.0
     obs, track = read_positions(csv, "csv")
     found = find_presence(obs, PresenceParams(), None, track)
     assert found.hars
@@ -263,9 +263,9 @@ def test_a_week_of_patrols_gets_a_week_heatmap_per_har_in_local_hours(sim_run, t
     doc.write_text(json.dumps(summary))
     target = tmp_path / "week.html"
     argv = ["report", str(out["rrd"]), "--summary", str(doc), "--out", str(target)]
-    assert main([*argv, "--no-snapshots", "--timezone", "UTC+9"]) == 0
+    assert main([*argv, "--no-snapshots", "--timezone", "UTC-3"]) == 0
     html = target.read_text()
-    assert "When each HAR is used" in html and "Hours in UTC+09:00" in html
+    assert "When each HAR is used" in html and "Hours in UTC-03:00" in html
     section = html[html.index("When each HAR is used") :]
     grids = re.findall(r"<svg[^>]*>.*?</svg>", section)
     assert len(grids) >= 2 * len(found.hars)
@@ -273,13 +273,13 @@ def test_a_week_of_patrols_gets_a_week_heatmap_per_har_in_local_hours(sim_run, t
     assert observed.count("<rect x=") == forecast.count("<rect x=") == 168
     assert observed.count("not watched") > 24  # the nights: nobody patrolled
     assert "not watched" not in forecast  # a forecast for every hour
-    # the hours are local: in UTC the same observed grid is nine hours earlier
+    # the hours are local: in UTC the same observed grid is three hours later
     utc = tmp_path / "utc.html"
     assert main([*argv[:-2], "--out", str(utc), "--no-snapshots", "--timezone", "UTC"]) == 0
     in_utc = re.findall(r"<svg[^>]*>.*?</svg>", utc.read_text())
     in_utc = [g for g in in_utc if g.count("<rect x=") == 168]
     assert np.array_equal(
-        np.roll(_grid(in_utc[0]).ravel(), 9), _grid(observed).ravel(), equal_nan=True
+        np.roll(_grid(in_utc[0]).ravel(), -3), _grid(observed).ravel(), equal_nan=True
     )
     # a desk: its forecast busy on weekdays' working hours, not at the weekend
     busy = [_grid(g)[:5, 10:16].mean() - _grid(g)[5:, 10:16].mean() for g in grids[1::2]]
