@@ -85,8 +85,9 @@ class RegionUpdate:
             presence, ``track`` (N,) their track ids.
         n_used, n_valid: positions behind the HARs (kept, or dwell) and valid positions so far.
         heatmaps: name -> heatmap (``density``; presence also ``coverage`` and ``rate``).
-        forecasts: presence, the final update of a run that draws: each HAR's series and
-            FreMEn's fit of it (:class:`harstream.temporal.forecast.PlaceForecast`).
+        forecasts: presence, in a run that draws, at its final update and the first update a
+            minute after each time bin ended: each HAR's series and FreMEn's fit of it
+            (:class:`harstream.temporal.forecast.PlaceForecast`).
     """
 
     t_ns: int

@@ -39,6 +39,7 @@ NS = 1_000_000_000
 ID_FORGET_NS = 3600 * NS  # a track id not seen for an hour of bag time is a new track after
 MIN_AUTO_SIGMA = 30  # thinned dwell positions needed before sigma=auto is chosen
 DISC_VIEW_NS = 500_000_000  # given positions: messages this close share one view
+RATES_LAG_S = 60  # a drawing run gets a bin's rates this long after it ended
 
 
 class PresenceModel:
@@ -84,6 +85,7 @@ class PresenceModel:
         self._hars: list[Har] = []
         self._n_valid = 0
         self._n_dwell = 0
+        self._rates_bin = -1  # the last time bin a drawing run was given each HAR's fit up to
 
     # ------------------------------------------------------------------------- learn
     def observe(self, views: list[View], seconds: FloatArray, t_ns: IntArray) -> None:
@@ -324,15 +326,27 @@ class PresenceModel:
             self._n_valid,
             self._heatmaps(f) if self.heatmap else {},
             settled.track,
-            self._forecasts(hars, t_ns) if final and self.heatmap else {},
+            self._forecasts(hars, t_ns, final) if self.heatmap else {},
         )
 
-    def _forecasts(self, hars: list[Har], t_ns: int) -> dict[int, PlaceForecast]:
-        """Each HAR's series and FreMEn's fit of all of it, up to ``t_ns`` (for the pictures)."""
-        return {
-            h.id: forecast_place(self.bins.series(h.polygon), t_ns, t_ns, compare=False)
-            for h in hars
-        }
+    def _forecasts(self, hars: list[Har], t_ns: int, final: bool) -> dict[int, PlaceForecast]:
+        """Each HAR's series and FreMEn's fit of all of it, up to ``t_ns`` (for the pictures):
+        at the final update, and once a bin has ended RATES_LAG_S ago (its stays decided), so
+        a long run or a watch draws each bin's rates as its time passes, once."""
+        done = (t_ns - RATES_LAG_S * NS) // self.bins.bin_ns
+        if not final and done <= self._rates_bin:
+            return {}
+        if self._rates_bin < 0 and not final:  # a run's first update: nothing has ended yet
+            self._rates_bin = done
+            return {}
+        self._rates_bin = max(self._rates_bin, done)
+        out = {}
+        for h in hars:
+            fit = forecast_place(self.bins.series(h.polygon), t_ns, t_ns, compare=False)
+            if not final:  # the bins that ended by then, no more
+                fit = fit.first_bins(int(np.searchsorted(fit.starts_ns, done * self.bins.bin_ns)))
+            out[h.id] = fit
+        return out
 
     def _har(self, f: Field, idx: IntArray, label: int) -> Har:
         """The provisional HAR of one region of cells."""

@@ -86,27 +86,43 @@ def send_positions(
 
 
 def send_har_rates(
-    rec: rr.RecordingStream, har_id: int, f: Any, t_ns: int, since_ns: int | None = None
-) -> None:
+    rec: rr.RecordingStream,
+    har_id: int,
+    f: Any,
+    t_ns: int,
+    since_ns: int | None = None,
+    done_ns: int | None = None,
+    until_ns: int | None = None,
+) -> int | None:
     """A HAR's rate per time bin on the bag timeline, each at its bin's end (the last one at
-    ``t_ns``, the update's time; none before ``since_ns``): the one observed (dwell / observed
-    seconds, where it was watched) and FreMEn's expected rate."""
-    step = int(f.starts_ns[1] - f.starts_ns[0]) if len(f.starts_ns) > 1 else 0
+    ``t_ns``, the update's time): the one observed (dwell / observed seconds, where it was
+    watched) and FreMEn's expected rate — for the bins that end after ``done_ns`` (those
+    already drawn), at or after ``since_ns`` (a segment's start) and by ``until_ns`` (default:
+    every bin begun by ``t_ns``). Returns the last bin end drawn (``done_ns`` if none)."""
+    step = int(f.bin_ns)
     at = np.minimum(f.starts_ns + step, t_ns)
     keep = (at >= (since_ns if since_ns is not None else at.min(initial=0))) & (f.starts_ns < t_ns)
+    if done_ns is not None:
+        keep &= at > done_ns
+    if until_ns is not None:
+        keep &= f.starts_ns + step <= until_ns
+    if not keep.any():
+        return done_ns
     seen = keep & np.isfinite(f.observed_s) & (np.nan_to_num(f.observed_s) > 0)
     observed = np.nan_to_num(f.dwell_s[seen]) / f.observed_s[seen]
     for path, t, v, style in (
         (f"{E.HAR_RATES}/{har_id}/observed", at[seen], observed, rr.SeriesPoints),
         (f"{E.HAR_RATES}/{har_id}/forecast", at[keep], f.rate[keep], rr.SeriesLines),
     ):
-        rec.log(path, style(names=f"HAR {har_id} {path.rsplit('/', 1)[1]}"), static=True)
+        if done_ns is None:
+            rec.log(path, style(names=f"HAR {har_id} {path.rsplit('/', 1)[1]}"), static=True)
         for s in range(0, len(t), BLOCK):
             rec.send_columns(
                 path,
                 indexes=[time_column(t[s : s + BLOCK])],
                 columns=rr.Scalars.columns(scalars=np.asarray(v[s : s + BLOCK], np.float64)),
             )
+    return int(at[keep].max())
 
 
 def har_label(h: Har) -> str:

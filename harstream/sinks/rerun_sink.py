@@ -106,6 +106,7 @@ class RerunSink:
 
     def _open(self, path: Path, recording_id: str) -> None:
         """Start writing the file ``path`` (as ``NAME.rrd.partial``), its statics first."""
+        self._rates_done: dict[int, int | None] = {}  # HAR id -> the last bin end drawn here
         self.path = path
         self.partial = side_name(path, PARTIAL)
         camera = "image" in self.counts or not self.counts  # unknown yet: room for one
@@ -254,8 +255,11 @@ class RerunSink:
         frac = c.n_kept / c.n_valid if c.n_valid else math.nan
         self.rec.log(E.METRIC_KEPT, rr.Scalars(frac))
         self.rec.log(E.METRIC_HARS, rr.Scalars(float(len(c.hars))))
-        for har_id, f in c.forecasts.items():
-            send_har_rates(self.rec, har_id, f, t_ns, self._series_since())
+        for har_id, f in c.forecasts.items():  # each bin once, as its time passes
+            done = self._rates_done.get(har_id)
+            self._rates_done[har_id] = send_har_rates(
+                self.rec, har_id, f, t_ns, self._series_since(), done
+            )
         self._count("regions")
 
     def _series_since(self) -> int | None:

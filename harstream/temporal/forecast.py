@@ -24,7 +24,7 @@ mean).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -55,6 +55,19 @@ class PlaceForecast:
     scores: dict[str, tuple[float, float]]
     n_train: int
     n_test: int
+    bin_ns: int = 900 * 1_000_000_000
+
+    def first_bins(self, n: int) -> PlaceForecast:
+        """The forecast of the first ``n`` bins only (scores as they were)."""
+        return replace(
+            self,
+            starts_ns=self.starts_ns[:n],
+            p=self.p[:n],
+            rate=self.rate[:n],
+            others={k: v[:n] for k, v in self.others.items()},
+            observed_s=self.observed_s[:n],
+            dwell_s=self.dwell_s[:n],
+        )
 
 
 def forecast_place(
@@ -95,7 +108,7 @@ def forecast_place(
         observed[~(np.nan_to_num(observed) > 0)] = np.nan
         dwell[np.isnan(observed)] = np.nan
         return PlaceForecast(
-            starts, p, rate, {}, observed, dwell, {}, int(train.sum()), int(test.sum())
+            starts, p, rate, {}, observed, dwell, {}, int(train.sum()), int(test.sum()), bin_ns
         )
     others = {
         "profile": DayProfile(clock=clock).fit(mid, state, weight).predict(mid),
@@ -108,5 +121,5 @@ def forecast_place(
     observed[~(np.nan_to_num(observed) > 0)] = np.nan
     dwell[np.isnan(observed)] = np.nan
     return PlaceForecast(
-        starts, p, rate, others, observed, dwell, scores, int(train.sum()), int(test.sum())
+        starts, p, rate, others, observed, dwell, scores, int(train.sum()), int(test.sum()), bin_ns
     )

@@ -705,3 +705,35 @@ def test_a_fixed_observers_seconds_looked_are_saved_and_merged_like_its_grids():
     assert len(both._hars) == 1 and both._hars[0].rate_low == pytest.approx(40.0 / 600.0 * 2, 0.2)
     back = loads(dumps(models[0], {}), {})
     assert back.coverage.looked_s == models[0].coverage.looked_s == 300.0
+
+
+def test_a_drawing_run_gets_each_bins_rates_once_a_minute_after_it_ended():
+    """A person at a desk for 40 minutes, a fixed observer, updates every 30 s: the rates come
+    at the first update a minute past each 15-minute bin's end, holding the bins that ended
+    (no more), and at the final update every bin; a run that does not draw gets none."""
+    from harstream.presence.model import RATES_LAG_S, PresenceModel
+    from harstream.presence.params import PresenceParams
+
+    bin_ns = 900 * 10**9
+    t0 = 2_000_000 * bin_ns  # on a bin's start
+    n = 2400
+    t = t0 + np.arange(n, dtype=np.int64) * 10**9
+    desk = np.array([3.0, 3.0]) + np.random.default_rng(4).normal(0, 0.03, (n, 2))
+    drawing, quiet = PresenceModel(PresenceParams(), heatmap=True), PresenceModel(PresenceParams())
+    got: dict[str, dict] = {"drawing": {}, "quiet": {}}
+    for name, m in (("drawing", drawing), ("quiet", quiet)):
+        m.observe_everything(np.array([0.0, 0.0]), np.array([6.0, 6.0]), n - 1, int(t[-1]))
+        m.detect("positions", np.arange(n), t, desk, np.ones(n), np.full(n, 1))
+        for now in range(30, n, 30):
+            up = m.update(int(t0 + now * 10**9))
+            if up.forecasts:
+                got[name][now] = up.forecasts
+    assert not got["quiet"] and not quiet.update(int(t[-1]), final=True).forecasts
+    got = got["drawing"]
+    assert sorted(got) == [900 + RATES_LAG_S, 1800 + RATES_LAG_S]  # once per ended bin
+    for now, fits in got.items():
+        (f,) = fits.values()
+        assert len(f.starts_ns) == now // 900 and f.starts_ns[-1] + bin_ns <= t0 + now * 10**9
+    final = drawing.update(int(t[-1]), final=True).forecasts
+    (f,) = final.values()
+    assert len(f.starts_ns) == 3 and np.nanmax(f.dwell_s / f.observed_s) > 0.5

@@ -187,3 +187,41 @@ def test_the_blueprint_looks_down_on_the_map_plots_each_metric_and_follows_the_e
     assert default_blueprint().time_panel.play_state == "following"  # opens at the end
     regions = {v.name for v in _views(default_blueprint((0.0, 0.0, 20.0, 10.0), False, False))}
     assert regions == {"map (top-down)", "HAR table"}  # harstream regions: no stream views
+
+
+def test_a_hars_rates_are_drawn_once_per_bin_however_often_they_are_given(tmp_path):
+    """send_har_rates with what it drew so far: a fit of two bins, then of three, then the
+    final one of three again: each bin end once on each series, the style once."""
+    from harstream.sinks.rerun_draw import send_har_rates
+    from harstream.temporal.forecast import forecast_place
+    from harstream.temporal.series import BinSeries
+
+    bin_ns = 900 * 10**9
+    series = BinSeries(bin_ns)
+    series.add(np.arange(3) * bin_ns + 1, dwell_s=[0.0, 300.0, 600.0], observed_s=900.0)
+    path = tmp_path / "rates.rrd"
+    rec = rr.RecordingStream("harstream-test")
+    rec.save(path)
+    done = None
+    for t_ns, n in ((2 * bin_ns + 60 * 10**9, 2), (3 * bin_ns, 3), (3 * bin_ns, 3)):
+        fit = forecast_place(series, t_ns, t_ns, compare=False).first_bins(n)
+        done = send_har_rates(rec, 7, fit, t_ns, None, done)
+    assert done == 3 * bin_ns
+    rec.flush()
+    rec.disconnect()
+    times: dict[str, list[int]] = {}
+    styles = 0
+    for chunk in RrdReader(path).stream().to_chunks():
+        entity = str(chunk.entity_path)
+        if not entity.startswith(f"/{E.HAR_RATES}/7/"):
+            continue
+        if chunk.is_static:
+            styles += 1
+            continue
+        times.setdefault(entity, []).extend(
+            chunk.to_record_batch().column(E.TIMELINE).cast("int64").to_pylist()
+        )
+    want = [bin_ns, 2 * bin_ns, 3 * bin_ns]
+    assert sorted(times[f"/{E.HAR_RATES}/7/forecast"]) == want
+    assert sorted(times[f"/{E.HAR_RATES}/7/observed"]) == want
+    assert styles == 2  # one per series, the first time
