@@ -16,7 +16,7 @@ from __future__ import annotations
 import json
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -44,6 +44,10 @@ class PlaceForecastScore:
     found: bool
     brier: dict[str, float]
     auc: dict[str, float]
+    regime: dict[str, str] = field(default_factory=dict)  # what the world drew: see REGIMES
+
+
+REGIMES = ("week", "patrols")  # a desk's working week; the robot's patrols a day
 
 
 def world_csv(seed: int, days: int, workdir: Path) -> Path:
@@ -73,14 +77,18 @@ def score_world(
     end = truth["epoch_ns"] + days * DAY
     hars, bins = hars_before(obs, params, until, None, track)
     bin_ns = int(truth["bin_ns"])
+    patrols = int(truth["deployment"]["patrols_per_day"])
     out = []
     claimed: set[int] = set()
     for place in truth["places"]:
         poly = np.array(place["polygon"])
         mine = [h for h in hars if h.id not in claimed and contains(poly, h.centroid[None, :])[0]]
+        regime = {"week": _week(place), "patrols": _patrols(patrols)}
         if not mine:
             nan = dict.fromkeys(METHODS, float("nan"))
-            out.append(PlaceForecastScore(seed, place["name"], place["kind"], False, nan, nan))
+            out.append(
+                PlaceForecastScore(seed, place["name"], place["kind"], False, nan, nan, regime)
+            )
             continue
         har = max(mine, key=lambda h: h.dwell_s)
         claimed.add(har.id)
@@ -100,9 +108,24 @@ def score_world(
                 True,
                 {m: brier(forecasts[m][test], y) for m in METHODS},
                 {m: auc(forecasts[m][test], y) for m in METHODS},
+                regime,
             )
         )
     return out
+
+
+def _week(place: dict[str, Any]) -> str:
+    """A desk's working week as the simulator drew it (other kinds: none)."""
+    if place["kind"] != "desk":
+        return ""
+    days = sorted({d for b in place["schedule"]["blocks"] for d in b["days"]})
+    return {(0, 1, 2, 3, 4): "desk Mon-Fri", (1, 2, 3, 4, 5): "desk Tue-Sat"}.get(
+        tuple(days), "desk part-time"
+    )
+
+
+def _patrols(per_day: int) -> str:
+    return "2-4 patrols" if per_day <= 4 else "5-8 patrols" if per_day <= 8 else "9-12 patrols"
 
 
 def evaluate_forecasts(
@@ -136,13 +159,18 @@ def evaluate_forecasts(
 
 
 def summarise_forecasts(scores: list[PlaceForecastScore]) -> list[dict[str, Any]]:
-    """One row per place kind (and ``scheduled``: desk, meeting, lunch together): places, found,
+    """One row per place kind (and ``scheduled``: desk, meeting, lunch together), then the
+    scheduled places by what the worlds drew (a desk's week; patrols a day): places, found,
     the share of found ones where FreMEn's Brier beats both baselines, and each method's mean
     Brier and AUC."""
     rows = []
     kinds = sorted({s.kind for s in scores}, key=lambda k: (k not in SCHEDULED, k))
     groups = [(k, [s for s in scores if s.kind == k]) for k in kinds]
-    groups.append(("scheduled", [s for s in scores if s.kind in SCHEDULED]))
+    scheduled = [s for s in scores if s.kind in SCHEDULED]
+    groups.append(("scheduled", scheduled))
+    for key in REGIMES:
+        names = sorted({s.regime.get(key, "") for s in scheduled} - {""}, key=_regime_order)
+        groups += [(n, [s for s in scheduled if s.regime.get(key) == n]) for n in names]
     for name, group in groups:
         found = [s for s in group if s.found]
         wins = [s.brier["fremen"] < min(s.brier["mean"], s.brier["week"]) for s in found]
@@ -159,6 +187,11 @@ def summarise_forecasts(scores: list[PlaceForecastScore]) -> list[dict[str, Any]
     return rows
 
 
+def _regime_order(name: str) -> tuple[int, str]:
+    order = ("desk Mon-Fri", "desk part-time", "desk Tue-Sat", "2-4", "5-8", "9-12")
+    return next((k for k, o in enumerate(order) if name.startswith(o)), len(order)), name
+
+
 def _mean(values: list[float]) -> float:
     v = np.array(values, np.float64)
     v = v[np.isfinite(v)]
@@ -167,7 +200,7 @@ def _mean(values: list[float]) -> float:
 
 def format_forecasts(rows: list[dict[str, Any]]) -> str:
     """The summary as a table."""
-    head = f"{'kind':<10} {'found':>9} {'beats both':>10}   " + "  ".join(
+    head = f"{'kind':<14} {'found':>9} {'beats both':>10}   " + "  ".join(
         f"{m + ' B/AUC':>13}" for m in METHODS
     )
     lines = [head]
@@ -178,7 +211,7 @@ def format_forecasts(rows: list[dict[str, Any]]) -> str:
             for m in METHODS
         )
         lines.append(
-            f"{r['kind']:<10} {r['found']:>4}/{r['places']:<4} "
+            f"{r['kind']:<14} {r['found']:>4}/{r['places']:<4} "
             f"{'-' if share != share else f'{share:.0%}':>10}   {cells}"
         )
     return "\n".join(lines)

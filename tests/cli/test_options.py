@@ -419,7 +419,8 @@ CASES: list[Case] = [
     Case(
         ("eval", "--forecast", "--worlds", "1", "--seed", "7", "--days", "3", "--fit-days",
          "2", "--jobs", "1", "--json"),
-        lambda out, so: json.loads(so)["summary"][-1]["kind"] == "scheduled"
+        lambda out, so: "scheduled" in [r["kind"] for r in json.loads(so)["summary"]]
+        and json.loads(so)["summary"][-1]["kind"].endswith(" patrols")
         and json.loads(so)["places"][0]["seed"] == 7,
     ),
     Case(
