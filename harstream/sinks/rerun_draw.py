@@ -92,20 +92,17 @@ def send_har_rates(
     t_ns: int,
     since_ns: int | None = None,
     done_ns: int | None = None,
-    until_ns: int | None = None,
 ) -> int | None:
     """A HAR's rate per time bin on the bag timeline, each at its bin's end (the last one at
     ``t_ns``, the update's time): the one observed (dwell / observed seconds, where it was
     watched) and FreMEn's expected rate — for the bins that end after ``done_ns`` (those
-    already drawn), at or after ``since_ns`` (a segment's start) and by ``until_ns`` (default:
-    every bin begun by ``t_ns``). Returns the last bin end drawn (``done_ns`` if none)."""
+    already drawn) and at or after ``since_ns`` (a segment's start), every bin begun by
+    ``t_ns``. Returns the last bin end drawn (``done_ns`` if none)."""
     step = int(f.bin_ns)
     at = np.minimum(f.starts_ns + step, t_ns)
     keep = (at >= (since_ns if since_ns is not None else at.min(initial=0))) & (f.starts_ns < t_ns)
     if done_ns is not None:
         keep &= at > done_ns
-    if until_ns is not None:
-        keep &= f.starts_ns + step <= until_ns
     if not keep.any():
         return done_ns
     seen = keep & np.isfinite(f.observed_s) & (np.nan_to_num(f.observed_s) > 0)
