@@ -14,6 +14,7 @@ from harstream.cli import help_of
 from harstream.cli.common import PRESENCE_KEYS, add_config_option, add_run_options, config_of
 from harstream.engine.values import DURATION, PATH, TIMEZONE, UTC_TIME, arg, choice
 from harstream.errors import ParameterError, UsageError
+from harstream.geometry.polygon import centroid
 from harstream.sources.positions import FORMATS
 
 NS = 1_000_000_000
@@ -119,7 +120,7 @@ def run(args: argparse.Namespace) -> int:
                 ],
             }
         )
-        rows.append((har_id, f))
+        rows.append((har_id, centroid(np.asarray(outline, np.float64)), f))
     if args.out:
         args.out.parent.mkdir(parents=True, exist_ok=True)
         args.out.write_text(json.dumps(out, separators=(",", ":")) + "\n")
@@ -139,11 +140,11 @@ def _table(rows: list[Any], methods: tuple[str, ...], until: int, bin_ns: int) -
         f"{len(rows)} HAR(s); fitted on watched {bin_ns // NS // 60}-minute bins before "
         f"{stamp}Z, scored on those after (Brier, lower is better / AUC)"
     ]
-    head = f"{'HAR':>4} {'fit':>5} {'test':>5}  " + "  ".join(f"{m:>13}" for m in methods)
-    lines.append(head)
-    for har_id, f in rows:
+    head = f"{'HAR':>4} {'x':>6} {'y':>6} {'fit':>5} {'test':>5}  "
+    lines.append(head + "  ".join(f"{m:>13}" for m in methods))
+    for har_id, (x, y), f in rows:
         cells = "  ".join(_score(*f.scores[m]) for m in methods)
-        lines.append(f"{har_id:>4} {f.n_train:>5} {f.n_test:>5}  {cells}")
+        lines.append(f"{har_id:>4} {x:>6.1f} {y:>6.1f} {f.n_train:>5} {f.n_test:>5}  {cells}")
     if not rows:
         lines.append("  (no HAR before --train-until: nothing to forecast)")
     return "\n".join(lines)

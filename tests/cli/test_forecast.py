@@ -45,7 +45,9 @@ def test_every_bin_up_to_the_horizon_per_har(week, tmp_path):
         assert np.isnan(observed[starts >= last]).all()  # no data there: null
         assert (observed[np.isfinite(observed)] > 0).all()  # unwatched bins are null too
         assert len(har["outline"]) >= 3
-        assert any(line.split()[0] == str(har["id"]) for line in lines[2:])
+        row = next(line.split() for line in lines[2:] if line.split()[0] == str(har["id"]))
+        x, y = np.mean(har["outline"], axis=0)  # where the HAR is, in the table too
+        assert abs(float(row[1]) - x) < 0.3 and abs(float(row[2]) - y) < 0.3, (row, x, y)
 
 
 def test_a_fixed_observer_watches_every_bin_of_its_span(tmp_path):
