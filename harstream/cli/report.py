@@ -7,6 +7,7 @@ from typing import Any
 
 from harstream.cli import help_of
 from harstream.engine.values import PATH, TIMEZONE, arg
+from harstream.errors import SinkError
 
 
 def register(sub: Any) -> None:
@@ -22,7 +23,13 @@ def register(sub: Any) -> None:
         "forecast, for runs a day long or more), counts by status and source, events and "
         "warnings.",
     )
-    p.add_argument("recording", type=arg(PATH), metavar="RECORDING.rrd")
+    p.add_argument(
+        "recording",
+        type=arg(PATH),
+        metavar="RECORDING.rrd",
+        help="a run's .rrd, or a watch's output folder (its newest segment, its summary.json; "
+        "the report: FOLDER/report.html)",
+    )
     p.add_argument("--out", type=arg(PATH), metavar="F.html", help="default <stem>.report.html")
     p.add_argument(
         "--summary", type=arg(PATH), metavar="F.json", help="default <stem>.summary.json"
@@ -45,9 +52,14 @@ def run(args: argparse.Namespace) -> int:
     """Run the subcommand."""
     from harstream.sinks.report import write_report
 
-    path, done = write_report(
-        args.recording, args.out, args.summary, not args.no_snapshots, args.timezone
-    )
+    rrd, out, summary = args.recording, args.out, args.summary
+    if rrd.is_dir():  # a watch's outputs: its last segment and the watch's own summary
+        segments = sorted(rrd.glob("*.rrd"))
+        if not segments:
+            raise SinkError(f"{rrd}: a folder with no .rrd (a watch's output folder has them)")
+        rrd, out = segments[-1], out or rrd / "report.html"
+        summary = summary or args.recording / "summary.json"
+    path, done = write_report(rrd, out, summary, not args.no_snapshots, args.timezone)
     for note in done.notes:
         print(f"harstream report: note: {note}")
     print(f"wrote {path}")

@@ -150,7 +150,7 @@ def test_a_state_of_another_config_is_refused_in_one_line(office, tmp_path, caps
     assert "no such file or folder to watch" in capsys.readouterr().err
 
 
-def test_sigterm_ends_the_watch_and_writes_everything(office, tmp_path):
+def test_sigterm_ends_the_watch_and_writes_everything(office, tmp_path, capsys):
     bag, _ = office
     watched, state = tmp_path / "watched", tmp_path / "state"
     watched.mkdir()
@@ -174,6 +174,15 @@ def test_sigterm_ends_the_watch_and_writes_everything(office, tmp_path):
     for name in ("hars.geojson", "positions.csv", "summary.json"):
         assert (state / name).stat().st_size > 0
     assert len(list(state.glob("*.rrd"))) == 1
+    # the watch's folder is a report's input as it stands: its segment, its summary
+    assert main(["report", str(state), "--no-snapshots"]) == 0
+    html = (state / "report.html").read_text()
+    hars = json.loads((state / "summary.json").read_text())["hars"]
+    assert hars and all(f"<td>HAR {h['id']}</td>" in html for h in hars)
+    capsys.readouterr()
+    assert main(["report", str(watched)]) == 1  # a folder with no .rrd: one line
+    err = capsys.readouterr().err.strip()
+    assert "a folder with no .rrd" in err and "\n" not in err
 
 
 def test_half_life_makes_old_presence_fade(office, tmp_path, capsys):
