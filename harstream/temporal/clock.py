@@ -55,8 +55,8 @@ class Clock:
         return np.asarray((self.local_ns(t_ns) % DAY_NS) // (3600 * NS))
 
     def weekday(self, t_ns: IntArray) -> IntArray:
-        """Local day of the week, 0 Monday .. 6 Sunday (1970-01-01 was a Thursday)."""
-        return np.asarray((self.local_ns(t_ns) // DAY_NS + 3) % 7)
+        """Local day of the week, 0 Monday .. 6 Sunday."""
+        return weekday(self.local_ns(t_ns))
 
     def _offset_s(self, day: int) -> int:
         noon = dt.datetime.fromtimestamp(day * 86_400 + 43_200, dt.UTC)
@@ -65,6 +65,11 @@ class Clock:
 
 
 UTC = Clock("UTC")
+
+
+def weekday(local_ns: IntArray) -> IntArray:
+    """0 Monday .. 6 Sunday of local ns (1970-01-01 was a Thursday)."""
+    return np.asarray((np.asarray(local_ns, np.int64) // DAY_NS + 3) % 7)
 
 
 def parse_timezone(text: str) -> Clock:

@@ -30,7 +30,7 @@ import numpy as np
 
 from harstream.observation import FloatArray, IntArray
 from harstream.temporal.clock import Clock
-from harstream.temporal.fremen import Fremen
+from harstream.temporal.fremen import Fremen, quiet_offset_s
 from harstream.temporal.profile import DayProfile
 from harstream.temporal.scores import auc, brier, week_before
 from harstream.temporal.series import BinSeries
@@ -98,6 +98,9 @@ def forecast_place(
     test = seen & (starts >= train_until_ns)
     weight = np.where(train, share, 0.0)
 
+    if clock is None and weight.any():  # one day cut for both models, inferred once
+        w = weight[weight > 0]
+        clock = Clock("inferred", quiet_offset_s(mid[weight > 0], state[weight > 0], w / w.mean()))
     fremen = Fremen(clock=clock).fit(mid, state, weight)
     p = fremen.predict(mid)
     mean = float(np.average(state[train], weights=share[train])) if train.any() else 0.0

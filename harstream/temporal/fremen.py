@@ -51,7 +51,7 @@ from scipy.special import expit
 
 from harstream.errors import ParameterError
 from harstream.observation import FloatArray, IntArray
-from harstream.temporal.clock import UTC, Clock
+from harstream.temporal.clock import UTC, Clock, weekday
 
 NS = 1_000_000_000
 DAY_S = 86_400
@@ -217,7 +217,7 @@ def _working_days(
     dates, inverse = np.unique(date, return_inverse=True)
     ratio = (np.bincount(inverse, w * y) + 1.0) / (np.bincount(inverse, w * expected) + 1.0)
     best = np.full(7, -1.0)
-    np.maximum.at(best, (dates + 3) % 7, ratio)
+    np.maximum.at(best, weekday(dates * DAY_S * NS), ratio)
     known = best >= 0
     working = known & (best >= SPLIT * best.max())
     if not known.all():
@@ -244,8 +244,3 @@ def phase(t_ns: IntArray, period_s: int) -> FloatArray:
     their precision)."""
     p_ns = int(period_s) * NS
     return np.asarray((np.asarray(t_ns, np.int64) % p_ns) / p_ns * 2 * np.pi)
-
-
-def weekday(local_ns: IntArray) -> IntArray:
-    """0 Monday .. 6 Sunday of local ns (1970-01-01 was a Thursday)."""
-    return np.asarray((np.asarray(local_ns, np.int64) // (DAY_S * NS) + 3) % 7)

@@ -28,7 +28,7 @@ import numpy as np
 
 from harstream.errors import ParameterError
 from harstream.observation import FloatArray, IntArray
-from harstream.temporal.clock import UTC, Clock
+from harstream.temporal.clock import UTC, Clock, weekday
 from harstream.temporal.fremen import observed, quiet_offset_s
 
 NS = 1_000_000_000
@@ -86,4 +86,4 @@ class DayProfile:
         return np.asarray((self._local(t) % DAY_NS) / (3600 * NS))
 
     def _weekend(self, t: IntArray) -> np.ndarray:
-        return np.asarray((self._local(t) // DAY_NS + 3) % 7 >= 5)  # 1970-01-01 was a Thursday
+        return np.asarray(weekday(self._local(t)) >= 5)
