@@ -452,6 +452,43 @@ def _bench_legs() -> None:
         f"real scans: {len(long) / full:,.0f} scans/s; the classifier alone "
         f"{len(long) / base:,.0f} scans/s (ratio {full / base:.2f})"
     )
+    _bench_world_legs(clf)
+
+
+def _bench_world_legs(clf: object) -> None:
+    """``harstream run``'s laser people: legs (the pair rule included), then the tracker in the
+    world frame (weak legs, clutter map), on the Moving Robot benchmark's real scans placed by
+    its TF (873 scans, six times over), against the classifier alone."""
+    import argparse
+    from dataclasses import replace
+
+    from harstream.cli.eval_people import _read
+    from harstream.perception.legs import MAX_LEG_WIDTH, segment
+    from harstream.perception.people import LaserPeople
+    from harstream.tracking.laser import people_in_world
+
+    bag = SHARED.parent / "laser" / "leg_tracker_benchmarks" / "general_tracking_moving_1.bag"
+    if not bag.exists():
+        return
+    args = argparse.Namespace(recording=bag, topic=None, truth_topic=None)
+    scans, placed, _, _ = _read(args, False)
+    span = scans[-1].t_ns - scans[0].t_ns + 100_000_000
+    long = [replace(s, t_ns=s.t_ns + k * span) for k in range(6) for s in scans]
+    where = placed * 6
+    people = LaserPeople()
+    people.segments(long[:10])  # the model loaded
+    scores = clf.scores  # type: ignore[attr-defined]
+    base = min(
+        _timed(lambda: scores(segment(long, max_width=MAX_LEG_WIDTH).features)) for _ in range(3)
+    )
+    full = min(
+        _timed(lambda: people_in_world(long, where, people.segments(long))) for _ in range(3)
+    )
+    print(
+        f"harstream run's laser people (legs, pair rule, world-frame tracker; reading and TF "
+        f"excluded) on {len(long):,} real scans of a moving robot: {len(long) / full:,.0f} "
+        f"scans/s; the classifier alone {len(long) / base:,.0f} scans/s (ratio {full / base:.2f})"
+    )
 
 
 def _read_rates(path: Path) -> tuple[int, dict[str, float]]:

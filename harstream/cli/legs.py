@@ -60,12 +60,18 @@ def register(sub: Any) -> None:
     )
     t.add_argument(
         "--classifier",
-        type=arg(choice(("adaboost", "forest"))),
-        metavar="adaboost|forest",
+        type=arg(choice(("adaboost", "gbdt", "forest"))),
+        metavar="adaboost|gbdt|forest",
         default="adaboost",
-        help="AdaBoost over small trees (the thesis's) or a random forest",
+        help="AdaBoost over small trees (the thesis's), gradient boosting (histogram trees: "
+        "~40x faster to train) or a random forest",
     )
-    t.add_argument("--depth", type=arg(COUNT), default=3, help="AdaBoost tree depth (default 3)")
+    t.add_argument(
+        "--depth",
+        type=arg(COUNT),
+        default=3,
+        help="AdaBoost tree depth; gbdt trees get 2^depth - 1 leaves (default 3)",
+    )
     t.add_argument(
         "--features",
         type=arg(choice(sorted(FEATURE_SETS))),
@@ -202,7 +208,7 @@ def run_train(args: argparse.Namespace) -> int:
     model = L.train(
         feats[:, cols], ys, args.estimators, kind=args.classifier, depth=args.depth, weights=ws
     )
-    L.export_onnx(model, args.out, cols if args.classifier == "adaboost" else None)
+    L.export_onnx(model, args.out, None if args.classifier == "forest" else cols)
     print(
         f"model: trained on every bag ({int((ys == 1).sum()):,} leg and "
         f"{int((ys == 0).sum()):,} other segments): {args.out}"

@@ -163,7 +163,8 @@ def segment_labels(seg: Segments, labels: list[FloatArray | None]) -> npt.NDArra
     return out
 
 
-CLASSIFIERS = ("adaboost", "forest")
+CLASSIFIERS = ("adaboost", "gbdt", "forest")
+GBDT_MIN_LEAF = 100  # segments per leaf of a gradient-boosted tree (fewer overfit the bags)
 
 
 def train(
@@ -176,9 +177,16 @@ def train(
     weights: npt.NDArray[np.float64] | None = None,
 ) -> Any:
     """A classifier on the segments with a known label: AdaBoost over depth-``depth`` trees (the
-    thesis's learner) or a random forest; both weigh the rare legs as much as the rest.
-    ``weights`` (per segment) scales each segment within its class (e.g. simulated vs real)."""
-    from sklearn.ensemble import AdaBoostClassifier, RandomForestClassifier
+    thesis's learner), gradient boosting (``estimators`` rounds of trees of 2^depth - 1 leaves,
+    GBDT_MIN_LEAF segments or more each: histogram-based, ~40x faster to train than AdaBoost on
+    the real and simulated bags) or a random forest; all weigh the rare legs as much as the
+    rest. ``weights`` (per segment) scales each segment within its class (e.g. simulated vs
+    real)."""
+    from sklearn.ensemble import (
+        AdaBoostClassifier,
+        HistGradientBoostingClassifier,
+        RandomForestClassifier,
+    )
     from sklearn.tree import DecisionTreeClassifier
 
     if estimators < 1:
@@ -195,12 +203,21 @@ def train(
             estimators, min_samples_leaf=2, class_weight="balanced", n_jobs=2, random_state=seed
         )
         return forest.fit(features[known], yk)
-    model = AdaBoostClassifier(
-        DecisionTreeClassifier(max_depth=depth), n_estimators=estimators, random_state=seed
-    )
     # legs are rare: weigh both classes equally, so that probability 0.5 is the natural cut
     leg, other = wk * (yk == 1), wk * (yk == 0)
     weight = 0.5 * leg / max(leg.sum(), 1e-12) + 0.5 * other / max(other.sum(), 1e-12)
+    if kind == "gbdt":
+        gbdt = HistGradientBoostingClassifier(
+            max_iter=estimators,
+            max_leaf_nodes=max(2, 2**depth - 1),
+            min_samples_leaf=GBDT_MIN_LEAF,
+            early_stopping=False,
+            random_state=seed,
+        )  # its leaf sizes count weight: a mean weight of 1
+        return gbdt.fit(features[known], yk, sample_weight=weight * len(weight))
+    model = AdaBoostClassifier(
+        DecisionTreeClassifier(max_depth=depth), n_estimators=estimators, random_state=seed
+    )
     return model.fit(features[known], yk, sample_weight=weight)
 
 
@@ -208,16 +225,20 @@ def export_onnx(model: Any, path: Path, columns: list[int] | None = None) -> Non
     """Write the classifier as ONNX (input ``features`` (N, F) float32, output probabilities).
 
     ``columns``: the feature columns (of all of FEATURES) the model was trained on; the ONNX
-    model takes every feature and reads those. AdaBoost over decision trees is written as one
-    additive tree ensemble (see :func:`adaboost_to_onnx`); other models go through
-    skl2onnx."""
-    from sklearn.ensemble import AdaBoostClassifier
+    model takes every feature and reads those. AdaBoost and gradient boosting are written as
+    one additive tree ensemble (:mod:`harstream.perception.leg_onnx`); other models go
+    through skl2onnx."""
+    from sklearn.ensemble import AdaBoostClassifier, HistGradientBoostingClassifier
+
+    from harstream.perception.leg_onnx import adaboost_to_onnx, gbdt_to_onnx
 
     if isinstance(model, AdaBoostClassifier):
         onx = adaboost_to_onnx(model, columns)
+    elif isinstance(model, HistGradientBoostingClassifier):
+        onx = gbdt_to_onnx(model, columns)
     else:
         if columns is not None and list(columns) != list(range(len(FEATURES))):
-            raise ParameterError("a feature subset is only exported for AdaBoost")
+            raise ParameterError("a feature subset is only exported for boosted trees")
         from skl2onnx import convert_sklearn
         from skl2onnx.common.data_types import FloatTensorType
 
@@ -229,87 +250,6 @@ def export_onnx(model: Any, path: Path, columns: list[int] | None = None) -> Non
         )
     path.parent.mkdir(parents=True, exist_ok=True)
     path.write_bytes(onx.SerializeToString())
-
-
-def adaboost_to_onnx(model: Any, columns: list[int] | None = None) -> Any:
-    """Two-class SAMME AdaBoost as a single ONNX TreeEnsembleRegressor plus a sigmoid.
-
-    scikit-learn's SAMME decision for two classes is d = 2 sum_t w_t s_t / sum_t w_t, with
-    s_t = +1 where tree t predicts a leg and -1 elsewhere, and its predict_proba is
-    sigmoid(d). So every leaf gets the value +-2 w_t / sum w and one tree-ensemble node adds
-    them up: the same probabilities as skl2onnx's graph of one node per tree (which is ~10x
-    slower in onnxruntime, ~8 us per segment for 200 trees)."""
-    from onnx import TensorProto, helper
-
-    if len(model.classes_) != 2:
-        raise ParameterError("the compact AdaBoost export needs exactly two classes")
-    total = float(np.sum(model.estimator_weights_)) / 2.0
-    cols = list(range(int(model.n_features_in_))) if columns is None else list(columns)
-    if len(cols) != int(model.n_features_in_):
-        raise ParameterError(f"{len(cols)} columns for a model of {model.n_features_in_} features")
-    ids: dict[str, list[Any]] = {
-        k: []
-        for k in (
-            "nodes_treeids",
-            "nodes_nodeids",
-            "nodes_featureids",
-            "nodes_values",
-            "nodes_modes",
-            "nodes_truenodeids",
-            "nodes_falsenodeids",
-            "target_treeids",
-            "target_nodeids",
-            "target_ids",
-            "target_weights",
-        )
-    }
-    for t, (tree, w) in enumerate(zip(model.estimators_, model.estimator_weights_, strict=False)):
-        tr = tree.tree_
-        for node in range(tr.node_count):
-            leaf = tr.children_left[node] == -1
-            ids["nodes_treeids"].append(t)
-            ids["nodes_nodeids"].append(node)
-            ids["nodes_featureids"].append(0 if leaf else cols[int(tr.feature[node])])
-            ids["nodes_values"].append(0.0 if leaf else float(tr.threshold[node]))
-            ids["nodes_modes"].append("LEAF" if leaf else "BRANCH_LEQ")
-            ids["nodes_truenodeids"].append(0 if leaf else int(tr.children_left[node]))
-            ids["nodes_falsenodeids"].append(0 if leaf else int(tr.children_right[node]))
-            if leaf:
-                # the tree predicts the arg-max class of the leaf (ties: the first class)
-                leg = int(np.argmax(tr.value[node][0])) == 1
-                ids["target_treeids"].append(t)
-                ids["target_nodeids"].append(node)
-                ids["target_ids"].append(0)
-                ids["target_weights"].append((w if leg else -w) / total)
-    n_features = len(FEATURES) if columns is not None else int(model.n_features_in_)
-    nodes = [
-        helper.make_node(
-            "TreeEnsembleRegressor",
-            ["features"],
-            ["decision"],
-            domain="ai.onnx.ml",
-            n_targets=1,
-            aggregate_function="SUM",
-            post_transform="NONE",
-            **ids,  # type: ignore[arg-type]
-        ),
-        helper.make_node("Sigmoid", ["decision"], ["p_leg"]),
-        helper.make_node("Neg", ["p_leg"], ["minus_p"]),
-        helper.make_node("Constant", [], ["one"], value_float=1.0),
-        helper.make_node("Add", ["minus_p", "one"], ["p_other"]),
-        helper.make_node("Concat", ["p_other", "p_leg"], ["probabilities"], axis=1),
-    ]
-    graph = helper.make_graph(
-        nodes,
-        "harstream_legs_adaboost",
-        [helper.make_tensor_value_info("features", TensorProto.FLOAT, [None, n_features])],
-        [helper.make_tensor_value_info("probabilities", TensorProto.FLOAT, [None, 2])],
-    )
-    return helper.make_model(
-        graph,
-        opset_imports=[helper.make_opsetid("", 17), helper.make_opsetid("ai.onnx.ml", 3)],
-        producer_name="harstream",
-    )
 
 
 @dataclass(frozen=True)

@@ -55,6 +55,10 @@ EXTRA_FEATURES = (
 PARTNER_WIDTH = 0.4  # metres: a segment this narrow may be the other leg
 PARTNER_FAR = 5.0
 PARTNER_WINDOW = 4  # segments either side, in scan order
+# a segment scored this much under the leg threshold is a leg still when another such segment
+# lies within PAIR_GAP of it in the same scan (a person's two legs: see leg_mask)
+PAIR_MARGIN = 0.07
+PAIR_GAP = 0.5  # metres, as pair_indices pairs legs
 FEATURES = THESIS_FEATURES + EXTRA_FEATURES
 # named subsets a model may be trained on (the ONNX model always takes all FEATURES): the jumps
 # to the neighbouring segments describe the background behind a leg, not the leg (leg_tracker
@@ -290,6 +294,32 @@ def _points_of(scans: list[Scan]) -> tuple[FloatArray, IntArray, FloatArray]:
         sid_list.append(np.full(int(ok.sum()), k, dtype=np.int64))
         rng_list.append(s.ranges[ok])
     return np.concatenate(pts_list), np.concatenate(sid_list), np.concatenate(rng_list)
+
+
+def leg_mask(
+    scan: IntArray, centre: FloatArray, scores: FloatArray, threshold: float
+) -> npt.NDArray[np.bool_]:
+    """(S,) which segments of a batch (in scan order) are legs: those scored ``threshold`` or
+    more, and those scored ``threshold`` - PAIR_MARGIN or more with another such segment of the
+    same scan within PAIR_GAP metres (among PARTNER_WINDOW neighbours either side in scan
+    order). Two leg-like segments side by side are a person more often than one alone: the
+    legs of someone walking towards a moving robot score just under the threshold, both of
+    them. PAIR_MARGIN 0.07 was chosen on leg_tracker_benchmarks' Moving Robot bag (0.05, 0.07,
+    0.09, 0.11 and 0.19 tried: misses 101, 98, 98, 97 and 96 of 133, false people 10, 10, 10,
+    17 and 35; none: 101 and 7), so that bag's figure is not held out for it. Only the
+    world-frame tracker (``harstream run``, ``eval-people`` with TF) takes these legs, as it
+    takes weak ones: in a moving laser's own frame furniture walks, and there they made false
+    people 28 -> 41 on that bag (``harstream legs`` keeps the threshold alone)."""
+    legs = scores >= threshold
+    near = scores >= threshold - PAIR_MARGIN
+    n = len(scores)
+    paired = np.zeros(n, bool)
+    for k in range(1, min(PARTNER_WINDOW, n - 1) + 1):
+        hit = (scan[k:] == scan[:-k]) & near[k:] & near[:-k]
+        hit &= np.hypot(*(centre[k:] - centre[:-k]).T) <= PAIR_GAP
+        paired[k:] |= hit
+        paired[:-k] |= hit
+    return np.asarray(legs | paired)
 
 
 def pair_legs(

@@ -29,7 +29,8 @@ class LaserPeople:
 
     Args:
         model: leg model: ``auto`` / None, ``real``, ``real+sim`` or an ONNX path.
-        threshold: leg probability for a segment to count as a leg.
+        threshold: leg probability for a segment to count as a leg (a segment beside another
+            one, both within PAIR_MARGIN under it, counts too: :func:`legs.leg_mask`).
         lone: unpaired legs count as people too.
     """
 
@@ -93,14 +94,18 @@ class LaserPeople:
     def segments(self, scans: list[convert.Scan]) -> ScoredSegments:
         """The leg-sized segments of a batch of scans with their leg probabilities."""
         from harstream.perception.leg_model import leg_classifier
-        from harstream.perception.legs import MAX_LEG_WIDTH, segment
+        from harstream.perception.legs import MAX_LEG_WIDTH, leg_mask, segment
 
         if self._clf is None:
             self._clf = leg_classifier(self.model)
         seg = segment(scans, max_width=MAX_LEG_WIDTH)
         scores = np.asarray(self._clf.scores(seg.features), np.float64)
         return ScoredSegments(
-            seg.scan, seg.centre, scores, scores >= self.threshold, seg.of_scan(len(scans))
+            seg.scan,
+            seg.centre,
+            scores,
+            leg_mask(seg.scan, seg.centre, scores, self.threshold),
+            seg.of_scan(len(scans)),
         )
 
 

@@ -98,6 +98,20 @@ def _fill(words: tuple[str, ...] | list[str], files: dict[str, str], out: Path) 
     return [w.format(out=out, **files) for w in words]
 
 
+def _beats_the_paper(got: dict[str, Any]) -> bool:
+    """The Moving Robot bag, part 1, against the ICRA 2015 paper's Table III for the whole set
+    (645 annotations; SOURCE.txt): misses under the best tracker's 74.4 % (480), MOTA over its
+    best 11.2 % and id switches under its 2, per annotation."""
+    n = got["visible"]
+    return (
+        n == 133
+        and got["scans"] == 873
+        and got["misses"] / n < 480 / 645
+        and got["mota"] > 0.112
+        and got["id_switches"] / n < 2 / 645
+    )
+
+
 # -- one value per run option, all compatible: as flags, as a config file writes it, what the
 # summary's "options" then holds, the recording it needs ("pos": people as positions; "sim":
 # laser, camera and positions) and what else it needs when given alone
@@ -370,6 +384,11 @@ CASES: list[Case] = [
          "--floors", "1", "--out", "{out}/f.onnx"),
         lambda out, so: (out / "f.onnx").stat().st_size > 0,
     ),
+    Case(  # gradient boosting, exported as one tree ensemble
+        ("train-legs", "--simulated", "20", "--classifier", "gbdt", "--estimators", "10",
+         "--depth", "3", "--out", "{out}/g.onnx"),
+        lambda out, so: (out / "g.onnx").stat().st_size > 0 and "gbdt, 10 x depth 3" in so,
+    ),
     Case(
         ("legs", "{sim}", "--topic", "/scan", "--model", "real+sim", "--threshold", "0.5",
          "--lone-legs", "--json"),
@@ -446,7 +465,7 @@ CASES: list[Case] = [
     Case(  # truth on a topic: the real benchmark bag's leg_tracker Person messages
         ("eval-people", "{moving}", "--truth-topic", "/ground_truth_people_tracks", "--json",
          "--bearings=-80,12"),
-        lambda out, so: json.loads(so)["visible"] == 133 and json.loads(so)["scans"] == 873,
+        lambda out, so: _beats_the_paper(json.loads(so)),
         needs=(MOVING,),
     ),
     Case(

@@ -194,6 +194,26 @@ def test_compact_adaboost_onnx_is_sklearn_on_real_scans(tmp_path):
     assert ((ours >= 0.5) == (theirs >= 0.5)).all()
 
 
+def test_gradient_boosting_onnx_is_sklearn_on_real_scans(tmp_path):
+    """The gbdt export (leaf values plus the baseline) gives scikit-learn's probabilities on
+    real features, also for a model of a feature subset reading its columns of all."""
+    from harstream.perception.legs import FEATURE_SETS
+
+    data = L.read_labelled(shared("laser/leg_tracker/positive_1_extracted.bag"))
+    seg, y = L.features_of(data)
+    for cols in (None, list(FEATURE_SETS["no-jumps"])):
+        x = seg.features if cols is None else seg.features[:, cols]
+        model = L.train(x, y, estimators=40, kind="gbdt", depth=3)
+        assert model.max_leaf_nodes == 7 and model.min_samples_leaf == L.GBDT_MIN_LEAF
+        L.export_onnx(model, tmp_path / "g.onnx", cols)
+        ours = L.LegClassifier(tmp_path / "g.onnx").scores(seg.features)
+        theirs = model.predict_proba(x)[:, 1]
+        assert np.abs(ours - theirs).max() < 1e-5
+        assert 0.05 < theirs.mean() < 0.95  # a fitted model, not a constant
+        known = y >= 0
+        assert ((ours[known] >= 0.5) == (y[known] == 1)).mean() > 0.9
+
+
 def test_the_width_gate_keeps_every_detection():
     """Dropping segments wider than MAX_LEG_WIDTH before features changes no detection."""
     from harstream.perception.legs import MAX_LEG_WIDTH
@@ -456,3 +476,31 @@ def test_a_jump_of_exactly_the_threshold_stays_in_the_segment_and_three_points_a
         got.features[0, FEATURES.index("boundary_regularity")] == 0.0
     )  # one gap: no spread of gaps
     assert got.scan.dtype == np.int64
+
+
+def test_two_leg_like_segments_side_by_side_are_legs_under_the_threshold():
+    from harstream.perception.legs import PAIR_GAP, PAIR_MARGIN, leg_mask
+
+    t = 0.49
+    low = t - PAIR_MARGIN + 0.01  # under the threshold, within the margin
+    scan = np.array([0, 0, 0, 0, 1, 1, 2, 2, 2])
+    centre = np.array(
+        [
+            [1.0, 0.0], [1.0, 0.3],  # a pair of low ones: legs
+            [3.0, 0.0],  # a low one alone: not
+            [5.0, 0.0],  # scored over the threshold, alone: a leg
+            [1.0, 0.0], [1.0, PAIR_GAP + 0.05],  # low ones too far apart: not
+            [2.0, 0.0], [2.0, 0.2], [2.0, 0.4],  # under the margin beside a low one: not
+        ]
+    )  # fmt: skip
+    scores = np.array([low, low, low, t, low, low, low, t - PAIR_MARGIN - 0.01, 0.1])
+    got = leg_mask(scan, centre, scores, t)
+    assert got.tolist() == [True, True, False, True, False, False, False, False, False]
+    # the same two low segments in two scans are no pair
+    assert not leg_mask(np.array([0, 1]), centre[:2], scores[:2], t).any()
+    # the margin follows the threshold a user gives
+    assert leg_mask(scan[:2], centre[:2], scores[:2] + 0.2, t + 0.2).all()
+    assert not leg_mask(scan[:2], centre[:2], scores[:2], t + 0.2).any()
+    assert leg_mask(np.zeros(0, np.int64), np.zeros((0, 2)), np.zeros(0), t).shape == (0,)
+    one = leg_mask(np.zeros(1, np.int64), np.zeros((1, 2)), np.array([low]), t)
+    assert one.tolist() == [False]
