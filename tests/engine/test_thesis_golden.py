@@ -9,8 +9,10 @@ the last bits of a sum (at a8eb6dd and at the commit that added this file, in on
 every array was bit-identical). Exceptions: ``office_laser_bag``'s arrays were written again
 at issue 27, when the default leg model became one model (real+sim) instead of a choice made
 on the first legs (which scored the first scans with the real-scan model), and again with
-``sim_office_60s_seed2``'s when that model was retrained on random floors too: different legs
-in, the same thesis method (the other three cases, untouched, still hold it to a8eb6dd).
+``sim_office_60s_seed2``'s when that model was retrained on random floors too, and both again
+at issue 28, when two leg-like segments side by side became legs in the world-frame tracker
+(``perception/legs.py: leg_mask``): different legs in, the same thesis method (the other three
+cases, untouched, still hold it to a8eb6dd).
 """
 
 from __future__ import annotations
