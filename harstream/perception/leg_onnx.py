@@ -66,16 +66,15 @@ def adaboost_to_onnx(model: Any, columns: list[int] | None = None) -> Any:
 
 def gbdt_to_onnx(model: Any, columns: list[int] | None = None) -> Any:
     """A binary ``HistGradientBoostingClassifier`` (see the module docstring). Its splits send
-    x <= threshold left; a model that saw missing values (NaN) is refused (segments have
-    none)."""
+    x <= threshold left, and a missing value (NaN) where scikit-learn sends it."""
     if len(model.classes_) != 2:
         raise ParameterError("the gradient boosting export needs exactly two classes")
     cols = _columns(model, columns)
-    ids: dict[str, list[Any]] = {k: [] for k in _FIELDS}
+    ids: dict[str, list[Any]] = {k: [] for k in (*_FIELDS, "nodes_missing_value_tracks_true")}
     for t, (predictor,) in enumerate(model._predictors):
         for node, nd in enumerate(predictor.nodes):
             leaf = bool(nd["is_leaf"])
-            if not leaf and (bool(nd["is_categorical"]) or not np.isfinite(nd["num_threshold"])):
+            if not leaf and bool(nd["is_categorical"]):
                 raise ParameterError("the gradient boosting export takes numeric splits only")
             _node(
                 ids,
@@ -87,6 +86,9 @@ def gbdt_to_onnx(model: Any, columns: list[int] | None = None) -> Any:
                 int(nd["left"]),
                 int(nd["right"]),
                 float(nd["value"]),
+            )
+            ids["nodes_missing_value_tracks_true"].append(
+                int(not leaf and nd["missing_go_to_left"])
             )
     base = float(np.ravel(model._baseline_prediction)[0])
     return _graph(ids, base, len(FEATURES) if columns is not None else len(cols), "gbdt")

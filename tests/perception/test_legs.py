@@ -504,3 +504,23 @@ def test_two_leg_like_segments_side_by_side_are_legs_under_the_threshold():
     assert leg_mask(np.zeros(0, np.int64), np.zeros((0, 2)), np.zeros(0), t).shape == (0,)
     one = leg_mask(np.zeros(1, np.int64), np.zeros((1, 2)), np.array([low]), t)
     assert one.tolist() == [False]
+
+
+def test_gradient_boosting_onnx_sends_missing_values_where_sklearn_does(rng):
+    """Splits learnt with NaNs (one side takes them; some split "missing or not" at +inf)."""
+    import onnxruntime as ort
+    from sklearn.ensemble import HistGradientBoostingClassifier
+
+    from harstream.perception.leg_onnx import gbdt_to_onnx
+
+    x = rng.normal(size=(4000, len(FEATURES))).astype(np.float32)
+    y = (x[:, 0] + x[:, 3] * x[:, 5] > 0).astype(int)
+    x[rng.random(x.shape) < 0.1] = np.nan
+    model = HistGradientBoostingClassifier(max_iter=30, early_stopping=False).fit(x, y)
+    nodes = np.concatenate([p.nodes for (p,) in model._predictors])
+    branch = nodes[nodes["is_leaf"] == 0]
+    assert branch["missing_go_to_left"].any() and not branch["missing_go_to_left"].all()
+    onx = gbdt_to_onnx(model).SerializeToString()
+    session = ort.InferenceSession(onx, providers=["CPUExecutionProvider"])
+    ours = session.run(None, {"features": x})[0][:, 1]
+    assert np.abs(ours - model.predict_proba(x)[:, 1]).max() < 1e-5
