@@ -196,22 +196,22 @@ def test_compact_adaboost_onnx_is_sklearn_on_real_scans(tmp_path):
 
 def test_gradient_boosting_onnx_is_sklearn_on_real_scans(tmp_path):
     """The gbdt export (leaf values plus the baseline) gives scikit-learn's probabilities on
-    real features, also for a model of a feature subset reading its columns of all."""
+    real features, for a model of a feature subset reading its columns of all (every feature:
+    the NaN test below)."""
     from harstream.perception.legs import FEATURE_SETS
 
     data = L.read_labelled(shared("laser/leg_tracker/positive_1_extracted.bag"))
     seg, y = L.features_of(data)
-    for cols in (None, list(FEATURE_SETS["no-jumps"])):
-        x = seg.features if cols is None else seg.features[:, cols]
-        model = L.train(x, y, estimators=40, kind="gbdt", depth=3)
-        assert model.max_leaf_nodes == 7 and model.min_samples_leaf == L.GBDT_MIN_LEAF
-        L.export_onnx(model, tmp_path / "g.onnx", cols)
-        ours = L.LegClassifier(tmp_path / "g.onnx").scores(seg.features)
-        theirs = model.predict_proba(x)[:, 1]
-        assert np.abs(ours - theirs).max() < 1e-5
-        assert 0.05 < theirs.mean() < 0.95  # a fitted model, not a constant
-        known = y >= 0
-        assert ((ours[known] >= 0.5) == (y[known] == 1)).mean() > 0.9
+    cols = list(FEATURE_SETS["no-jumps"])
+    model = L.train(seg.features[:, cols], y, estimators=30, kind="gbdt", depth=3)
+    assert model.max_leaf_nodes == 7 and model.min_samples_leaf == L.GBDT_MIN_LEAF
+    L.export_onnx(model, tmp_path / "g.onnx", cols)
+    ours = L.LegClassifier(tmp_path / "g.onnx").scores(seg.features)
+    theirs = model.predict_proba(seg.features[:, cols])[:, 1]
+    assert np.abs(ours - theirs).max() < 1e-5
+    assert 0.05 < theirs.mean() < 0.95  # a fitted model, not a constant
+    known = y >= 0
+    assert ((ours[known] >= 0.5) == (y[known] == 1)).mean() > 0.9
 
 
 def test_the_width_gate_keeps_every_detection():
