@@ -27,8 +27,12 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
+
+if TYPE_CHECKING:
+    from harstream.perception.leg_model import LegClassifier
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from engine import bench_engine
@@ -455,7 +459,7 @@ def _bench_legs() -> None:
     _bench_world_legs(clf)
 
 
-def _bench_world_legs(clf: object) -> None:
+def _bench_world_legs(clf: LegClassifier) -> None:
     """``harstream run``'s laser people: legs (the pair rule included), then the tracker in the
     world frame (weak legs, clutter map), on the Moving Robot benchmark's real scans placed by
     its TF (873 scans, six times over), against the classifier alone."""
@@ -477,7 +481,7 @@ def _bench_world_legs(clf: object) -> None:
     where = placed * 6
     people = LaserPeople()
     people.segments(long[:10])  # the model loaded
-    scores = clf.scores  # type: ignore[attr-defined]
+    scores = clf.scores
     base = min(
         _timed(lambda: scores(segment(long, max_width=MAX_LEG_WIDTH).features)) for _ in range(3)
     )

@@ -213,7 +213,7 @@ def train(
             min_samples_leaf=GBDT_MIN_LEAF,
             early_stopping=False,
             random_state=seed,
-        )  # its leaf sizes count weight: a mean weight of 1
+        )  # weights of mean 1: summing to 1, a leaf's hessian falls under min_hessian_to_split
         return gbdt.fit(features[known], yk, sample_weight=weight * len(weight))
     model = AdaBoostClassifier(
         DecisionTreeClassifier(max_depth=depth), n_estimators=estimators, random_state=seed
