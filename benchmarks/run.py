@@ -461,8 +461,9 @@ def _bench_legs() -> None:
 
 def _bench_world_legs(clf: LegClassifier) -> None:
     """``harstream run``'s laser people: legs (the pair rule included), then the tracker in the
-    world frame (weak legs, clutter map), on the Moving Robot benchmark's real scans placed by
-    its TF (873 scans, six times over), against the classifier alone."""
+    world frame (weak legs, the clutter map's local occupancy grid), on the Moving Robot
+    benchmark's real scans placed by its TF (873 scans, six times over), against the classifier
+    alone. Issue 28 asks for 4,000 scans/s or more."""
     import argparse
     from dataclasses import replace
 
@@ -489,7 +490,8 @@ def _bench_world_legs(clf: LegClassifier) -> None:
         _timed(lambda: people_in_world(long, where, people.segments(long))) for _ in range(3)
     )
     print(
-        f"harstream run's laser people (legs, pair rule, world-frame tracker; reading and TF "
+        f"harstream run's laser people (legs, pair rule, world-frame tracker with its occupancy "
+        f"grid; reading and TF "
         f"excluded) on {len(long):,} real scans of a moving robot: {len(long) / full:,.0f} "
         f"scans/s; the classifier alone {len(long) / base:,.0f} scans/s (ratio {full / base:.2f})"
     )

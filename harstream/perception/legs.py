@@ -363,9 +363,8 @@ def pair_indices(legs: FloatArray, max_gap: float = 0.5) -> IntArray:
     n = len(legs)
     if n < 2:
         return np.empty((0, 2), np.int64)
-    if n == 2:  # the common case
-        near = math.hypot(*(legs[0] - legs[1]).tolist()) <= max_gap
-        return np.array([[0, 1]] if near else [], np.int64).reshape(-1, 2)
+    if n <= _FEW:
+        return np.array(pair_list(legs.tolist(), max_gap), np.int64).reshape(-1, 2)
     d = np.hypot(*(legs[:, None, :] - legs[None, :, :]).transpose(2, 0, 1))
     d[np.tril_indices(n)] = np.inf  # each pair once (i < j); ties: the lower indices first
     used = np.zeros(n, dtype=bool)
@@ -379,3 +378,24 @@ def pair_indices(legs: FloatArray, max_gap: float = 0.5) -> IntArray:
         used[i] = used[j] = True
         out.append((i, j))
     return np.array(out, np.int64).reshape(-1, 2)
+
+
+_FEW = 16  # legs in a scan up to which plain Python pairs them faster than numpy
+
+
+def pair_list(legs: list[list[float]], max_gap: float = 0.5) -> list[tuple[int, int]]:
+    """:func:`pair_indices` of a few legs given as [x, y] lists, in plain Python."""
+    n = len(legs)
+    near = sorted(
+        (d, i, j)
+        for i in range(n)
+        for j in range(i + 1, n)
+        if (d := math.hypot(legs[i][0] - legs[j][0], legs[i][1] - legs[j][1])) <= max_gap
+    )
+    used: set[int] = set()
+    out = []
+    for _, i, j in near:
+        if i not in used and j not in used:
+            used.update((i, j))
+            out.append((i, j))
+    return out

@@ -1,9 +1,30 @@
-"""Static clutter: where segments that are not legs keep being seen (a chair's or a table's leg
-the classifier sometimes takes for a leg). Per cell of CLUTTER_CELL metres, decaying counts
-(half-life CLUTTER_HALF_LIFE_S) of non-leg and of leg sightings; a cell is clutter when its
-non-leg sightings are at least CLUTTER_MIN and at least CLUTTER_SHARE of all sightings there."""
+"""Static clutter: a local occupancy grid of the returns that are not people.
+
+Where segments that are not legs keep being seen (a chair's or a table's leg the classifier
+sometimes takes for a leg), no person starts. Per cell of CLUTTER_CELL metres, in the tracker's
+frame, two decaying counts (half-life CLUTTER_HALF_LIFE_S): sightings of segments that are not
+legs, and of legs; a cell is clutter when its non-leg sightings are at least CLUTTER_MIN and at
+least CLUTTER_SHARE of all its sightings.
+
+It is leg_tracker's local occupancy grid with one difference. There a new track may start only
+where the rays saw free space, so a person seated since before the robot came, in a cell no ray
+ever crossed, would never start; here a cell blocks a track only when it is seen holding
+something the classifier calls no leg, more often than a leg. The grid is the segments' (the
+scan's leg-sized parts: the features saw them), not every beam's: on the Moving Robot benchmark
+bag the beams within 0.15 m of a false person and of a true one came from as many scans (7-62
+and 1-43 of 873), so walls and raw returns do not tell them apart.
+
+The grid is dense and local: GRID_CELLS x GRID_CELLS cells around where the returns are, moved
+when one falls outside (what it leaves behind is forgotten, as a robot's local map does). A
+sighting at bag time t is added as 2^((t - t0) / half-life) (t0: the grid's epoch), so one
+multiplication by 2^(-(now - t0) / half-life) decays a count read back, and nothing decays the
+grid as time passes; the epoch moves (every count rescaled) before the weights overflow.
+"""
 
 from __future__ import annotations
+
+import math
+from collections.abc import Sequence
 
 import numpy as np
 import numpy.typing as npt
@@ -15,85 +36,90 @@ CLUTTER_CELL = 0.15  # metres
 CLUTTER_HALF_LIFE_S = 30.0
 CLUTTER_MIN = 5.0  # non-leg sightings (decayed) that make a cell clutter ...
 CLUTTER_SHARE = 0.5  # ... when they are at least this share of all sightings there
-FLUSH_NS = 1_000_000_000  # the clutter map learns once per second of bag time
+GRID_CELLS = 400  # a side of the local grid: 60 m
+_REBASE = 600.0  # half-lives after the epoch at which the epoch moves (2^600 is far from inf)
 
 
 class ClutterMap:
-    """Where segments that are not legs keep being seen: per cell, decaying counts of non-leg
-    and of leg sightings. Sightings are learnt once per FLUSH_NS of bag time, in one batch."""
+    """Decaying counts of non-leg and of leg sightings per cell of a local grid (a scan holds
+    a handful of segments: plain Python beats numpy's per-call cost here)."""
 
     def __init__(self) -> None:
-        self._cells: dict[tuple[int, int], list[float]] = {}  # [non-leg, leg, t_s]
-        self._pending: list[tuple[int, FloatArray, FloatArray]] = []
-        self._since: int | None = None
+        self._counts = np.zeros((2, GRID_CELLS, GRID_CELLS))  # [non-leg, leg]
+        self._flat = self._counts.reshape(-1)
+        self._corner: tuple[int, int] | None = None  # global cell of the grid's [0, 0]
+        self._epoch_s = 0.0
 
-    def add(self, t_ns: int, legs: FloatArray, others: FloatArray | None) -> None:
-        """One scan's legs and other segments (centres, the tracker's frame)."""
-        o = np.zeros((0, 2)) if others is None else np.asarray(others, np.float64).reshape(-1, 2)
-        if len(legs) == 0 and len(o) == 0:
+    def add(
+        self, t_ns: int, legs: Sequence[Sequence[float]], others: Sequence[Sequence[float]]
+    ) -> None:
+        """One scan's legs and other segments (centres [x, y], the tracker's frame)."""
+        cells = [
+            (k, math.floor(x / CLUTTER_CELL), math.floor(y / CLUTTER_CELL))
+            for k, pts in ((0, others), (1, legs))
+            for x, y in pts
+        ]
+        if not cells:
             return
-        self._pending.append((t_ns, legs, o))
-        if self._since is None:
-            self._since = t_ns
-        elif t_ns - self._since >= FLUSH_NS:
-            self._flush()
+        t = t_ns / NS
+        if self._corner is None:
+            self._epoch_s = t
+            self._cover(cells)
+        elif (t - self._epoch_s) / CLUTTER_HALF_LIFE_S > _REBASE:
+            self._counts *= 0.5 ** ((t - self._epoch_s) / CLUTTER_HALF_LIFE_S)
+            self._epoch_s = t
+        weight = 2.0 ** ((t - self._epoch_s) / CLUTTER_HALF_LIFE_S)
+        missed = self._count(cells, weight)
+        if missed:  # the grid moves to hold them (and what it holds moves with it)
+            self._cover(cells)
+            self._count(missed, weight)
 
-    def _flush(self) -> None:
-        if not self._pending:
-            return
-        for column in (0, 1):  # non-leg sightings (the scans' others), then legs
-            seen = [(t, o if column == 0 else lg) for t, lg, o in self._pending]
-            seen = [(t, q) for t, q in seen if len(q)]
-            if not seen:
-                continue
-            pts = [q for _, q in seen]
-            times = np.concatenate([np.full(len(q), t, np.int64) for t, q in seen])
-            ij = np.floor(np.vstack(pts) / CLUTTER_CELL).astype(np.int64)
-            key = (ij[:, 0] << 32) + (ij[:, 1] & 0xFFFFFFFF)  # one int64 per cell: a fast unique
-            keys, first, inv, n = np.unique(
-                key, return_index=True, return_inverse=True, return_counts=True
-            )
-            last = np.zeros(len(keys), np.int64)
-            np.maximum.at(last, inv.reshape(-1), times)
-            cells = ij[first]
-            for (i, j), count, t in zip(
-                cells.tolist(), n.tolist(), (last / NS).tolist(), strict=True
-            ):
-                cell = self._cells.get((i, j))
-                if cell is None:
-                    self._cells[(i, j)] = cell = [0.0, 0.0, t]
-                f = 0.5 ** (max(0.0, t - cell[2]) / CLUTTER_HALF_LIFE_S)
-                cell[0] *= f
-                cell[1] *= f
-                cell[2] = max(cell[2], t)
-                cell[column] += count
-        t_now = self._pending[-1][0] / NS
-        self._pending.clear()
-        self._since = None
-        if len(self._cells) > 200_000:  # forget cells not seen for many half-lives
-            old = [k for k, c in self._cells.items() if t_now - c[2] > 10 * CLUTTER_HALF_LIFE_S]
-            for cell_key in old:
-                del self._cells[cell_key]
+    def _count(
+        self, cells: list[tuple[int, int, int]], weight: float
+    ) -> list[tuple[int, int, int]]:
+        """Add ``weight`` at each (kind, i, j) inside the grid; the cells outside it."""
+        assert self._corner is not None
+        ci, cj = self._corner
+        n, flat = GRID_CELLS, self._flat
+        outside = []
+        for cell in cells:
+            k, i, j = cell
+            i, j = i - ci, j - cj
+            if 0 <= i < n and 0 <= j < n:
+                flat[(k * n + i) * n + j] += weight
+            else:
+                outside.append(cell)
+        return outside
+
+    def _cover(self, cells: list[tuple[int, int, int]]) -> None:
+        """Move the grid, centred on these cells (cells farther apart than the grid is wide
+        keep the middle); what falls outside is forgotten."""
+        i_s, j_s = [c[1] for c in cells], [c[2] for c in cells]
+        n = GRID_CELLS
+        corner = ((min(i_s) + max(i_s)) // 2 - n // 2, (min(j_s) + max(j_s)) // 2 - n // 2)
+        moved = np.zeros_like(self._counts)
+        if self._corner is not None:
+            di, dj = corner[0] - self._corner[0], corner[1] - self._corner[1]
+            if abs(di) < n and abs(dj) < n:  # the overlap of the old grid and the new
+                moved[:, max(0, -di) : n - max(0, di), max(0, -dj) : n - max(0, dj)] = self._counts[
+                    :, max(0, di) : n - max(0, -di), max(0, dj) : n - max(0, -dj)
+                ]
+        self._counts, self._flat, self._corner = moved, moved.reshape(-1), corner
 
     def at(self, xy: FloatArray, t_ns: int) -> npt.NDArray[np.bool_]:
-        """(N,) which points lie on clutter at bag time ``t_ns`` (the learnt cells plus the
-        sightings still waiting for their batch)."""
-        pts = np.asarray(xy, np.float64).reshape(-1, 2)
-        if len(pts) == 0 or (not self._cells and not self._pending):
+        """(N,) which points lie on clutter at bag time ``t_ns``."""
+        pts = np.asarray(xy, np.float64).reshape(-1, 2).tolist()
+        if self._corner is None:
             return np.zeros(len(pts), bool)
-        ij = np.floor(pts / CLUTTER_CELL).astype(np.int64)
-        non = np.zeros(len(pts))
-        leg = np.zeros(len(pts))
-        for column, counts in ((1, non), (2, leg)):
-            waiting = [p[2] if column == 1 else p[1] for p in self._pending]  # others, legs
-            if any(len(w) for w in waiting):
-                cells = np.floor(np.vstack(waiting) / CLUTTER_CELL).astype(np.int64)
-                counts += (ij[:, None, :] == cells[None, :, :]).all(axis=2).sum(axis=1)
-        t = t_ns / NS
-        for k, (i, j) in enumerate(ij.tolist()):
-            cell = self._cells.get((i, j))
-            if cell is not None:
-                f = 0.5 ** (max(0.0, t - cell[2]) / CLUTTER_HALF_LIFE_S)
-                non[k] += cell[0] * f
-                leg[k] += cell[1] * f
-        return np.asarray((non >= CLUTTER_MIN) & (non >= CLUTTER_SHARE * (non + leg)))
+        ci, cj = self._corner
+        n, flat = GRID_CELLS, self._flat
+        decay = 0.5 ** ((t_ns / NS - self._epoch_s) / CLUTTER_HALF_LIFE_S)
+        out = []
+        for x, y in pts:
+            i, j = math.floor(x / CLUTTER_CELL) - ci, math.floor(y / CLUTTER_CELL) - cj
+            if 0 <= i < n and 0 <= j < n:
+                non, leg = flat[i * n + j] * decay, flat[(n + i) * n + j] * decay
+                out.append(non >= CLUTTER_MIN and non >= CLUTTER_SHARE * (non + leg))
+            else:
+                out.append(False)
+        return np.array(out, bool)

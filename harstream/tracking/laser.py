@@ -11,7 +11,7 @@ import numpy.typing as npt
 
 from harstream.geometry.placement import apply_planar, planar
 from harstream.observation import FloatArray, IntArray
-from harstream.perception.legs import MAX_LEG_WIDTH, pair_indices, segment, split_pairs
+from harstream.perception.legs import MAX_LEG_WIDTH, pair_list, segment
 from harstream.perception.people import ScoredSegments
 from harstream.sources.convert import Scan
 from harstream.tracking.people import WEAK_LEG, PeopleTracker
@@ -26,41 +26,41 @@ def people_per_scan(
     """``harstream legs``'s entries: per scan its legs and the people tracked in its laser's
     frame (one tracker per frame); ``score`` maps segment features to leg probabilities."""
     seg = segment(scans, max_width=MAX_LEG_WIDTH)
-    scores = score(seg.features)
+    scores = np.asarray(score(seg.features), np.float64).reshape(-1)
+    # plain lists: a scan holds a handful of segments, and numpy's per-call cost would dominate
+    c_xy, sc_all, is_leg = seg.centre.tolist(), scores.tolist(), (scores >= threshold).tolist()
+    shown = np.round(np.column_stack([seg.centre, scores]), 4).tolist()  # as reported
     trackers: dict[str, PeopleTracker] = {}
     out: list[dict[str, Any]] = []
     for rows, s in zip(seg.of_scan(len(scans)), scans, strict=True):
-        sc = scores[rows]
-        is_leg = sc >= threshold
-        legs, leg_sc = seg.centre[rows][is_leg], sc[is_leg]
-        pairs = pair_indices(legs)
+        span = range(rows.start, rows.stop)
+        mine = [k for k in span if is_leg[k]]
+        legs = [c_xy[k] for k in mine]
+        pairs = pair_list(legs) if len(legs) > 1 else []
         if s.frame not in trackers:
             trackers[s.frame] = PeopleTracker()
-        tracker = trackers[s.frame]
-        got = tracker.update(s.t_ns, legs, leg_sc, pairs, seg.centre[rows][~is_leg])
-        people = [
-            [*row, i]
-            for row, i in zip(
-                np.round(np.column_stack([got.xy, got.confidence]), 4).tolist(),
-                got.ids.tolist(),
-                strict=True,
-            )
-        ]
-        if lone_legs:  # unpaired legs no track took, as people without a track
-            lone = np.ones(len(legs), bool)
-            lone[pairs.reshape(-1)] = False
-            free = got.leg_ids == 0
-            people += [
-                [*row, 0]
-                for row in np.round(np.column_stack([legs[lone], leg_sc[lone]])[free], 4).tolist()
+        got = trackers[s.frame].update(
+            s.t_ns, legs, [sc_all[k] for k in mine], pairs, [c_xy[k] for k in span if not is_leg[k]]
+        )
+        people = (
+            [
+                [*row, i]
+                for row, i in zip(
+                    np.round(np.column_stack([got.xy, got.confidence]), 4).tolist(),
+                    got.ids.tolist(),
+                    strict=True,
+                )
             ]
+            if len(got.ids)
+            else []
+        )
+        if lone_legs:  # unpaired legs no track took, as people without a track
+            paired = {k for ab in pairs for k in ab}
+            lone = [k for n, k in enumerate(mine) if n not in paired]
+            free = got.leg_ids.tolist()
+            people += [[*shown[k], 0] for k, lid in zip(lone, free, strict=True) if lid == 0]
         out.append(
-            {
-                "t": s.t_ns,
-                "frame": s.frame,
-                "legs": np.round(np.column_stack([legs, leg_sc]), 4).tolist(),
-                "people": people,
-            }
+            {"t": s.t_ns, "frame": s.frame, "legs": [shown[k] for k in mine], "people": people}
         )
     return out
 
@@ -84,47 +84,54 @@ def track_scans(
     scan appends what the tracks it confirmed saw while tentative (their bag times, world
     positions, scores and ids: a person glimpsed for a few seconds keeps them all)."""
     world = _placed(found, placed)
+    weak = ~found.is_leg & (found.scores >= WEAK_LEG)
+    # plain lists: a scan holds a handful of segments, and numpy's per-call cost would dominate
+    w_xy, c_xy, score = world.tolist(), found.centre.tolist(), found.scores.tolist()
+    is_leg, is_weak = found.is_leg.tolist(), weak.tolist()
     out: list[tuple[FloatArray, FloatArray, IntArray]] = []
     for rows, stamp, tr in zip(found.rows, t_ns, placed, strict=True):
-        is_leg = found.is_leg[rows]
-        sc = found.scores[rows][is_leg]
-        some = bool(is_leg.any())
-        seen = found.centre[rows][is_leg]
-        pairs = pair_indices(seen) if some else _NO_PAIRS  # as the laser saw them
+        span = range(rows.start, rows.stop)
+        mine = [k for k in span if is_leg[k]]
+        sc = [score[k] for k in mine]
+        pairs = pair_list([c_xy[k] for k in mine]) if len(mine) > 1 else []  # as the laser saw
         if tr is None:
-            msc = split_pairs(seen, sc, pairs)[1]
-            out.append((np.full((len(msc), 2), np.nan), msc, np.full(len(msc), -1, np.int64)))
+            n = len(pairs)
+            mid_sc = [(sc[a] + sc[b]) * 0.5 for a, b in pairs]
+            out.append((np.full((n, 2), np.nan), np.array(mid_sc), np.full(n, -1, np.int64)))
             if earlier is not None:
                 earlier.append(_NO_EARLIER)
             continue
-        all_sc = found.scores[rows]
-        weak = ~is_leg & (all_sc >= WEAK_LEG)
-        legs, others = world[rows][is_leg], world[rows][~is_leg]
+        legs = [w_xy[k] for k in mine]
+        weak_k = [k for k in span if is_weak[k]]
         got = tracker.update(
             stamp,
             legs,
             sc,
             pairs,
-            others if len(others) else None,
-            world[rows][weak],
-            all_sc[weak],
+            [w_xy[k] for k in span if not is_leg[k]],
+            [w_xy[k] for k in weak_k],
+            [score[k] for k in weak_k],
         )
         if earlier is not None:
             earlier.append(_earlier(got.history))
-        if not some:  # most scans: nobody there
+        if not mine:  # most scans: nobody there
             out.append((_NO_XY, _NO_SCORES, _NO_IDS))
             continue
-        mid, msc, lone = split_pairs(legs, sc, pairs)
-        take_p = got.pair_ids > 0
-        take_l = np.ones(len(got.leg_ids), bool) if lone_legs else got.leg_ids > 0
+        xy, kept, ids = [], [], []
+        for (a, b), pid in zip(pairs, got.pair_ids.tolist(), strict=True):
+            if pid > 0:
+                xy.append(((legs[a][0] + legs[b][0]) * 0.5, (legs[a][1] + legs[b][1]) * 0.5))
+                kept.append((sc[a] + sc[b]) * 0.5)
+                ids.append(pid)
+        paired = {k for ab in pairs for k in ab}
+        lone = [k for k in range(len(legs)) if k not in paired]
+        for k, lid in zip(lone, got.leg_ids.tolist(), strict=True):
+            if lid > 0 or lone_legs:
+                xy.append(legs[k])
+                kept.append(sc[k])
+                ids.append(lid if lid > 0 else -1)
         out.append(
-            (
-                np.concatenate([mid[take_p], legs[lone][take_l]]),
-                np.concatenate([msc[take_p], sc[lone][take_l]]),
-                np.concatenate(
-                    [got.pair_ids[take_p], np.where(got.leg_ids > 0, got.leg_ids, -1)[take_l]]
-                ),
-            )
+            (np.array(xy, np.float64).reshape(-1, 2), np.array(kept), np.array(ids, np.int64))
         )
     return out
 

@@ -23,9 +23,9 @@ midpoint) and its unpaired legs, and
 3. updates the matched tracks, and their confidence c ← 0.95 c + 0.05 d (d: the detection's
    leg probability, 0 when missed; leg_tracker's rule);
 4. starts a tentative track at every pair and every unpaired leg left over, unless the spot is
-   *static clutter* (:mod:`harstream.tracking.clutter`): a cell where segments that are not
-   legs keep being seen (a decaying count of them against the count of legs seen there) — a
-   chair or table leg the classifier sometimes takes for a leg;
+   *static clutter* (:mod:`harstream.tracking.clutter`, a local occupancy grid): a cell where
+   segments that are not legs keep being seen (a decaying count of them against the count of
+   legs seen there) — a chair or table leg the classifier sometimes takes for a leg;
 5. confirms a track after ``confirm_hits`` hits with c ≥ CONFIRM_C — and, for a track that never
    took a pair, once it has moved LONE_MOVE_M from where it started, or once it has stayed put
    for STILL_S seconds, taking a leg in STILL_SHARE of its scans, with its detections spread
@@ -53,15 +53,20 @@ Ids are 1, 2, ... in order of creation; a confirmed track keeps its id until dro
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
+import numpy.typing as npt
 
 from harstream.errors import ParameterError, require_positive
 from harstream.observation import FloatArray, IntArray
 from harstream.tracking.chain import assign
 from harstream.tracking.clutter import ClutterMap
 
+Points = npt.NDArray[Any] | Sequence[Sequence[Any]]  # (N, 2): positions, or index pairs
+Values = npt.NDArray[Any] | Sequence[float]
 NS = 1_000_000_000
 ACCEL = 2.0  # m/s^2: spectral density of the white-noise acceleration (walking people)
 PAIR_NOISE = 0.06  # metres: a leg pair's midpoint against the person's centre
@@ -108,12 +113,15 @@ class Tracked:
 
 @dataclass
 class _Track:
-    """One person: state x, y, vx, vy and its 4 x 4 covariance (row-major), in plain floats
-    (a scan sees a handful of people: numpy's per-call cost would dominate)."""
+    """One person: state x, y, vx, vy and its covariance, in plain floats (a scan sees a
+    handful of people: numpy's per-call cost would dominate). The two axes move alike and are
+    measured alike (isotropic noise), so the 4 x 4 covariance is [[a, b], [b, c]] ⊗ I2 from the
+    start on and always: ``p`` is (a, b, c), a position's variance, its covariance with the
+    velocity on the same axis, and a velocity's variance."""
 
     id: int
     x: list[float]
-    p: list[float]
+    p: tuple[float, float, float]
     c: float
     hits: int
     seen: int  # bag time of the last hit
@@ -181,12 +189,12 @@ class PeopleTracker:
     def update(
         self,
         t_ns: int,
-        legs: FloatArray,
-        scores: FloatArray,
-        pairs: IntArray,
-        others: FloatArray | None = None,
-        weak: FloatArray | None = None,
-        weak_scores: FloatArray | None = None,
+        legs: Points,
+        scores: Values,
+        pairs: Points,
+        others: Points | None = None,
+        weak: Points | None = None,
+        weak_scores: Values | None = None,
     ) -> Tracked:
         """Track the people of one scan at bag time ``t_ns``: its legs (L, 2) with their leg
         probabilities (L,), ``pairs`` (P, 2) indices of the legs paired into people, and
@@ -194,28 +202,24 @@ class PeopleTracker:
         ``weak`` (W, 2): segments scored below the leg threshold but at least WEAK_LEG, with
         their ``weak_scores``: a tentative track that walks and took no leg may take one
         (hysteresis), none starts a track. Give them only in a fixed (world) frame: in a moving
-        laser's own frame furniture walks too."""
-        legs = np.asarray(legs, np.float64).reshape(-1, 2)
+        laser's own frame furniture walks too. Arrays or lists (of [x, y], of [i, j]) alike."""
+        xy = _rows(legs)
         if self.clutter:
-            self._clutter.add(t_ns, legs, others)
-        if len(legs) == 0 and not self.tracks:  # nobody seen, nobody tracked
+            self._clutter.add(t_ns, xy, _rows(others))
+        if not xy and not self.tracks:  # nobody seen, nobody tracked
             self._t_ns = t_ns if self._t_ns is None else max(self._t_ns, t_ns)
             return Tracked(_NO_IDS, _NO_IDS, _NO_IDS, _NO_XY, _NO_SCORES)
         self._predict(t_ns)
-        xy = legs.tolist()
-        sc = np.asarray(scores, np.float64).reshape(-1).tolist()
-        pair_list = np.asarray(pairs, np.int64).reshape(-1, 2).tolist()
+        sc = _values(scores)
+        pair_list = _rows(pairs)
         paired = {k for ab in pair_list for k in ab}
         mid = [((xy[a][0] + xy[b][0]) * 0.5, (xy[a][1] + xy[b][1]) * 0.5) for a, b in pair_list]
         mid_sc = [(sc[a] + sc[b]) * 0.5 for a, b in pair_list]
         lone = [k for k in range(len(xy)) if k not in paired]
         lone_xy = [(xy[k][0], xy[k][1]) for k in lone]
         lone_sc = [sc[k] for k in lone]
-        weak_xy: list[tuple[float, float]] = []
-        weak_sc: list[float] = []
-        if weak is not None and len(weak):
-            weak_xy = [(float(a), float(b)) for a, b in np.asarray(weak).reshape(-1, 2).tolist()]
-            weak_sc = np.asarray(weak_scores, np.float64).reshape(-1).tolist()
+        weak_xy = [(a, b) for a, b in _rows(weak)]
+        weak_sc = _values(weak_scores) if weak_xy else []
         free = list(self.tracks)
         d = {id(t): 0.0 for t in self.tracks}
         took_pair: list[_Track | None] = [None] * len(mid)
@@ -313,21 +317,11 @@ class PeopleTracker:
         q_pos, q_cross, q_vel = ACCEL * dt**3 / 3, ACCEL * dt * dt / 2, ACCEL * dt
         slow = math.exp(-dt / COAST_S)
         for t in self.tracks:
-            x, p = t.x, t.p
+            x = t.x
             x[0] += dt * x[2]
             x[1] += dt * x[3]
-            for i in (0, 1):
-                for j in (0, 1):
-                    a, b, c, e = 4 * i + j, 4 * i + j + 2, 4 * (i + 2) + j, 4 * (i + 2) + j + 2
-                    p[a] += dt * (p[b] + p[c]) + dt * dt * p[e]
-                    p[b] += dt * p[e]
-                    p[c] += dt * p[e]
-            for k in (0, 5):
-                p[k] += q_pos
-            for k in (2, 7, 8, 13):
-                p[k] += q_cross
-            for k in (10, 15):
-                p[k] += q_vel
+            a, b, c = t.p  # F P F' + Q, per axis: F = [[1, dt], [0, 1]]
+            t.p = (a + dt * (2.0 * b + dt * c) + q_pos, b + dt * c + q_cross, c + q_vel)
             if t_ns - t.seen > COAST_AFTER_NS:
                 x[2] *= slow
                 x[3] *= slow
@@ -336,17 +330,15 @@ class PeopleTracker:
         self, obs: list[tuple[float, float]], tracks: list[_Track], noise: float
     ) -> list[tuple[int, int]]:
         """Optimal gated assignment of observations to tracks: (observation, track) pairs."""
-        r2 = noise * noise
+        r2, gate2 = noise * noise, self.gate_m * self.gate_m
         cost = []
         for ox, oy in obs:
             row = []
             for t in tracks:
-                p = t.p
-                a, b, c = p[0] + r2, p[1], p[5] + r2
                 v0, v1 = ox - t.x[0], oy - t.x[1]
-                m2 = (c * v0 * v0 - 2.0 * b * v0 * v1 + a * v1 * v1) / (a * c - b * b)
-                dist = math.hypot(v0, v1)
-                row.append(dist if m2 <= self.gate_chi2 and dist <= self.gate_m else _FAR)
+                d2 = v0 * v0 + v1 * v1  # the innovation's covariance is (a + r2) I
+                ok = d2 <= self.gate_chi2 * (t.p[0] + r2) and d2 <= gate2
+                row.append(math.sqrt(d2) if ok else _FAR)
             cost.append(row)
         best = [min(range(len(tracks)), key=row.__getitem__) for row in cost]
         if len(set(best)) == len(best):  # no two observations want one track
@@ -355,9 +347,7 @@ class PeopleTracker:
         return list(zip(rows.tolist(), cols.tolist(), strict=True))
 
     def _start(self, t_ns: int, xy: tuple[float, float], score: float, paired: bool) -> None:
-        p = [0.0] * 16
-        p[0] = p[5] = PAIR_NOISE**2
-        p[10] = p[15] = 1.0
+        p = (PAIR_NOISE**2, 0.0, 1.0)  # position to the pair's noise, speed unknown
         confirmed = self.confirm_hits <= 1 and paired
         self.tracks.append(
             _Track(
@@ -385,6 +375,23 @@ class PeopleTracker:
         ]
 
 
+def _rows(a: Points | None) -> list[Sequence[Any]]:
+    """An (N, 2) array or a list of pairs, as a list of pairs."""
+    if a is None:
+        return []
+    if isinstance(a, np.ndarray):
+        return a.reshape(-1, 2).tolist()  # type: ignore[no-any-return]
+    return list(a)
+
+
+def _values(a: Values | None) -> list[float]:
+    if a is None:
+        return []
+    if isinstance(a, np.ndarray):
+        return a.reshape(-1).tolist()  # type: ignore[no-any-return]
+    return list(a)
+
+
 def _walks(t: _Track) -> bool:
     """Whether a track walks: its filtered position is WALK_M or more from where it started
     (a filtered speed would not do: two noisy detections of a chair's leg make one)."""
@@ -392,21 +399,15 @@ def _walks(t: _Track) -> bool:
 
 
 def _correct(t: _Track, z: tuple[float, float], noise: float) -> None:
-    """The Kalman update of a track with a position z (noise: its standard deviation)."""
-    p, x = t.p, t.x
-    r2 = noise * noise
-    a, b, c = p[0] + r2, p[1], p[5] + r2
-    det = a * c - b * b
-    ia, ib, ic = c / det, -b / det, a / det  # S^-1 = [[ia, ib], [ib, ic]]
+    """The Kalman update of a track with a position z (noise: its standard deviation), per
+    axis: S = a + r², K = (a, b) / S, P <- P - K H P."""
+    a, b, c = t.p
+    s = a + noise * noise
+    ka, kb = a / s, b / s
+    x = t.x
     v0, v1 = z[0] - x[0], z[1] - x[1]
-    k = []  # K = P[:, :2] S^-1, (4, 2)
-    for i in range(4):
-        p0, p1 = p[4 * i], p[4 * i + 1]
-        k.append((p0 * ia + p1 * ib, p0 * ib + p1 * ic))
-    for i in range(4):
-        x[i] += k[i][0] * v0 + k[i][1] * v1
-    top = p[0:4], p[4:8]  # P[:2, :], before the update
-    new = [
-        p[4 * i + j] - k[i][0] * top[0][j] - k[i][1] * top[1][j] for i in range(4) for j in range(4)
-    ]
-    p[:] = new
+    x[0] += ka * v0
+    x[1] += ka * v1
+    x[2] += kb * v0
+    x[3] += kb * v1
+    t.p = (a - ka * a, b - ka * b, c - kb * b)

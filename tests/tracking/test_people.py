@@ -112,6 +112,17 @@ def test_bad_parameters() -> None:
         PeopleTracker(confirm_hits=0)
 
 
+def _full(p: tuple[float, float, float]) -> np.ndarray:
+    """The 4 x 4 covariance (x, y, vx, vy) of a track's per-axis (a, b, c)."""
+    return np.kron(np.array([[p[0], p[1]], [p[1], p[2]]]), np.eye(2))
+
+
+def _per_axis(rng: np.random.Generator) -> tuple[float, float, float]:
+    m = rng.normal(size=(2, 2))
+    q = m @ m.T + 0.1 * np.eye(2)
+    return float(q[0, 0]), float(q[0, 1]), float(q[1, 1])
+
+
 def test_the_prediction_is_the_constant_velocity_model():
     """x <- F x, P <- F P F' + Q (white-noise acceleration), checked against the matrices."""
     from harstream.tracking import people as tp
@@ -119,12 +130,11 @@ def test_the_prediction_is_the_constant_velocity_model():
     rng = np.random.default_rng(0)
     tr = PeopleTracker()
     step(tr, 0, legs_of([(1.0, 0.0), (3.0, 1.0)]))
-    a = rng.normal(size=(2, 4, 4))
-    p0 = a @ a.transpose(0, 2, 1)
+    p0 = [_per_axis(rng) for _ in range(2)]
     x0 = rng.normal(size=(2, 4))
     assert tr.n_tracks == 2
     for t, x, p in zip(tr.tracks, x0, p0, strict=True):
-        t.x, t.p, t.seen = x.tolist(), p.reshape(-1).tolist(), 0
+        t.x, t.p, t.seen = x.tolist(), p, 0
     dt = 0.1
     tr._predict(int(dt * NS))
     F = np.eye(4)
@@ -138,25 +148,25 @@ def test_the_prediction_is_the_constant_velocity_model():
         ]
     )
     np.testing.assert_allclose([t.x for t in tr.tracks], x0 @ F.T, atol=1e-12)
-    got = np.array([t.p for t in tr.tracks]).reshape(2, 4, 4)
-    np.testing.assert_allclose(got, F @ p0 @ F.T + q, atol=1e-12)
+    got = np.array([_full(t.p) for t in tr.tracks])
+    np.testing.assert_allclose(got, F @ np.array([_full(p) for p in p0]) @ F.T + q, atol=1e-12)
 
 
 def test_the_correction_is_the_kalman_update():
     from harstream.tracking import people as tp
 
     rng = np.random.default_rng(1)
-    a = rng.normal(size=(4, 4))
-    p = a @ a.T
+    p3 = _per_axis(rng)
+    p = _full(p3)
     x = rng.normal(size=4)
-    t = tp._Track(1, x.tolist(), p.reshape(-1).tolist(), 0.0, 1, 0)
+    t = tp._Track(1, x.tolist(), p3, 0.0, 1, 0)
     z = np.array([0.3, -0.2])
     tp._correct(t, (0.3, -0.2), 0.1)
     H = np.eye(2, 4)
     S = H @ p @ H.T + 0.01 * np.eye(2)
     K = p @ H.T @ np.linalg.inv(S)
     np.testing.assert_allclose(t.x, x + K @ (z - H @ x), atol=1e-12)
-    np.testing.assert_allclose(np.reshape(t.p, (4, 4)), p - K @ H @ p, atol=1e-12)
+    np.testing.assert_allclose(_full(t.p), p - K @ H @ p, atol=1e-12)
 
 
 def _walk(weak: bool, still: bool = False) -> tuple[list[int], int]:
