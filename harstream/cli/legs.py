@@ -268,20 +268,27 @@ def _lobo(bags: list[Any], fit: Any, args: argparse.Namespace) -> None:
 
 
 def _people(held: list[Any], score: Any, args: argparse.Namespace) -> Any:
-    """The people tracker on held-out labelled bags, with the held-out model."""
-    from functools import reduce
-
-    from harstream.evaluation.people import clear_mot, hyps_from_legs, truth_from_labels
+    """The people tracker on held-out labelled bags, with the held-out model: scored over
+    every scan, and where the bags label people (:func:`where_labelled`)."""
+    from harstream.evaluation.people import (
+        clear_mot,
+        hyps_from_legs,
+        truth_from_labels,
+        where_labelled,
+    )
+    from harstream.perception.leg_training import label_extent
     from harstream.tracking.laser import people_per_scan
 
-    scores = []
+    whole, there = [], []
     for b in held:
         scans = b.data.scans
         truth = truth_from_labels([s.t_ns for s in scans], b.data.labels)
-        scores.append(
-            clear_mot(truth, hyps_from_legs(people_per_scan(scans, score, args.threshold)))
-        )
-    return reduce(lambda a, b: a + b, scores)
+        hyps = hyps_from_legs(people_per_scan(scans, score, args.threshold))
+        whole.append(clear_mot(truth, hyps))
+        box = label_extent(b.data)
+        inside = hyps if box is None else where_labelled(hyps, truth, *box)
+        there.append(clear_mot(truth, inside))
+    return sum(whole[1:], whole[0]), sum(there[1:], there[0])
 
 
 def _print_people(folds: list[Any]) -> None:
@@ -290,18 +297,28 @@ def _print_people(folds: list[Any]) -> None:
         return
     print(
         f"people (the tracker's confirmed people per held-out scan against the labelled legs "
-        f"paired within 0.5 m, matched within {RADIUS:g} m):"
+        f"paired within 0.5 m, matched within {RADIUS:g} m; * only where the bag labels people, "
+        f"the box round its labels):"
     )
-    print(f"  {'recording':<28} {'people':>6} {'found':>6} {'false':>6}  precision  recall")
+    print(
+        f"  {'recording':<28} {'people':>6} {'found':>6} {'false':>6}  precision  recall  "
+        f"{'false*':>6}  precision*"
+    )
     for f in [*scored, None]:
-        name, s = (
+        name, (s, t) = (
             (f.group, f.people)
             if f
-            else ("all", sum((g.people for g in scored[1:]), scored[0].people))
+            else (
+                "all",
+                (
+                    sum((g.people[0] for g in scored[1:]), scored[0].people[0]),
+                    sum((g.people[1] for g in scored[1:]), scored[0].people[1]),
+                ),
+            )
         )
         print(
             f"  {name:<28} {s.visible:6d} {s.matches:6d} {s.false_alarms:6d}  "
-            f"{s.precision:9.3f}  {s.recall:6.3f}"
+            f"{s.precision:9.3f}  {s.recall:6.3f}  {t.false_alarms:6d}  {t.precision:10.3f}"
         )
 
 

@@ -291,6 +291,28 @@ def truth_from_labels(
     return out
 
 
+def where_labelled(
+    hyps: list[HypScan],
+    truth: list[TruthScan],
+    lo: FloatArray,
+    hi: FloatArray,
+    radius: float = RADIUS,
+) -> list[HypScan]:
+    """The hypotheses a bag labelled in one region only can judge: those inside the box
+    ``lo``..``hi`` and those within ``radius`` of a person labelled in their scan. leg_tracker's
+    positive bags label the legs inside a box in front of the laser; a track outside it is no
+    one's false alarm: on positive_4 each of the six tracks outside it is on a spot that was
+    empty when the recording began, five of them empty again within seconds (people coming and
+    going, not furniture)."""
+    out = []
+    for h, t in zip(hyps, truth, strict=True):
+        keep = ((h.xy >= lo) & (h.xy <= hi)).all(axis=1)
+        if len(t.xy) and len(h.xy):
+            keep |= (np.hypot(*(h.xy[:, None, :] - t.xy[None]).transpose(2, 0, 1)) <= radius).any(1)
+        out.append(HypScan(h.t_ns, h.xy[keep], h.ids[keep]))
+    return out
+
+
 def hyps_from_legs(entries: list[dict[str, Any]]) -> list[HypScan]:
     """``harstream legs`` entries as hypothesis scans (its confirmed people)."""
     out = []

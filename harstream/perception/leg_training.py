@@ -126,12 +126,18 @@ def load_bags(
     return bags
 
 
-def _label_box(data: LabelledScans) -> tuple[FloatArray, FloatArray] | None:
+def label_extent(data: LabelledScans) -> tuple[FloatArray, FloatArray] | None:
+    """The box round every labelled leg of a bag (laser frame), or None without labels."""
     labels = [lab for lab in data.labels if lab is not None and len(lab)]
     if not labels:
         return None
     pts = np.vstack(labels)
-    return pts.min(axis=0) - BOX_PAD, pts.max(axis=0) + BOX_PAD
+    return pts.min(axis=0), pts.max(axis=0)
+
+
+def _label_box(data: LabelledScans) -> tuple[FloatArray, FloatArray] | None:
+    box = label_extent(data)
+    return None if box is None else (box[0] - BOX_PAD, box[1] + BOX_PAD)
 
 
 def _shares(labelled: LabelledScans, raw: LabelledScans, probe: int = 5) -> bool:

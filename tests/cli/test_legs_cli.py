@@ -138,3 +138,25 @@ def test_training_without_its_extra_says_how_to_install_it(tmp_path, monkeypatch
         "skl2onnx): pip install 'harstream[train]'"
     ]
     assert not (tmp_path / "m.onnx").exists()
+
+
+def test_people_are_scored_also_where_the_bag_labels_them(capsys):
+    """train-legs' people table: over the whole scan and inside the labels' box, where a track
+    outside it (unlabelled people coming and going) is nobody's false alarm."""
+    import argparse
+
+    from harstream.cli.legs import _people, _print_people
+    from harstream.perception.leg_model import leg_classifier
+    from harstream.perception.leg_training import Fold, load_bags
+
+    bags = load_bags([shared("laser/leg_tracker/positive_4_extracted.bag")], [], [])
+    clf = leg_classifier(None)  # trained on this bag: only the scorer is tested here
+    whole, there = _people(bags, clf.scores, argparse.Namespace(threshold=0.49))
+    assert whole.matches == there.matches > 0
+    assert there.false_alarms < whole.false_alarms
+    _print_people([Fold("positive_4_extracted.bag", None, 0, 0, people=(whole, there))])
+    rows = capsys.readouterr().out.splitlines()
+    assert rows[1].split()[-2:] == ["false*", "precision*"]
+    cells = rows[2].split()
+    assert cells[0] == "positive_4_extracted.bag"
+    assert int(cells[3]) == whole.false_alarms and int(cells[6]) == there.false_alarms

@@ -130,3 +130,21 @@ def test_scores_pool() -> None:
     s = a + b
     assert (s.visible, s.matches, s.misses, s.false_alarms) == (2, 1, 1, 1)
     assert s.by_state == {"walking": [2, 1]} and a.by_state == {"walking": [1, 1]}
+
+
+def test_only_the_labelled_region_judges_false_alarms() -> None:
+    """Outside the box where a bag labels people, a hypothesis is nobody's false alarm unless
+    it is near someone labelled; inside, it is."""
+    from harstream.evaluation.people import where_labelled
+
+    lo, hi = np.array([0.0, -1.0]), np.array([4.0, 1.0])
+    gt = [truth(0, [(1, 3.9, 0.9)]), truth(1, [])]
+    hy = [
+        hyp(0, [(5, 4.2, 1.1), (6, 2.0, 0.0), (7, -1.0, 2.0)]),  # outside but near her; inside
+        hyp(1, [(5, 4.5, 0.0), (6, 2.0, 0.0)]),
+    ]
+    kept = where_labelled(hy, gt, lo, hi)
+    assert [h.ids.tolist() for h in kept] == [[5, 6], [6]]
+    whole, there = clear_mot(gt, hy), clear_mot(gt, kept)
+    assert (whole.matches, whole.false_alarms) == (1, 4)
+    assert (there.matches, there.false_alarms) == (1, 2)
