@@ -491,9 +491,9 @@ def _bench_world_legs(clf: LegClassifier) -> None:
     )
     print(
         f"harstream run's laser people (legs, pair rule, world-frame tracker with its occupancy "
-        f"grid; reading and TF "
-        f"excluded) on {len(long):,} real scans of a moving robot: {len(long) / full:,.0f} "
-        f"scans/s; the classifier alone {len(long) / base:,.0f} scans/s (ratio {full / base:.2f})"
+        f"grid; reading and TF excluded) on {len(long):,} real scans of a moving robot: "
+        f"{len(long) / full:,.0f} scans/s (goal 4,000); the classifier alone "
+        f"{len(long) / base:,.0f} scans/s (ratio {full / base:.2f})"
     )
 
 

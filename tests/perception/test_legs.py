@@ -524,3 +524,18 @@ def test_gradient_boosting_onnx_sends_missing_values_where_sklearn_does(rng):
     session = ort.InferenceSession(onx, providers=["CPUExecutionProvider"])
     ours = session.run(None, {"features": x})[0][:, 1]
     assert np.abs(ours - model.predict_proba(x)[:, 1]).max() < 1e-5
+
+
+def test_few_legs_pair_in_plain_python_as_numpy_pairs_them(monkeypatch):
+    """pair_indices pairs up to _FEW legs in plain Python (faster there): the same pairs as its
+    numpy path, nearest first, ties to the lower indices."""
+    from harstream.perception import legs as lg
+
+    rng = np.random.default_rng(5)
+    cases = [rng.uniform(-1, 1, (n, 2)) for n in range(2, 15) for _ in range(20)]
+    cases.append(np.array([[0.0, 0.0], [0.3, 0.0], [0.6, 0.0], [0.9, 0.0]]))  # ties
+    fast = [lg.pair_indices(c).tolist() for c in cases]
+    monkeypatch.setattr(lg, "_FEW", 1)
+    slow = [lg.pair_indices(c).tolist() for c in cases]
+    assert fast == slow and sum(map(len, fast)) > 200
+    assert fast[-1] == [[0, 1], [2, 3]]
