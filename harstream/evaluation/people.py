@@ -301,8 +301,8 @@ def where_labelled(
     """The hypotheses a bag labelled in one region only can judge: those inside the box
     ``lo``..``hi`` and those within ``radius`` of a person labelled in their scan. leg_tracker's
     positive bags label the legs inside a box in front of the laser; a track outside it is no
-    one's false alarm: on positive_4 each of the six tracks outside it is on a spot that was
-    empty when the recording began, five of them empty again within seconds (people coming and
+    one's false alarm: on positive_4 every track outside it lies on a spot the laser saw empty
+    when the recording began, most of them empty again within seconds (people coming and
     going, not furniture)."""
     out = []
     for h, t in zip(hyps, truth, strict=True):
