@@ -142,10 +142,8 @@ def _read(
     without TF: then people are tracked in the laser's frame), and, when wanted, the (bag
     time, message) pairs of the truth topic and its name."""
     from harstream.evaluation.people import is_person_type
-    from harstream.geometry.placement import Placement
-    from harstream.geometry.tf import TfBuffer
-    from harstream.sources import convert
     from harstream.sources.recording import Recording
+    from harstream.sources.scans import scans_with_tf
 
     with Recording([args.recording]) as rec:
         topics = [args.topic] if args.topic else [t.topic for t in rec.topics if t.role == "scan"]
@@ -167,23 +165,7 @@ def _read(
                 )
             if truth_topic not in {t.topic for t in rec.topics}:
                 raise ParameterError(f"{args.recording}: no topic {truth_topic}")
-        tf_topics = {t.topic: t.role for t in rec.topics if t.role in ("tf", "tf_static")}
-        scans, truth_msgs = [], []
-        tf = TfBuffer(cache_ns=1 << 62)  # the whole recording: scans are placed once read
-        wanted = set(topics) | set(tf_topics) | ({truth_topic} if truth_topic else set())
-        for m in rec.messages(wanted):
-            if m.topic in tf_topics:
-                tf.add_message(m.msg, static=tf_topics[m.topic] == "tf_static")
-            elif m.topic == truth_topic:
-                truth_msgs.append((m.t_ns, m.msg))
-            else:
-                scans.append(convert.laser_scan(m.msg))
-    placed = None
-    if tf.frames:
-        place = Placement(tf)
-        with warnings.catch_warnings():
-            warnings.simplefilter("ignore")  # a scan before the TF history: not placed
-            placed = [place.transform(s.frame, s.t_ns) for s in scans]
+        scans, placed, truth_msgs = scans_with_tf(rec, set(topics), truth_topic)
     return scans, placed, truth_msgs, truth_topic
 
 

@@ -1,5 +1,5 @@
-"""People tracked scan by scan: in each laser's own frame (``harstream legs``), or placed in
-the world by each scan's transform (``harstream run``)."""
+"""People tracked scan by scan: placed in the world by each scan's transform (``harstream
+run``, and ``harstream legs`` when TF places the scans), or in each laser's own frame."""
 
 from __future__ import annotations
 
@@ -75,6 +75,7 @@ def track_scans(
     placed: list[Any],
     lone_legs: bool = False,
     earlier: list[Earlier] | None = None,
+    confidence: list[dict[int, float]] | None = None,
 ) -> list[tuple[FloatArray, FloatArray, IntArray]]:
     """A batch of scans' scored segments (:meth:`LaserPeople.segments`) tracked in the world
     frame, each scan placed by its transform (None: no TF). Per scan, in the world frame: the
@@ -82,7 +83,8 @@ def track_scans(
     leg), their scores and track ids; with ``lone_legs`` every other unpaired leg too (track
     -1). A scan without TF gives every pair, at NaN, with track -1. With ``earlier``, each
     scan appends what the tracks it confirmed saw while tentative (their bag times, world
-    positions, scores and ids: a person glimpsed for a few seconds keeps them all)."""
+    positions, scores and ids: a person glimpsed for a few seconds keeps them all); with
+    ``confidence``, each scan appends its confirmed tracks' confidence by id."""
     world = _placed(found, placed)
     weak = ~found.is_leg & (found.scores >= WEAK_LEG)
     # plain lists: a scan holds a handful of segments, and numpy's per-call cost would dominate
@@ -100,6 +102,8 @@ def track_scans(
             out.append((np.full((n, 2), np.nan), np.array(mid_sc), np.full(n, -1, np.int64)))
             if earlier is not None:
                 earlier.append(_NO_EARLIER)
+            if confidence is not None:
+                confidence.append({})
             continue
         legs = [w_xy[k] for k in mine]
         weak_k = [k for k in span if is_weak[k]]
@@ -114,6 +118,8 @@ def track_scans(
         )
         if earlier is not None:
             earlier.append(_earlier(got.history))
+        if confidence is not None:
+            confidence.append(dict(zip(got.ids.tolist(), got.confidence.tolist(), strict=True)))
         if not mine:  # most scans: nobody there
             out.append((_NO_XY, _NO_SCORES, _NO_IDS))
             continue
@@ -180,4 +186,69 @@ def people_in_world(
             continue
         back = tr.inverse().apply(np.column_stack([xy, np.zeros(len(xy))]))[:, :2]
         out.append((np.asarray(back, np.float64), ids))
+    return out
+
+
+def legs_in_world(
+    scans: list[Scan], placed: list[Any], found: ScoredSegments, lone_legs: bool = False
+) -> list[dict[str, Any]]:
+    """``harstream legs``'s entries (as :func:`people_per_scan`'s, in each laser's frame) for
+    scans tracked in the world frame as ``harstream run`` tracks them (:func:`track_scans`):
+    a person is where the scan saw them (a pair's midpoint, or a leg), in the scans whose legs
+    a confirmed track took, with that track's confidence; a scan without TF lists its legs
+    and no people. With ``lone_legs``, the unpaired legs no track took, as track 0."""
+    conf: list[dict[int, float]] = []
+    got = track_scans(
+        PeopleTracker(), found, [s.t_ns for s in scans], placed, lone_legs, confidence=conf
+    )
+    out = []
+    for s, rows, tr, (xy, sc, ids), c in zip(scans, found.rows, placed, got, conf, strict=True):
+        legs = found.is_leg[rows]
+        seen = np.column_stack([found.centre[rows][legs], found.scores[rows][legs]])
+        people: list[list[float]] = []
+        if tr is not None and len(xy):
+            back = tr.inverse().apply(np.column_stack([xy, np.zeros(len(xy))]))[:, :2]
+            val = [
+                c.get(i, 0.0) if i > 0 else p
+                for i, p in zip(ids.tolist(), sc.tolist(), strict=True)
+            ]
+            rows_out = np.round(np.column_stack([back, val]), 4).tolist()
+            people = [[*r, max(i, 0)] for r, i in zip(rows_out, ids.tolist(), strict=True)]
+        out.append(
+            {
+                "t": s.t_ns,
+                "frame": s.frame,
+                "legs": np.round(seen, 4).tolist(),
+                "people": people,
+            }
+        )
+    return out
+
+
+def legs_entries(
+    scans: list[Scan],
+    placed: list[Any] | None,
+    score: Callable[[npt.NDArray[np.float32]], FloatArray],
+    threshold: float,
+    segments: Callable[[list[Scan]], ScoredSegments],
+    lone_legs: bool = False,
+) -> list[dict[str, Any]]:
+    """``harstream legs``'s entries, in scan order: the scans of every laser TF places (any of
+    its scans) tracked in the world frame (:func:`legs_in_world`, ``segments`` scoring them as
+    ``run`` does), the others' in their laser's own frame (:func:`people_per_scan`)."""
+    where = placed if placed is not None else [None] * len(scans)
+    world = {s.frame for s, tr in zip(scans, where, strict=True) if tr is not None}
+    w = [k for k, s in enumerate(scans) if s.frame in world]
+    own = [k for k, s in enumerate(scans) if s.frame not in world]
+    out: list[dict[str, Any]] = [{}] * len(scans)
+    if w:
+        assert placed is not None
+        ws = [scans[k] for k in w]
+        got = legs_in_world(ws, [placed[k] for k in w], segments(ws), lone_legs)
+        for k, e in zip(w, got, strict=True):
+            out[k] = e
+    if own:
+        got = people_per_scan([scans[k] for k in own], score, threshold, lone_legs)
+        for k, e in zip(own, got, strict=True):
+            out[k] = e
     return out

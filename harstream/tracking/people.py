@@ -1,8 +1,8 @@
 """People tracked from laser legs: a constant-velocity Kalman filter per person.
 
-One scan at a time, in one frame (the laser's for ``harstream legs``, the world's for
-``harstream run``), :meth:`PeopleTracker.update` takes the scan's leg pairs (a person at their
-midpoint) and its unpaired legs, and
+One scan at a time, in one frame (the world's for ``harstream run``, and for ``harstream legs``
+when TF places the scans; else the laser's), :meth:`PeopleTracker.update` takes the scan's leg
+pairs (a person at their midpoint) and its unpaired legs, and
 
 1. predicts every track to the scan's time (state x, y, vx, vy; white-noise acceleration); a
    track not seen for a while slows down (its velocity decays with ``coast_s``), so a seated

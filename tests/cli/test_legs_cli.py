@@ -145,7 +145,7 @@ def test_people_are_scored_also_where_the_bag_labels_them(capsys):
     outside it (unlabelled people coming and going) is nobody's false alarm."""
     import argparse
 
-    from harstream.cli.legs import _people, _print_people
+    from harstream.cli.train_legs import _people, _print_people
     from harstream.perception.leg_model import leg_classifier
     from harstream.perception.leg_training import Fold, load_bags
 
@@ -160,3 +160,41 @@ def test_people_are_scored_also_where_the_bag_labels_them(capsys):
     cells = rows[2].split()
     assert cells[0] == "positive_4_extracted.bag"
     assert int(cells[3]) == whole.false_alarms and int(cells[6]) == there.false_alarms
+
+
+def test_legs_tracks_in_the_world_frame_when_tf_places_the_scans(capsys):
+    """On the Moving Robot benchmark bag (TF from odometry), ``harstream legs`` tracks people
+    as ``run`` and ``eval-people`` do, in the world frame, and reports them in the laser's;
+    ``--laser-frame`` tracks them in the moving laser's own frame, where furniture walks: more
+    false people, fewer found."""
+    import argparse
+
+    from harstream.cli import main
+    from harstream.cli.eval_people import _read
+    from harstream.evaluation.people import (
+        BENCHMARK_RADIUS,
+        clear_mot,
+        hyps_from_legs,
+        truth_from_people_messages,
+        within_bearings,
+    )
+
+    bag = shared("laser/leg_tracker_benchmarks/general_tracking_moving_1.bag")
+    scans, _, msgs, _ = _read(argparse.Namespace(recording=bag, topic=None, truth_topic=None), True)
+    truth = within_bearings(
+        list(truth_from_people_messages([s.t_ns for s in scans], msgs)[0]), -80, 12
+    )
+    scores, lone = {}, {}
+    for flags in (("--lone-legs",), ("--laser-frame",)):
+        assert main(["legs", str(bag), "--json", *flags]) == 0
+        entries = json.loads(capsys.readouterr().out)
+        assert len(entries) == len(scans)
+        lone[flags] = sum(p[3] == 0 for e in entries for p in e["people"])
+        for e in entries:  # the lone legs no track took are listed as track 0
+            e["people"] = [p for p in e["people"] if p[3] > 0]
+        hyps = within_bearings(hyps_from_legs(entries), -80, 12)
+        scores[flags] = clear_mot(truth, hyps, radius=BENCHMARK_RADIUS)
+    world, own = scores[("--lone-legs",)], scores[("--laser-frame",)]
+    assert world.matches > own.matches and world.false_alarms < own.false_alarms
+    assert world.mota > 0.112 > own.mota  # the paper's best MOTA between them
+    assert lone[("--lone-legs",)] > 0 == lone[("--laser-frame",)]

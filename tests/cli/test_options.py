@@ -394,6 +394,10 @@ CASES: list[Case] = [
          "--lone-legs", "--json"),
         lambda out, so: len(json.loads(so)) == 200,
     ),
+    Case(  # the simulated bag has TF: without the switch its people are tracked in the world
+        ("legs", "{sim}", "--laser-frame"),
+        lambda out, so: so.startswith("200 scans:") and "world frame" not in so,
+    ),
     Case(
         ("regions", "{out}/pos.csv", "--format", "csv", "--method", "presence",
          "--rate-threshold", "0.1", "--min-observed", "15", "--view-range", "4",
