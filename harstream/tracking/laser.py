@@ -158,7 +158,6 @@ def _earlier(history: list[tuple[int, list[tuple[int, float, float, float]]]]) -
 
 _NO_XY = np.zeros((0, 2))
 _NO_SCORES = np.zeros(0)
-_NO_PAIRS = np.zeros((0, 2), np.int64)
 _NO_IDS = np.zeros(0, np.int64)
 _NO_EARLIER: Earlier = (_NO_IDS, _NO_XY, _NO_SCORES, _NO_IDS)
 
@@ -184,9 +183,13 @@ def people_in_world(
         if tr is None or len(xy) == 0:
             out.append((_NO_XY, _NO_IDS))
             continue
-        back = tr.inverse().apply(np.column_stack([xy, np.zeros(len(xy))]))[:, :2]
-        out.append((np.asarray(back, np.float64), ids))
+        out.append((_to_laser(tr, xy), ids))
     return out
+
+
+def _to_laser(tr: Any, xy: FloatArray) -> FloatArray:
+    """World positions (N, 2) back in the frame of the laser ``tr`` placed."""
+    return np.asarray(tr.inverse().apply(np.column_stack([xy, np.zeros(len(xy))]))[:, :2])
 
 
 def legs_in_world(
@@ -207,7 +210,7 @@ def legs_in_world(
         seen = np.column_stack([found.centre[rows][legs], found.scores[rows][legs]])
         people: list[list[float]] = []
         if tr is not None and len(xy):
-            back = tr.inverse().apply(np.column_stack([xy, np.zeros(len(xy))]))[:, :2]
+            back = _to_laser(tr, xy)
             val = [
                 c.get(i, 0.0) if i > 0 else p
                 for i, p in zip(ids.tolist(), sc.tolist(), strict=True)

@@ -385,6 +385,7 @@ def _rows(a: Points | None) -> list[Sequence[Any]]:
 
 
 def _values(a: Values | None) -> list[float]:
+    """An (N,) array or a list of numbers, as a list."""
     if a is None:
         return []
     if isinstance(a, np.ndarray):
