@@ -14,8 +14,10 @@ scan's leg-sized parts: the features saw them), not every beam's: on the Moving 
 bag the beams within 0.15 m of a false person and of a true one came from as many scans (7-62
 and 1-43 of 873), so walls and raw returns do not tell them apart.
 
-The grid is dense and local: GRID_CELLS x GRID_CELLS cells around where the returns are, moved
-when one falls outside (what it leaves behind is forgotten, as a robot's local map does). A
+The grid is dense and local: GRID_CELLS x GRID_CELLS cells (120 m a side) centred where a scan's
+segments are (their median cell), moved when that middle leaves the grid's middle half — after
+30 m of travel, not every scan of a long-range scanner — and what it leaves behind is forgotten,
+as a robot's local map does; a sighting beyond the grid is not counted. A
 sighting at bag time t is added as 2^((t - t0) / half-life) (t0: the grid's epoch), so one
 multiplication by 2^(-(now - t0) / half-life) decays a count read back, and nothing decays the
 grid as time passes; the epoch moves (every count rescaled) before the weights overflow.
@@ -36,7 +38,7 @@ CLUTTER_CELL = 0.15  # metres
 CLUTTER_HALF_LIFE_S = 30.0
 CLUTTER_MIN = 5.0  # non-leg sightings (decayed) that make a cell clutter ...
 CLUTTER_SHARE = 0.5  # ... when they are at least this share of all sightings there
-GRID_CELLS = 400  # a side of the local grid: 60 m
+GRID_CELLS = 800  # a side of the local grid: 120 m
 _REBASE = 600.0  # half-lives after the epoch at which the epoch moves (2^600 is far from inf)
 
 
@@ -49,6 +51,7 @@ class ClutterMap:
         self._flat = self._counts.reshape(-1)
         self._corner: tuple[int, int] | None = None  # global cell of the grid's [0, 0]
         self._epoch_s = 0.0
+        self.moves = 0  # times the grid moved
 
     def add(
         self, t_ns: int, legs: Sequence[Sequence[float]], others: Sequence[Sequence[float]]
@@ -64,39 +67,27 @@ class ClutterMap:
         t = t_ns / NS
         if self._corner is None:
             self._epoch_s = t
-            self._cover(cells)
         elif (t - self._epoch_s) / CLUTTER_HALF_LIFE_S > _REBASE:
             self._counts *= 0.5 ** ((t - self._epoch_s) / CLUTTER_HALF_LIFE_S)
             self._epoch_s = t
-        weight = 2.0 ** ((t - self._epoch_s) / CLUTTER_HALF_LIFE_S)
-        missed = self._count(cells, weight)
-        if missed:  # the grid moves to hold them (and what it holds moves with it)
-            self._cover(cells)
-            self._count(missed, weight)
-
-    def _count(
-        self, cells: list[tuple[int, int, int]], weight: float
-    ) -> list[tuple[int, int, int]]:
-        """Add ``weight`` at each (kind, i, j) inside the grid; the cells outside it."""
+        mid = (_median([c[1] for c in cells]), _median([c[2] for c in cells]))
+        half = GRID_CELLS // 2
+        if self._corner is None or any(
+            abs(m - (c + half)) > half // 2 for m, c in zip(mid, self._corner, strict=True)
+        ):  # the scan's middle left the grid's middle half: the grid moves, centred there
+            self._move((mid[0] - half, mid[1] - half))
         assert self._corner is not None
         ci, cj = self._corner
         n, flat = GRID_CELLS, self._flat
-        outside = []
-        for cell in cells:
-            k, i, j = cell
+        weight = 2.0 ** ((t - self._epoch_s) / CLUTTER_HALF_LIFE_S)
+        for k, i, j in cells:  # a sighting beyond the grid is not counted
             i, j = i - ci, j - cj
             if 0 <= i < n and 0 <= j < n:
                 flat[(k * n + i) * n + j] += weight
-            else:
-                outside.append(cell)
-        return outside
 
-    def _cover(self, cells: list[tuple[int, int, int]]) -> None:
-        """Move the grid, centred on these cells (cells farther apart than the grid is wide
-        keep the middle); what falls outside is forgotten."""
-        i_s, j_s = [c[1] for c in cells], [c[2] for c in cells]
+    def _move(self, corner: tuple[int, int]) -> None:
+        """Put the grid's [0, 0] at the global cell ``corner``, keeping what both hold."""
         n = GRID_CELLS
-        corner = ((min(i_s) + max(i_s)) // 2 - n // 2, (min(j_s) + max(j_s)) // 2 - n // 2)
         moved = np.zeros_like(self._counts)
         if self._corner is not None:
             di, dj = corner[0] - self._corner[0], corner[1] - self._corner[1]
@@ -105,6 +96,7 @@ class ClutterMap:
                     :, max(0, di) : n - max(0, -di), max(0, dj) : n - max(0, -dj)
                 ]
         self._counts, self._flat, self._corner = moved, moved.reshape(-1), corner
+        self.moves += 1
 
     def at(self, xy: FloatArray, t_ns: int) -> npt.NDArray[np.bool_]:
         """(N,) which points lie on clutter at bag time ``t_ns``."""
@@ -123,3 +115,7 @@ class ClutterMap:
             else:
                 out.append(False)
         return np.array(out, bool)
+
+
+def _median(v: list[int]) -> int:
+    return sorted(v)[len(v) // 2]

@@ -39,18 +39,36 @@ def test_a_spot_seen_as_a_leg_as_often_is_not_clutter():
 
 def test_the_grid_moves_with_the_returns_and_forgets_what_it_leaves():
     m = ClutterMap()
-    near, far = [[0.075, 0.075]], [[25.075, 0.075]]
-    for k in range(6):
-        _seen(m, 0.1 * k, near + far)
-    assert m.at(np.array(near + far), NS).all()
     side = cm.GRID_CELLS * cm.CLUTTER_CELL
-    away = [[25.075 + 0.4 * side, 0.075]]  # beyond the grid: it moves, centred there
-    _seen(m, 1.0, away)
-    got = m.at(np.array(near + far + away), NS)
-    assert got.tolist() == [False, True, False]  # forgotten, moved with it, seen once
-    for k in range(5):
-        _seen(m, 1.1 + 0.1 * k, away)
-    assert m.at(np.array(away), 2 * NS)[0]
+    near, far = [[0.075, 0.075]], [[0.35 * side + 0.075, 0.075]]
+    for k in range(6):
+        _seen(m, 0.1 * k, near + far)  # the grid is centred on their middle (far's cell)
+    assert m.at(np.array(near + far), NS).all() and m.moves == 1
+    away = [[0.7 * side + 0.075, 0.075]]  # the scans' middle leaves the grid's middle half
+    for k in range(6):
+        _seen(m, 1.0 + 0.1 * k, away)
+    assert m.moves == 2
+    got = m.at(np.array(near + far + away), 2 * NS)
+    assert got.tolist() == [False, True, True]  # forgotten, moved with it, learnt there
+
+
+def test_a_scan_wider_than_the_grid_does_not_move_it_every_scan():
+    """A long-range scanner driven 200 m: each scan's segments span 140 m (more than the
+    grid), their middle at the robot; the grid moves every 30 m or so, and a chair's leg the
+    robot passes is learnt as clutter."""
+    m = ClutterMap()
+    chair = [100.075, 1.075]
+    clutter_there = []
+    for k in range(2000):  # 10 scans a second at 1 m/s
+        x = 0.1 * k
+        others = [[x - 70.0, 3.0], [x - 5.0, 3.0], [x, 3.0], [x + 5.0, 3.0], [x + 70.0, 3.0]]
+        if abs(x - chair[0]) < 5.0:
+            others.append(chair)
+        _seen(m, 0.1 * k, others)
+        if abs(x - chair[0]) < 1.0:
+            clutter_there.append(bool(m.at(np.array([chair]), int(0.1 * k * NS))[0]))
+    assert 5 <= m.moves <= 10
+    assert all(clutter_there)
 
 
 def test_weeks_of_bag_time_keep_the_counts_finite():
