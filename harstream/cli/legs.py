@@ -151,13 +151,12 @@ def register(sub: Any) -> None:
 
 def run_legs(args: argparse.Namespace) -> int:
     """Detect legs and people per scan."""
-    from harstream.perception.leg_model import leg_classifier
     from harstream.perception.people import LaserPeople
     from harstream.sources.recording import Recording
     from harstream.sources.scans import scans_with_tf
     from harstream.tracking.laser import legs_entries
 
-    clf = leg_classifier(args.model)
+    people = LaserPeople(args.model, args.threshold)  # one model, whichever frame tracks
     with Recording([args.recording]) as rec:
         topics = [args.topic] if args.topic else [t.topic for t in rec.topics if t.role == "scan"]
         if not topics:
@@ -165,8 +164,9 @@ def run_legs(args: argparse.Namespace) -> int:
         scans, placed, _ = scans_with_tf(rec, set(topics))
     if args.laser_frame:
         placed = None
-    found = LaserPeople(args.model, args.threshold).segments
-    out = legs_entries(scans, placed, clf.scores, args.threshold, found, args.lone_legs)
+    out = legs_entries(
+        scans, placed, people.scores, args.threshold, people.segments, args.lone_legs
+    )
     if args.json:
         print(json_text(out, indent=None), end="")
     else:

@@ -91,15 +91,20 @@ class LaserPeople:
             out.append((legs, sc[is_leg], pair_indices(legs), got.centre[rows][~is_leg]))
         return out
 
-    def segments(self, scans: list[convert.Scan]) -> ScoredSegments:
-        """The leg-sized segments of a batch of scans with their leg probabilities."""
+    def scores(self, features: npt.NDArray[np.float32]) -> FloatArray:
+        """Leg probabilities of segment features (the model loaded on the first call)."""
         from harstream.perception.leg_model import leg_classifier
-        from harstream.perception.legs import MAX_LEG_WIDTH, leg_mask, segment
 
         if self._clf is None:
             self._clf = leg_classifier(self.model)
+        return np.asarray(self._clf.scores(features), np.float64)
+
+    def segments(self, scans: list[convert.Scan]) -> ScoredSegments:
+        """The leg-sized segments of a batch of scans with their leg probabilities."""
+        from harstream.perception.legs import MAX_LEG_WIDTH, leg_mask, segment
+
         seg = segment(scans, max_width=MAX_LEG_WIDTH)
-        scores = np.asarray(self._clf.scores(seg.features), np.float64)
+        scores = self.scores(seg.features)
         return ScoredSegments(
             seg.scan,
             seg.centre,

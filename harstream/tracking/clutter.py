@@ -51,7 +51,7 @@ class ClutterMap:
         self._flat = self._counts.reshape(-1)
         self._corner: tuple[int, int] | None = None  # global cell of the grid's [0, 0]
         self._epoch_s = 0.0
-        self.moves = 0  # times the grid moved
+        self.moves = 0  # times the grid was placed (the first scan's included)
 
     def add(
         self, t_ns: int, legs: Sequence[Sequence[float]], others: Sequence[Sequence[float]]
@@ -88,15 +88,17 @@ class ClutterMap:
     def _move(self, corner: tuple[int, int]) -> None:
         """Put the grid's [0, 0] at the global cell ``corner``, keeping what both hold."""
         n = GRID_CELLS
-        moved = np.zeros_like(self._counts)
-        if self._corner is not None:
-            di, dj = corner[0] - self._corner[0], corner[1] - self._corner[1]
-            if abs(di) < n and abs(dj) < n:  # the overlap of the old grid and the new
-                moved[:, max(0, -di) : n - max(0, di), max(0, -dj) : n - max(0, dj)] = self._counts[
-                    :, max(0, di) : n - max(0, -di), max(0, dj) : n - max(0, -dj)
-                ]
-        self._counts, self._flat, self._corner = moved, moved.reshape(-1), corner
         self.moves += 1
+        if self._corner is None:  # the first scan: the grid is still empty
+            self._corner = corner
+            return
+        moved = np.zeros(self._counts.shape)  # (calloc: pages touched only where written)
+        di, dj = corner[0] - self._corner[0], corner[1] - self._corner[1]
+        if abs(di) < n and abs(dj) < n:  # the overlap of the old grid and the new
+            moved[:, max(0, -di) : n - max(0, di), max(0, -dj) : n - max(0, dj)] = self._counts[
+                :, max(0, di) : n - max(0, -di), max(0, dj) : n - max(0, -dj)
+            ]
+        self._counts, self._flat, self._corner = moved, moved.reshape(-1), corner
 
     def at(self, xy: FloatArray, t_ns: int) -> npt.NDArray[np.bool_]:
         """(N,) which points lie on clutter at bag time ``t_ns``."""
