@@ -32,7 +32,8 @@ def register(sub: Any) -> None:
         help=help_of("eval-people"),
         description="Run harstream's leg detector and people tracker on a recording's scans (in "
         "the world frame, as harstream run tracks them, when the recording has TF; else in the "
-        "laser's) and score the confirmed people against truth (a simulator truth file, "
+        "laser's; with a standing laser's tracks from their first sightings, as harstream legs "
+        "reports them) and score the confirmed people against truth (a simulator truth file, "
         "harstream.people-truth/1 JSON in the laser frame, or leg_tracker Person messages on a "
         "topic of the recording, as leg_tracker_benchmarks' bags carry): MOTA, MOTP, id "
         "switches, per-scan recall and precision, recall by what people were doing.",
@@ -82,6 +83,12 @@ def register(sub: Any) -> None:
         "frame (default: all); leg_tracker_benchmarks' general-tracking scorer uses "
         "--bearings=-80,12 (with '=': a value may start with '-')",
     )
+    p.add_argument(
+        "--online",
+        action="store_true",
+        help="report each scan's people as an online tracker knew them then (default: as "
+        "harstream run uses them, a track's first sightings included once it is confirmed)",
+    )
     p.add_argument("--json", action="store_true", help="print the scores as JSON")
     p.set_defaults(run=run)
 
@@ -112,11 +119,12 @@ def run(args: argparse.Namespace) -> int:
         from harstream.tracking.laser import people_in_world
 
         found = LaserPeople(args.model, args.threshold).segments(scans)
-        got = people_in_world(scans, placed, found)
+        got = people_in_world(scans, placed, found, args.online)
         hyps = [HypScan(s.t_ns, xy, ids) for s, (xy, ids) in zip(scans, got, strict=True)]
     else:
         clf = leg_classifier(args.model)
-        hyps = hyps_from_legs(people_per_scan(scans, clf.scores, args.threshold))
+        entries = people_per_scan(scans, clf.scores, args.threshold, online=args.online)
+        hyps = hyps_from_legs(entries)
     if args.bearings is not None:
         from harstream.evaluation.people import within_bearings
 

@@ -120,8 +120,10 @@ def register(sub: Any) -> None:
         "segments side by side scored 0.07 under the threshold are legs too): a "
         "person is where the scan saw them, in the scans whose legs a confirmed track took; "
         "else in the laser's own frame: the confirmed tracks at that scan that were seen in "
-        "it or in the 3 before. JSON: one entry per scan, legs = [[x, y, p]], people = [[x, "
-        "y, confidence, track id]].",
+        "it or in the 3 before. Where a laser stands still (told from its scans), a track "
+        "confirmed there also lists where it was seen before it was confirmed, as harstream "
+        "run does (--online: not). JSON: one entry per scan, legs = [[x, y, p]], people = "
+        "[[x, y, confidence, track id]].",
     )
     p.add_argument("recording", type=arg(PATH), metavar="RECORDING")
     p.add_argument("--topic", type=arg(TOPIC), help="LaserScan topic (default: every scan topic)")
@@ -145,6 +147,12 @@ def register(sub: Any) -> None:
         action="store_true",
         help="track people in each laser's own frame even when TF places the scans",
     )
+    p.add_argument(
+        "--online",
+        action="store_true",
+        help="report each scan's people as an online tracker knew them then (default: as "
+        "harstream run uses them, a track's first sightings included once it is confirmed)",
+    )
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(run=run_legs)
 
@@ -165,7 +173,13 @@ def run_legs(args: argparse.Namespace) -> int:
     if args.laser_frame:
         placed = None
     out = legs_entries(
-        scans, placed, people.scores, args.threshold, people.segments, args.lone_legs
+        scans,
+        placed,
+        people.scores,
+        args.threshold,
+        people.segments,
+        args.lone_legs,
+        args.online,
     )
     if args.json:
         print(json_text(out, indent=None), end="")

@@ -102,9 +102,12 @@ class ClutterMap:
 
     def at(self, xy: FloatArray, t_ns: int) -> npt.NDArray[np.bool_]:
         """(N,) which points lie on clutter at bag time ``t_ns``."""
-        pts = np.asarray(xy, np.float64).reshape(-1, 2).tolist()
+        return np.array(self.on(np.asarray(xy, np.float64).reshape(-1, 2).tolist(), t_ns), bool)
+
+    def on(self, pts: Sequence[Sequence[float]], t_ns: int) -> list[bool]:
+        """:meth:`at` for a list of points, as a list (a scan's handful, in plain Python)."""
         if self._corner is None:
-            return np.zeros(len(pts), bool)
+            return [False] * len(pts)
         ci, cj = self._corner
         n, flat = GRID_CELLS, self._flat
         decay = 0.5 ** ((t_ns / NS - self._epoch_s) / CLUTTER_HALF_LIFE_S)
@@ -116,7 +119,7 @@ class ClutterMap:
                 out.append(non >= CLUTTER_MIN and non >= CLUTTER_SHARE * (non + leg))
             else:
                 out.append(False)
-        return np.array(out, bool)
+        return out
 
 
 def _median(v: list[int]) -> int:

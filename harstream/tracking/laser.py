@@ -1,5 +1,18 @@
 """People tracked scan by scan: placed in the world by each scan's transform (``harstream
-run``, and ``harstream legs`` when TF places the scans), or in each laser's own frame."""
+run``, and ``harstream legs`` when TF places the scans), or in each laser's own frame.
+
+Where a laser stands (:mod:`harstream.perception.standing`) its own frame is a fixed one, and
+its tracker gets what the world frame's gets: weak legs, which tentative tracks that walk may
+take (in a moving laser's frame furniture walks too), for the tracks started since it stood.
+And a track started since its laser stood and confirmed by one of its scans adds, in ``legs``
+and ``eval-people``, what it saw while tentative to those scans' people, as ``harstream run``
+does everywhere: a person is there from their first sighting, not from the fifth scan on. Not
+where the laser moves: on the real bags of moving robots most tracks confirmed there and soon
+lost were not people (negative_2, driven through an empty room: false people-scans 334 -> 497
+with them; the Moving Robot bag, world frame: 23 people found and 64 false ones), while on the
+standing lasers' labelled bags they were (recall 0.803 -> 0.872, precision where people were
+labelled 0.981 -> 0.980, leave one bag out). ``online=True`` reports each scan's people as an
+online tracker knew them then."""
 
 from __future__ import annotations
 
@@ -13,6 +26,7 @@ from harstream.geometry.placement import apply_planar, planar
 from harstream.observation import FloatArray, IntArray
 from harstream.perception.legs import MAX_LEG_WIDTH, pair_list, segment
 from harstream.perception.people import ScoredSegments
+from harstream.perception.standing import standing
 from harstream.sources.convert import Scan
 from harstream.tracking.people import WEAK_LEG, PeopleTracker
 
@@ -22,25 +36,39 @@ def people_per_scan(
     score: Callable[[npt.NDArray[np.float32]], FloatArray],
     threshold: float,
     lone_legs: bool = False,
+    online: bool = False,
 ) -> list[dict[str, Any]]:
     """``harstream legs``'s entries: per scan its legs and the people tracked in its laser's
-    frame (one tracker per frame); ``score`` maps segment features to leg probabilities."""
+    frame (one tracker per frame); ``score`` maps segment features to leg probabilities.
+    A standing laser's tracker gets weak legs, and unless ``online`` a track it confirms adds
+    its tentative detections to their scans' people, with its confidence then."""
+    stands = standing(scans)
     seg = segment(scans, max_width=MAX_LEG_WIDTH)
     scores = np.asarray(score(seg.features), np.float64).reshape(-1)
     # plain lists: a scan holds a handful of segments, and numpy's per-call cost would dominate
     c_xy, sc_all, is_leg = seg.centre.tolist(), scores.tolist(), (scores >= threshold).tolist()
+    is_weak = ((scores < threshold) & (scores >= WEAK_LEG)).tolist()
     shown = np.round(np.column_stack([seg.centre, scores]), 4).tolist()  # as reported
     trackers: dict[str, PeopleTracker] = {}
     out: list[dict[str, Any]] = []
-    for rows, s in zip(seg.of_scan(len(scans)), scans, strict=True):
+    at: dict[tuple[str, int], list[list[float]]] = {}  # a frame's scan's people, by bag time
+    for rows, s, since in zip(seg.of_scan(len(scans)), scans, stands, strict=True):
         span = range(rows.start, rows.stop)
         mine = [k for k in span if is_leg[k]]
         legs = [c_xy[k] for k in mine]
         pairs = pair_list(legs) if len(legs) > 1 else []
         if s.frame not in trackers:
             trackers[s.frame] = PeopleTracker()
+        weak = [k for k in span if is_weak[k]] if since is not None else []
         got = trackers[s.frame].update(
-            s.t_ns, legs, [sc_all[k] for k in mine], pairs, [c_xy[k] for k in span if not is_leg[k]]
+            s.t_ns,
+            legs,
+            [sc_all[k] for k in mine],
+            pairs,
+            [c_xy[k] for k in span if not is_leg[k]],
+            [c_xy[k] for k in weak],
+            [sc_all[k] for k in weak],
+            since,
         )
         people = (
             [
@@ -59,6 +87,16 @@ def people_per_scan(
             lone = [k for n, k in enumerate(mine) if n not in paired]
             free = got.leg_ids.tolist()
             people += [[*shown[k], 0] for k, lid in zip(lone, free, strict=True) if lid == 0]
+        at.setdefault((s.frame, s.t_ns), people)
+        if got.history and since is not None and not online:
+            conf = dict(zip(got.ids.tolist(), got.confidence.tolist(), strict=True))
+            for tid, seen in got.history:
+                if seen[0][0] < since:  # started before the laser stood
+                    continue
+                c = round(conf.get(tid, 0.0), 4)
+                for t, x, y, _ in seen:
+                    if (s.frame, t) in at:
+                        at[s.frame, t].append([round(x, 4), round(y, 4), c, tid])
         out.append(
             {"t": s.t_ns, "frame": s.frame, "legs": [shown[k] for k in mine], "people": people}
         )
@@ -171,19 +209,53 @@ def _placed(found: ScoredSegments, placed: list[Any]) -> FloatArray:
 
 
 def people_in_world(
-    scans: list[Scan], placed: list[Any], found: ScoredSegments
+    scans: list[Scan], placed: list[Any], found: ScoredSegments, online: bool = False
 ) -> list[tuple[FloatArray, IntArray]]:
     """``harstream run``'s people of a recording's scans (:func:`track_scans`: tracked in the
     world frame, where furniture stays put while the robot moves), each scan's given back in
-    its laser's frame: (P, 2) centres and (P,) track ids. A scan without TF gives none."""
-    tracker = PeopleTracker()
+    its laser's frame: (P, 2) centres and (P,) track ids. A scan without TF gives none.
+    Unless ``online``, with what tracks a standing laser's scans confirmed saw while
+    tentative, at those scans."""
+    earlier: list[Earlier] | None = None if online else []
+    got = track_scans(PeopleTracker(), found, [s.t_ns for s in scans], placed, earlier=earlier)
+    xys = [[xy] for xy, _, _ in got]
+    idss = [[ids] for _, _, ids in got]
+    for j, _, xy, ids in _backfill(scans, earlier):
+        xys[j].append(xy)
+        idss[j].append(ids)
     out: list[tuple[FloatArray, IntArray]] = []
-    got = track_scans(tracker, found, [s.t_ns for s in scans], placed)
-    for (xy, _, ids), tr in zip(got, placed, strict=True):
-        if tr is None or len(xy) == 0:
+    for xy, ids, tr in zip(xys, idss, placed, strict=True):
+        n = sum(len(a) for a in ids)
+        if tr is None or n == 0:
             out.append((_NO_XY, _NO_IDS))
             continue
-        out.append((_to_laser(tr, xy), ids))
+        out.append((_to_laser(tr, np.concatenate(xy)), np.concatenate(ids)))
+    return out
+
+
+def _backfill(
+    scans: list[Scan], earlier: list[Earlier] | None
+) -> list[tuple[int, int, FloatArray, IntArray]]:
+    """Per scan k of a standing laser that confirmed tracks started since it stood, and scan j
+    they were seen in while tentative: (j, k, their (N, 2) world positions there, their ids),
+    in order."""
+    if not earlier:
+        return []
+    stands = standing(scans)
+    index: dict[tuple[str, int], int] = {}
+    for j, s in enumerate(scans):
+        index.setdefault((s.frame, s.t_ns), j)
+    by_time = {t: j for (_, t), j in reversed(list(index.items()))}  # any laser's scan then
+    out = []
+    for k, (t, xy, _, ids) in enumerate(earlier):
+        since = stands[k]
+        if not len(t) or since is None:
+            continue
+        frame = scans[k].frame
+        js = np.array([index.get((frame, v), by_time.get(v, -1)) for v in t.tolist()])
+        for i in np.unique(ids[t < since]):  # tracks started before the laser stood
+            js[ids == i] = -1
+        out += [(j, k, xy[js == j], ids[js == j]) for j in dict.fromkeys(js.tolist()) if j >= 0]
     return out
 
 
@@ -193,16 +265,23 @@ def _to_laser(tr: Any, xy: FloatArray) -> FloatArray:
 
 
 def legs_in_world(
-    scans: list[Scan], placed: list[Any], found: ScoredSegments, lone_legs: bool = False
+    scans: list[Scan],
+    placed: list[Any],
+    found: ScoredSegments,
+    lone_legs: bool = False,
+    online: bool = False,
 ) -> list[dict[str, Any]]:
     """``harstream legs``'s entries (as :func:`people_per_scan`'s, in each laser's frame) for
     scans tracked in the world frame as ``harstream run`` tracks them (:func:`track_scans`):
     a person is where the scan saw them (a pair's midpoint, or a leg), in the scans whose legs
     a confirmed track took, with that track's confidence; a scan without TF lists its legs
-    and no people. With ``lone_legs``, the unpaired legs no track took, as track 0."""
+    and no people. With ``lone_legs``, the unpaired legs no track took, as track 0. Unless
+    ``online``, what tracks a standing laser's scans confirmed saw while tentative joins
+    those scans' people, with the track's confidence when it was confirmed."""
     conf: list[dict[int, float]] = []
+    earlier: list[Earlier] | None = None if online else []
     got = track_scans(
-        PeopleTracker(), found, [s.t_ns for s in scans], placed, lone_legs, confidence=conf
+        PeopleTracker(), found, [s.t_ns for s in scans], placed, lone_legs, earlier, conf
     )
     out = []
     for s, rows, tr, (xy, sc, ids), c in zip(scans, found.rows, placed, got, conf, strict=True):
@@ -225,6 +304,14 @@ def legs_in_world(
                 "people": people,
             }
         )
+    for j, k, xy, ids in _backfill(scans, earlier):
+        tr = placed[j]
+        if tr is not None:
+            back = np.round(_to_laser(tr, xy), 4).tolist()
+            c = conf[k]
+            out[j]["people"] += [
+                [*r, round(c.get(i, 0.0), 4), i] for r, i in zip(back, ids.tolist(), strict=True)
+            ]
     return out
 
 
@@ -235,6 +322,7 @@ def legs_entries(
     threshold: float,
     segments: Callable[[list[Scan]], ScoredSegments],
     lone_legs: bool = False,
+    online: bool = False,
 ) -> list[dict[str, Any]]:
     """``harstream legs``'s entries, in scan order: the scans of every laser TF places (any of
     its scans) tracked in the world frame (:func:`legs_in_world`, ``segments`` scoring them as
@@ -247,11 +335,11 @@ def legs_entries(
     if w:
         assert placed is not None
         ws = [scans[k] for k in w]
-        got = legs_in_world(ws, [placed[k] for k in w], segments(ws), lone_legs)
+        got = legs_in_world(ws, [placed[k] for k in w], segments(ws), lone_legs, online)
         for k, e in zip(w, got, strict=True):
             out[k] = e
     if own:
-        got = people_per_scan([scans[k] for k in own], score, threshold, lone_legs)
+        got = people_per_scan([scans[k] for k in own], score, threshold, lone_legs, online)
         for k, e in zip(own, got, strict=True):
             out[k] = e
     return out

@@ -11,15 +11,20 @@ pairs (a person at their midpoint) and its unpaired legs, and
    distance, gated by the innovation (Mahalanobis distance² ≤ ``gate_chi2``) and by ``gate_m``;
    then the tracks left over take unpaired legs the same way (a person seen side-on, or with one
    leg hidden behind the other, or with both legs in one segment, shows the laser one "leg");
-   then tentative tracks that walk (WALK_M from where they started) and are left over take *weak*
-   legs — segments scored under the leg threshold but at least WEAK_LEG — a hysteresis for
-   walkers: the legs of someone crossing the robot's view score around the threshold, and a
-   track that needs a hit in most scans to be confirmed otherwise never is. Weak legs start no
-   track and are given only in a fixed (world) frame (in a moving laser's own frame furniture
-   walks: on the real negative_2 bag, driven through an empty room, false people 334 -> 1198
-   there). WEAK_LEG 0.35 was chosen on
-   the Moving Robot benchmark bag (0.45, 0.4, 0.35, 0.3 tried; harstream's random floors could
-   not tell them apart), so that bag's figure is not held out for it;
+   then tentative tracks that walk (WALK_M from where they started, along a path at most
+   1/STRAIGHT as long) and are left over take *weak* legs — segments scored under the leg
+   threshold but at least WEAK_LEG, off static clutter — a hysteresis for walkers: the legs of
+   someone crossing the robot's view score around the threshold, and a track that needs a hit
+   in most scans to be confirmed otherwise never is. Weak legs start no track and are given
+   only in a fixed frame — the world's, or a standing laser's own
+   (:mod:`harstream.perception.standing`), to the tracks started since it stood — (in a moving
+   laser's own frame furniture walks: on the real negative_2 bag, driven through an empty room,
+   false people 334 -> 1198 there). WEAK_LEG 0.35 was chosen on the Moving Robot benchmark bag
+   (0.45, 0.4, 0.35, 0.3 tried; harstream's random floors could not tell them apart), so that
+   bag's figure is not held out for it. The path rule: a track hopping between two pieces of
+   furniture 0.5 m apart, each taken for a leg in turn, "walked" 0.5 m and was confirmed, on
+   positive_4's standing laser, as someone who then stood there for 29 s (the classifier scores
+   that furniture 0.49-0.53); a walker's detections go one way;
 3. updates the matched tracks, and their confidence c ← 0.95 c + 0.05 d (d: the detection's
    leg probability, 0 when missed; leg_tracker's rule);
 4. starts a tentative track at every pair and every unpaired leg left over, unless the spot is
@@ -27,7 +32,8 @@ pairs (a person at their midpoint) and its unpaired legs, and
    segments that are not legs keep being seen (a decaying count of them against the count of
    legs seen there) — a chair or table leg the classifier sometimes takes for a leg;
 5. confirms a track after ``confirm_hits`` hits with c ≥ CONFIRM_C — and, for a track that never
-   took a pair, once it has moved LONE_MOVE_M from where it started, or once it has stayed put
+   took a pair, once it has moved LONE_MOVE_M from where it started (along a path at most
+   1/STRAIGHT as long), or once it has stayed put
    for STILL_S seconds, taking a leg in STILL_SHARE of its scans, with its detections spread
    STILL_JITTER_M or more (per axis, rms) and its spot not static clutter: a person seated
    side-on shows the laser one leg and never moves, but fidgets; a chair's leg the classifier
@@ -45,7 +51,7 @@ The scan that confirms a track also hands on what it took while tentative (``Tra
 at most HISTORY detections): ``harstream run`` reports them at their own bag times, so a person
 glimpsed for a few seconds keeps the seconds before the tracker was sure (a robot that never
 stops lights a desk's sitter 3-4 s per pass, and the first 2 s were lost); ``eval-people`` and
-``legs`` report people scan by scan, as an online tracker would, without them.
+``legs`` report them for the tracks a standing laser confirmed (:mod:`harstream.tracking.laser`).
 
 Ids are 1, 2, ... in order of creation; a confirmed track keeps its id until dropped.
 """
@@ -64,6 +70,7 @@ from harstream.errors import ParameterError, require_positive
 from harstream.observation import FloatArray, IntArray
 from harstream.tracking.chain import assign
 from harstream.tracking.clutter import ClutterMap
+from harstream.tracking.track import Track
 
 Points = npt.NDArray[Any] | Sequence[Sequence[Any]]  # (N, 2): positions, or index pairs
 Values = npt.NDArray[Any] | Sequence[float]
@@ -86,6 +93,7 @@ DROP_STILL_S = 4.0  # a person standing or sitting still may vanish behind someo
 STILL_SPEED = 0.3  # m/s
 HISTORY = 100  # a tentative track's detections kept, to be reported once it is confirmed
 WALK_M = 0.2  # metres from its start: a tentative track that walks
+STRAIGHT = 0.4  # a walk's distance from its start against its path: hops go back and forth
 WEAK_LEG = 0.35  # leg probability a walking tentative track still takes (none starts there)
 COAST_S = 0.5  # velocity decay time constant while unseen
 _FAR = 1e9
@@ -109,48 +117,6 @@ class Tracked:
     history: list[tuple[int, list[tuple[int, float, float, float]]]] = field(
         default_factory=list
     )  # tracks confirmed by this scan: (id, their earlier detections: t_ns, x, y, score)
-
-
-@dataclass
-class _Track:
-    """One person: state x, y, vx, vy and its covariance, in plain floats (a scan sees a
-    handful of people: numpy's per-call cost would dominate). The two axes move alike and are
-    measured alike (isotropic noise), so the 4 x 4 covariance is [[a, b], [b, c]] ⊗ I2 from the
-    start on and always: ``p`` is (a, b, c), a position's variance, its covariance with the
-    velocity on the same axis, and a velocity's variance."""
-
-    id: int
-    x: list[float]
-    p: tuple[float, float, float]
-    c: float
-    hits: int
-    seen: int  # bag time of the last hit
-    speed: float = 0.0  # m/s at the last hit
-    confirmed: bool = False
-    paired: bool = True  # took a leg pair once (else it moved, or stayed still long enough)
-    origin: tuple[float, float] = (0.0, 0.0)  # where it started
-    missed: int = 0  # scans in a row without a hit
-    born: int = 0  # bag time it started
-    scans: int = 1  # scans since it started (its first included)
-    sums: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)  # n x y x² y²
-    history: list[tuple[int, float, float, float]] = field(default_factory=list)  # tentative
-
-    def took(self, z: tuple[float, float]) -> None:
-        """Count a detection it took in the sums of its positions (from its origin: no
-        cancellation far from the frame's)."""
-        n, sx, sy, sxx, syy = self.sums
-        x, y = z[0] - self.origin[0], z[1] - self.origin[1]
-        self.sums = (n + 1, sx + x, sy + y, sxx + x * x, syy + y * y)
-
-    @property
-    def spread(self) -> float:
-        """Metres: the standard deviation (per axis, root mean square) of the detections it
-        took after the one it started from (which may be another object's)."""
-        n, sx, sy, sxx, syy = self.sums
-        if n < 2:
-            return 0.0
-        var = (sxx - sx * sx / n) + (syy - sy * sy / n)
-        return math.sqrt(max(0.0, var / (2 * n)))
 
 
 class PeopleTracker:
@@ -177,7 +143,7 @@ class PeopleTracker:
         self.clutter, self.still = clutter, still
         self.next_id = 1
         self._t_ns: int | None = None
-        self.tracks: list[_Track] = []
+        self.tracks: list[Track] = []
         self._clutter = ClutterMap()
 
     @property
@@ -195,14 +161,17 @@ class PeopleTracker:
         others: Points | None = None,
         weak: Points | None = None,
         weak_scores: Values | None = None,
+        fixed_since: int | None = None,
     ) -> Tracked:
         """Track the people of one scan at bag time ``t_ns``: its legs (L, 2) with their leg
         probabilities (L,), ``pairs`` (P, 2) indices of the legs paired into people, and
         ``others`` (K, 2): the centres of its segments that are not legs (the clutter map);
         ``weak`` (W, 2): segments scored below the leg threshold but at least WEAK_LEG, with
         their ``weak_scores``: a tentative track that walks and took no leg may take one
-        (hysteresis), none starts a track. Give them only in a fixed (world) frame: in a moving
-        laser's own frame furniture walks too. Arrays or lists (of [x, y], of [i, j]) alike."""
+        (hysteresis), none starts a track. Give them only in a fixed frame (the world's, or a
+        standing laser's, fixed since bag time ``fixed_since``: only tracks started since
+        then take them): in a moving laser's own frame furniture walks too. Arrays or lists
+        (of [x, y], of [i, j]) alike."""
         xy = _rows(legs)
         if self.clutter:
             self._clutter.add(t_ns, xy, _rows(others))
@@ -220,25 +189,34 @@ class PeopleTracker:
         lone_sc = [sc[k] for k in lone]
         weak_xy = [(a, b) for a, b in _rows(weak)]
         weak_sc = _values(weak_scores) if weak_xy else []
+        if weak_xy and self.clutter:  # a weak leg on static clutter is furniture's
+            on = self._clutter.on(weak_xy, t_ns)
+            weak_sc = [w for w, c in zip(weak_sc, on, strict=True) if not c]
+            weak_xy = [w for w, c in zip(weak_xy, on, strict=True) if not c]
         free = list(self.tracks)
         d = {id(t): 0.0 for t in self.tracks}
-        took_pair: list[_Track | None] = [None] * len(mid)
-        took_leg: list[_Track | None] = [None] * len(lone_xy)
-        took_weak: list[_Track | None] = [None] * len(weak_xy)
+        took_pair: list[Track | None] = [None] * len(mid)
+        took_leg: list[Track | None] = [None] * len(lone_xy)
+        took_weak: list[Track | None] = [None] * len(weak_xy)
         for obs, score, noise, out in (
             (mid, mid_sc, PAIR_NOISE, took_pair),
             (lone_xy, lone_sc, LEG_NOISE, took_leg),
             (weak_xy, weak_sc, LEG_NOISE, took_weak),
         ):
             if out is took_weak:  # only a tentative track that walks: hysteresis for walkers
-                free = [t for t in free if not t.confirmed and _walks(t)]
+                since = -_FAR if fixed_since is None else fixed_since
+                free = [
+                    t
+                    for t in free
+                    if not t.confirmed and t.born >= since and t.walks(WALK_M, STRAIGHT)
+                ]
             if not obs or not free:
                 continue
             for i, j in self._assign(obs, free, noise):
                 t = free[j]
                 if out is took_pair:
                     t.paired = True
-                _correct(t, obs[i], noise)
+                t.correct(obs[i], noise)
                 d[id(t)] = score[i]
                 t.took(obs[i])
                 if not t.confirmed and len(t.history) < HISTORY:
@@ -266,14 +244,13 @@ class PeopleTracker:
         leg_ids = np.array([t.id if t and t.confirmed else 0 for t in took_leg], np.int64)
         new = [k for k, t in enumerate(took_pair) if t is None]
         if self.clutter and new:
-            ends = np.array([xy[pair_list[k][e]] for e in (0, 1) for k in new]).reshape(-1, 2)
-            on = self._clutter.at(ends, t_ns).tolist()
+            on = self._clutter.on([xy[pair_list[k][e]] for e in (0, 1) for k in new], t_ns)
             new = [k for n, k in enumerate(new) if not (on[n] or on[n + len(new)])]
         for k in new:
             self._start(t_ns, mid[k], mid_sc[k], paired=True)
         new = [k for k, t in enumerate(took_leg) if t is None]
         if self.clutter and new:
-            on = self._clutter.at(np.array([lone_xy[k] for k in new]), t_ns).tolist()
+            on = self._clutter.on([lone_xy[k] for k in new], t_ns)
             new = [k for n, k in enumerate(new) if not on[n]]
         for k in new:
             self._start(t_ns, lone_xy[k], lone_sc[k], paired=False)
@@ -288,14 +265,15 @@ class PeopleTracker:
             [h for h in history if h[1]],
         )
 
-    def _confirms(self, t: _Track, t_ns: int) -> bool:
+    def _confirms(self, t: Track, t_ns: int) -> bool:
         """Whether a tentative track with enough hits and confidence is a person: it took a
         pair, or it moved LONE_MOVE_M, or it stayed put for STILL_S seconds or more, seen in
         STILL_SHARE of its scans, its detections spread STILL_JITTER_M, off static clutter."""
         if t.paired:
             return True
         ox, oy = t.origin
-        if math.hypot(t.x[0] - ox, t.x[1] - oy) >= LONE_MOVE_M:
+        moved = math.hypot(t.x[0] - ox, t.x[1] - oy)
+        if moved >= LONE_MOVE_M and moved >= STRAIGHT * t.path:
             return True
         if not self.still or t_ns - t.born < STILL_S * NS:
             return False
@@ -327,7 +305,7 @@ class PeopleTracker:
                 x[3] *= slow
 
     def _assign(
-        self, obs: list[tuple[float, float]], tracks: list[_Track], noise: float
+        self, obs: list[tuple[float, float]], tracks: list[Track], noise: float
     ) -> list[tuple[int, int]]:
         """Optimal gated assignment of observations to tracks: (observation, track) pairs."""
         r2, gate2 = noise * noise, self.gate_m * self.gate_m
@@ -350,7 +328,7 @@ class PeopleTracker:
         p = (PAIR_NOISE**2, 0.0, 1.0)  # position to the pair's noise, speed unknown
         confirmed = self.confirm_hits <= 1 and paired
         self.tracks.append(
-            _Track(
+            Track(
                 self.next_id,
                 [xy[0], xy[1], 0.0, 0.0],
                 p,
@@ -360,6 +338,7 @@ class PeopleTracker:
                 confirmed=confirmed,
                 paired=paired,
                 origin=xy,
+                last=xy,
                 born=t_ns,
                 history=[] if confirmed else [(t_ns, xy[0], xy[1], score)],
             )
@@ -391,24 +370,3 @@ def _values(a: Values | None) -> list[float]:
     if isinstance(a, np.ndarray):
         return a.reshape(-1).tolist()  # type: ignore[no-any-return]
     return list(a)
-
-
-def _walks(t: _Track) -> bool:
-    """Whether a track walks: its filtered position is WALK_M or more from where it started
-    (a filtered speed would not do: two noisy detections of a chair's leg make one)."""
-    return math.hypot(t.x[0] - t.origin[0], t.x[1] - t.origin[1]) >= WALK_M
-
-
-def _correct(t: _Track, z: tuple[float, float], noise: float) -> None:
-    """The Kalman update of a track with a position z (noise: its standard deviation), per
-    axis: S = a + r², K = (a, b) / S, P <- P - K H P."""
-    a, b, c = t.p
-    s = a + noise * noise
-    ka, kb = a / s, b / s
-    x = t.x
-    v0, v1 = z[0] - x[0], z[1] - x[1]
-    x[0] += ka * v0
-    x[1] += ka * v1
-    x[2] += kb * v0
-    x[3] += kb * v1
-    t.p = (a - ka * a, b - ka * b, c - kb * b)

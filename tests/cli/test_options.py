@@ -394,6 +394,10 @@ CASES: list[Case] = [
          "--lone-legs", "--json"),
         lambda out, so: len(json.loads(so)) == 200,
     ),
+    Case(  # people as the tracker knew them at each scan (test_first_sightings: the difference)
+        ("legs", "{sim}", "--online", "--json"),
+        lambda out, so: len(json.loads(so)) == 200,
+    ),
     Case(  # the simulated bag has TF: without the switch its people are tracked in the world
         ("legs", "{sim}", "--laser-frame"),
         lambda out, so: so.startswith("200 scans:") and "world frame" not in so,
@@ -464,6 +468,10 @@ CASES: list[Case] = [
     Case(
         ("eval-people", "{sim}", "--truth", "{truth}", "--topic", "/scan", "--model", "real+sim",
          "--threshold", "0.5", "--radius", "0.5", "--min-beams", "2", "--json"),
+        lambda out, so: 0.0 <= json.loads(so)["recall"] <= 1.0,
+    ),
+    Case(
+        ("eval-people", "{sim}", "--truth", "{truth}", "--online", "--json"),
         lambda out, so: 0.0 <= json.loads(so)["recall"] <= 1.0,
     ),
     Case(  # truth on a topic: the real benchmark bag's leg_tracker Person messages

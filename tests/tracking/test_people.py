@@ -9,6 +9,7 @@ import pytest
 from harstream.errors import ParameterError
 from harstream.perception.legs import pair_indices
 from harstream.tracking.people import SHOW_MISSES, PeopleTracker
+from harstream.tracking.track import Track
 
 NS = 1_000_000_000
 DT = 100_000_000  # 10 Hz scans
@@ -153,15 +154,14 @@ def test_the_prediction_is_the_constant_velocity_model():
 
 
 def test_the_correction_is_the_kalman_update():
-    from harstream.tracking import people as tp
 
     rng = np.random.default_rng(1)
     p3 = _per_axis(rng)
     p = _full(p3)
     x = rng.normal(size=4)
-    t = tp._Track(1, x.tolist(), p3, 0.0, 1, 0)
+    t = Track(1, x.tolist(), p3, 0.0, 1, 0)
     z = np.array([0.3, -0.2])
-    tp._correct(t, (0.3, -0.2), 0.1)
+    t.correct((0.3, -0.2), 0.1)
     H = np.eye(2, 4)
     S = H @ p @ H.T + 0.01 * np.eye(2)
     K = p @ H.T @ np.linalg.inv(S)
