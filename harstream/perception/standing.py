@@ -5,11 +5,16 @@ now by the sensor's noise, as much as it differs from the last scan. One that mo
 sees the room shift: the change over a second is many times the change from one scan to the
 next. So a scan's laser is *still* when the median change of its beams' ranges against its scan
 about LAG_S before is at most STILL_RATIO times the median change against its last scan, plus
-STILL_M; people walking through the view move a minority of the beams, which the median
-ignores (every k-th of BEAMS beams is compared). The first LAG_S of a laser's scans are
-compared with the scan LAG_S after them. The laser *stands* at a scan when it was still at
-every one of its scans of the last STAND_S seconds (a laser that just stopped has moved the
-furniture through its own frame), or since its first.
+STILL_M, and at most MOVED_SHARE of its beams changed by more than NOISE_TIMES that scan's
+noise (its median change from the last scan) plus CHANGE_M: driven past walls parallel to its
+path, most beams see what they saw and the median alone would call it still. People walking
+through the view move a minority of the beams, which both ignore (every k-th of BEAMS beams is
+compared). A laser driven along bare parallel walls and nothing else still looks still: only
+what stands along them (doors, furniture) moves in its frame, and that is what a moving
+frame's false people come from. The first LAG_S of a laser's scans are compared with the scan
+LAG_S after them (or the last). The laser *stands* at a scan when it was still at every one of
+its scans of the last STAND_S seconds (a laser that just stopped has moved the furniture
+through its own frame), or since its first.
 
 On the real leg_tracker bags the margin is wide: the standing lasers' scans change 0.3-0.7 cm
 (median) over a second and from scan to scan alike; negative_2's moving lasers 75-79 cm over
@@ -72,7 +77,8 @@ def _still(scans: list[Scan], t: np.ndarray) -> np.ndarray:
     with warnings.catch_warnings():  # a scan with no valid beam: NaN, not still
         warnings.simplefilter("ignore", RuntimeWarning)
         # scan k against the scan lag before it; the first lag scans against the one lag after
-        before = np.concatenate([r[lag : 2 * lag], r[:-lag]])
+        k = np.arange(n)
+        before = r[np.where(k >= lag, k - lag, np.minimum(k + lag, n - 1))]
         noise = np.nanmedian(np.abs(r[1:] - r[:-1]), axis=1)  # from one scan to the next
         noise = np.concatenate([noise[:1], noise])
         drift = np.nanmedian(np.abs(r - before), axis=1)  # over LAG_S

@@ -96,6 +96,8 @@ def test_each_laser_is_judged_by_its_own_scans():
 
 def test_too_few_scans_or_a_changing_beam_count_never_stand():
     assert standing(scans_of(still_at(2))) == [None, None]
+    assert standing(scans_of(still_at(15))) == [0] * 15  # under two lags: still compared
+    assert set(standing(scans_of(driving(15, 2.0, 1.0)))) == {None}
     scans = scans_of(still_at(30))
     short = scans[10]
     scans[10] = Scan(short.t_ns, short.frame, short.angles[:-1], short.ranges[:-1])
