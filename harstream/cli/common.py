@@ -91,6 +91,17 @@ def add_config_option(p: argparse.ArgumentParser) -> None:
     )
 
 
+def add_online_option(p: argparse.ArgumentParser) -> None:
+    """--online: people as the tracker knew them at each scan (``legs``, ``eval-people``)."""
+    p.add_argument(
+        "--online",
+        action="store_true",
+        help="report each scan's people as an online tracker knew them then (default: a "
+        "track a standing laser confirmed also lists where it was seen before, as harstream "
+        "run reports it)",
+    )
+
+
 def options_of(args: argparse.Namespace) -> dict[str, Any]:
     """The run options of parsed arguments over those of their --config file (flags win)."""
     config = getattr(args, "config", None)

@@ -8,6 +8,7 @@ import warnings
 from typing import Any
 
 from harstream.cli import help_of
+from harstream.cli.common import add_online_option
 from harstream.engine.values import (
     BEARINGS,
     COUNT,
@@ -83,12 +84,7 @@ def register(sub: Any) -> None:
         "frame (default: all); leg_tracker_benchmarks' general-tracking scorer uses "
         "--bearings=-80,12 (with '=': a value may start with '-')",
     )
-    p.add_argument(
-        "--online",
-        action="store_true",
-        help="report each scan's people as an online tracker knew them then (default: as "
-        "harstream run uses them, a track's first sightings included once it is confirmed)",
-    )
+    add_online_option(p)
     p.add_argument("--json", action="store_true", help="print the scores as JSON")
     p.set_defaults(run=run)
 

@@ -6,6 +6,7 @@ import argparse
 from typing import Any
 
 from harstream.cli import help_of
+from harstream.cli.common import add_online_option
 from harstream.cli.train_legs import run_train
 from harstream.engine.values import (
     COUNT,
@@ -147,12 +148,7 @@ def register(sub: Any) -> None:
         action="store_true",
         help="track people in each laser's own frame even when TF places the scans",
     )
-    p.add_argument(
-        "--online",
-        action="store_true",
-        help="report each scan's people as an online tracker knew them then (default: as "
-        "harstream run uses them, a track's first sightings included once it is confirmed)",
-    )
+    add_online_option(p)
     p.add_argument("--json", action="store_true", help="print JSON")
     p.set_defaults(run=run_legs)
 
