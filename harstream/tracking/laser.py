@@ -158,7 +158,8 @@ def track_scans(
             earlier.append(_earlier(got.history))
         if confidence is not None:
             confidence.append(dict(zip(got.ids.tolist(), got.confidence.tolist(), strict=True)))
-        if not mine:  # most scans: nobody there
+        wk = [(k, i) for k, i in zip(weak_k, got.weak_ids.tolist(), strict=True) if i > 0]
+        if not mine and not wk:  # most scans: nobody there
             out.append((_NO_XY, _NO_SCORES, _NO_IDS))
             continue
         xy, kept, ids = [], [], []
@@ -174,6 +175,10 @@ def track_scans(
                 xy.append(legs[k])
                 kept.append(sc[k])
                 ids.append(lid if lid > 0 else -1)
+        for k, i in wk:
+            xy.append(w_xy[k])
+            kept.append(score[k])
+            ids.append(i)
         out.append(
             (np.array(xy, np.float64).reshape(-1, 2), np.array(kept), np.array(ids, np.int64))
         )

@@ -11,11 +11,16 @@ pairs (a person at their midpoint) and its unpaired legs, and
    distance, gated by the innovation (Mahalanobis distance² ≤ ``gate_chi2``) and by ``gate_m``;
    then the tracks left over take unpaired legs the same way (a person seen side-on, or with one
    leg hidden behind the other, or with both legs in one segment, shows the laser one "leg");
-   then tentative tracks that walk (WALK_M from where they started, along a path at most
-   1/STRAIGHT as long) and are left over take *weak* legs — segments scored under the leg
+   then the tracks left over that walk take *weak* legs — segments scored under the leg
    threshold but at least WEAK_LEG, off static clutter — a hysteresis for walkers: the legs of
    someone crossing the robot's view score around the threshold, and a track that needs a hit
-   in most scans to be confirmed otherwise never is. Weak legs start no track and are given
+   in most scans to be confirmed otherwise never is, nor kept. A tentative track walks once
+   it is WALK_M from where it started, along a path at most 1/STRAIGHT as long; a confirmed
+   one while its speed is STILL_SPEED or more, for WEAK_KEEP_S after its last leg (on the
+   Moving Robot bag, world frame: misses 97 -> 91 of 133, false people 11 -> 24, MOTA 18.8 ->
+   13.5 %; 1 s chosen there, 2 s gave 30 false; without the speed, furniture a walker passed
+   kept their track: on the labelled bags' standing lasers 13 -> 59 false people-scans on
+   spots never empty). Weak legs start no track and are given
    only in a fixed frame — the world's, or a standing laser's own
    (:mod:`harstream.perception.standing`), to the tracks started since it stood — (in a moving
    laser's own frame furniture walks: on the real negative_2 bag, driven through an empty room,
@@ -93,6 +98,7 @@ DROP_STILL_S = 4.0  # a person standing or sitting still may vanish behind someo
 STILL_SPEED = 0.3  # m/s
 HISTORY = 100  # a tentative track's detections kept, to be reported once it is confirmed
 WALK_M = 0.2  # metres from its start: a tentative track that walks
+WEAK_KEEP_S = 1.0  # a confirmed track that walks takes weak legs this long after its last leg
 STRAIGHT = 0.4  # a walk's distance from its start against its path: hops go back and forth
 WEAK_LEG = 0.35  # leg probability a walking tentative track still takes (none starts there)
 COAST_S = 0.5  # velocity decay time constant while unseen
@@ -105,9 +111,9 @@ COAST_AFTER_NS = 200_000_000
 
 @dataclass
 class Tracked:
-    """What one scan gave: per pair and per unpaired leg (in the order of the legs) the
-    confirmed track that took it (0: none, or a tentative track), and the confirmed tracks
-    after the update (ids, filtered positions, confidence)."""
+    """What one scan gave: per pair, per unpaired leg (in the order of the legs) and per weak
+    leg the confirmed track that took it (0: none, or a tentative track), and the confirmed
+    tracks after the update (ids, filtered positions, confidence)."""
 
     pair_ids: IntArray
     leg_ids: IntArray
@@ -117,6 +123,7 @@ class Tracked:
     history: list[tuple[int, list[tuple[int, float, float, float]]]] = field(
         default_factory=list
     )  # tracks confirmed by this scan: (id, their earlier detections: t_ns, x, y, score)
+    weak_ids: IntArray = field(default_factory=lambda: np.zeros(0, np.int64))  # per weak leg
 
 
 class PeopleTracker:
@@ -167,17 +174,18 @@ class PeopleTracker:
         probabilities (L,), ``pairs`` (P, 2) indices of the legs paired into people, and
         ``others`` (K, 2): the centres of its segments that are not legs (the clutter map);
         ``weak`` (W, 2): segments scored below the leg threshold but at least WEAK_LEG, with
-        their ``weak_scores``: a tentative track that walks and took no leg may take one
-        (hysteresis), none starts a track. Give them only in a fixed frame (the world's, or a
-        standing laser's, fixed since bag time ``fixed_since``: only tracks started since
-        then take them): in a moving laser's own frame furniture walks too. Arrays or lists
-        (of [x, y], of [i, j]) alike."""
+        their ``weak_scores``: a track that walks and took no leg may take one (hysteresis;
+        ``Tracked.weak_ids``: the confirmed track that took each), none starts a track. Give
+        them only in a fixed frame (the world's, or a standing laser's, fixed since bag time
+        ``fixed_since``: only tracks started since then take them): in a moving laser's own
+        frame furniture walks too. Arrays or lists (of [x, y], of [i, j]) alike."""
         xy = _rows(legs)
         if self.clutter:
             self._clutter.add(t_ns, xy, _rows(others))
         if not xy and not self.tracks:  # nobody seen, nobody tracked
             self._t_ns = t_ns if self._t_ns is None else max(self._t_ns, t_ns)
-            return Tracked(_NO_IDS, _NO_IDS, _NO_IDS, _NO_XY, _NO_SCORES)
+            n = len(weak) if weak is not None else 0
+            return Tracked(_NO_IDS, _NO_IDS, _NO_IDS, _NO_XY, _NO_SCORES, [], np.zeros(n, np.int64))
         self._predict(t_ns)
         sc = _values(scores)
         pair_list = _rows(pairs)
@@ -187,43 +195,25 @@ class PeopleTracker:
         lone = [k for k in range(len(xy)) if k not in paired]
         lone_xy = [(xy[k][0], xy[k][1]) for k in lone]
         lone_sc = [sc[k] for k in lone]
-        weak_xy = [(a, b) for a, b in _rows(weak)]
-        weak_sc = _values(weak_scores) if weak_xy else []
-        if weak_xy and self.clutter:  # a weak leg on static clutter is furniture's
-            on = self._clutter.on(weak_xy, t_ns)
-            weak_sc = [w for w, c in zip(weak_sc, on, strict=True) if not c]
-            weak_xy = [w for w, c in zip(weak_xy, on, strict=True) if not c]
         free = list(self.tracks)
         d = {id(t): 0.0 for t in self.tracks}
         took_pair: list[Track | None] = [None] * len(mid)
         took_leg: list[Track | None] = [None] * len(lone_xy)
-        took_weak: list[Track | None] = [None] * len(weak_xy)
         for obs, score, noise, out in (
             (mid, mid_sc, PAIR_NOISE, took_pair),
             (lone_xy, lone_sc, LEG_NOISE, took_leg),
-            (weak_xy, weak_sc, LEG_NOISE, took_weak),
         ):
-            if out is took_weak:  # only a tentative track that walks: hysteresis for walkers
-                since = -_FAR if fixed_since is None else fixed_since
-                free = [
-                    t
-                    for t in free
-                    if not t.confirmed and t.born >= since and t.walks(WALK_M, STRAIGHT)
-                ]
             if not obs or not free:
                 continue
             for i, j in self._assign(obs, free, noise):
                 t = free[j]
-                if out is took_pair:
-                    t.paired = True
-                t.correct(obs[i], noise)
-                d[id(t)] = score[i]
-                t.took(obs[i])
-                if not t.confirmed and len(t.history) < HISTORY:
-                    t.history.append((t_ns, obs[i][0], obs[i][1], score[i]))
+                t.paired |= out is took_pair
+                self._take(t, t_ns, obs[i], score[i], noise, d)
+                t.leg_seen = t_ns
                 out[i] = t
             taken = {id(t) for t in out if t is not None}
             free = [t for t in free if id(t) not in taken]
+        took_weak = self._weak(t_ns, _rows(weak), weak_scores, free, fixed_since, d)
         hit = {id(t) for t in took_pair + took_leg + took_weak if t is not None}
         history: list[tuple[int, list[tuple[int, float, float, float]]]] = []
         for t in self.tracks:
@@ -242,6 +232,7 @@ class PeopleTracker:
                     t.history = []
         pair_ids = np.array([t.id if t and t.confirmed else 0 for t in took_pair], np.int64)
         leg_ids = np.array([t.id if t and t.confirmed else 0 for t in took_leg], np.int64)
+        weak_ids = np.array([t.id if t and t.confirmed else 0 for t in took_weak], np.int64)
         new = [k for k, t in enumerate(took_pair) if t is None]
         if self.clutter and new:
             on = self._clutter.on([xy[pair_list[k][e]] for e in (0, 1) for k in new], t_ns)
@@ -263,7 +254,65 @@ class PeopleTracker:
             np.array([t.x[:2] for t in shown], np.float64).reshape(-1, 2),
             np.array([t.c for t in shown], np.float64),
             [h for h in history if h[1]],
+            weak_ids,
         )
+
+    def _take(
+        self,
+        t: Track,
+        t_ns: int,
+        z: tuple[float, float],
+        score: float,
+        noise: float,
+        d: dict[int, float],
+    ) -> None:
+        """Track ``t`` takes the detection ``z`` (leg probability ``score``)."""
+        t.correct(z, noise)
+        d[id(t)] = score
+        t.took(z)
+        if not t.confirmed and len(t.history) < HISTORY:
+            t.history.append((t_ns, z[0], z[1], score))
+
+    def _weak(
+        self,
+        t_ns: int,
+        weak: list[Sequence[Any]],
+        weak_scores: Values | None,
+        free: list[Track],
+        fixed_since: int | None,
+        d: dict[int, float],
+    ) -> list[Track | None]:
+        """Per weak leg, the track left over that took it: a track that walks (a tentative
+        one: WALK_M one way; a confirmed one: STILL_SPEED or more, for WEAK_KEEP_S after its
+        last leg), started since ``fixed_since``; a weak leg on static clutter is
+        furniture's."""
+        out: list[Track | None] = [None] * len(weak)
+        since = -_FAR if fixed_since is None else fixed_since
+        keep = t_ns - WEAK_KEEP_S * NS
+        walking = [
+            t
+            for t in free
+            if t.born >= since
+            and (
+                t.walks(WALK_M, STRAIGHT)
+                if not t.confirmed
+                else t.leg_seen >= keep and t.speed >= STILL_SPEED
+            )
+        ]
+        if not weak or not walking:
+            return out
+        xy = [(a, b) for a, b in weak]
+        sc = _values(weak_scores)
+        at = range(len(xy))
+        if self.clutter:
+            on = self._clutter.on(xy, t_ns)
+            at = [k for k in at if not on[k]]
+        obs = [xy[k] for k in at]
+        for i, j in self._assign(obs, walking, LEG_NOISE) if obs else []:
+            t = walking[j]
+            self._take(t, t_ns, obs[i], sc[at[i]], LEG_NOISE, d)
+            out[at[i]] = t
+        return out
 
     def _confirms(self, t: Track, t_ns: int) -> bool:
         """Whether a tentative track with enough hits and confidence is a person: it took a
@@ -340,6 +389,7 @@ class PeopleTracker:
                 origin=xy,
                 last=xy,
                 born=t_ns,
+                leg_seen=t_ns,
                 history=[] if confirmed else [(t_ns, xy[0], xy[1], score)],
             )
         )

@@ -29,6 +29,7 @@ class Track:
     path: float = 0.0  # metres from detection to detection since it started
     missed: int = 0  # scans in a row without a hit
     born: int = 0  # bag time it started
+    leg_seen: int = 0  # bag time it last took a pair or a leg (not a weak one)
     scans: int = 1  # scans since it started (its first included)
     sums: tuple[float, float, float, float, float] = (0.0, 0.0, 0.0, 0.0, 0.0)  # n x y x² y²
     history: list[tuple[int, float, float, float]] = field(default_factory=list)  # tentative

@@ -1,16 +1,58 @@
 """Weak legs (segments scored under the leg threshold but at least WEAK_LEG), given in a fixed
-frame: a tentative track takes them once it walks, one way, and never one on static clutter."""
+frame: a confirmed walker takes them for WEAK_KEEP_S after their last leg (someone standing
+still does not), a tentative track once it walks, one way, and nobody one on static clutter."""
 
 from __future__ import annotations
 
 import numpy as np
 
 import harstream.tracking.people as tp
+from harstream.perception.legs import pair_indices
 from harstream.tracking.people import PeopleTracker
 from harstream.tracking.track import Track
 
 DT = 100_000_000  # 10 Hz scans
 NONE = np.zeros((0, 2))
+
+
+def legs_of(x: float, y: float) -> np.ndarray:
+    return np.array([[x, y - 0.1], [x, y + 0.1]])
+
+
+def test_a_confirmed_walker_takes_weak_legs_for_keep_s_after_their_last_leg():
+    """Pairs for 1 s at 0.8 m/s (confirmed), then only a weak leg per scan where they walk:
+    taken, with the track's id, for WEAK_KEEP_S; then not (the track is let go rather than
+    led along by what is not a leg)."""
+    tr = PeopleTracker()
+    pid = None
+    taken: list[int] = []
+    for k in range(40):
+        x, y = 1.0 + 0.08 * k, 2.0
+        if k < 10:
+            legs = legs_of(x, y)
+            out = tr.update(k * DT, legs, [0.8, 0.8], pair_indices(legs))
+            pid = int(out.ids[0]) if len(out.ids) else pid
+        else:
+            out = tr.update(k * DT, NONE, [], NONE, None, [[x, y]], [0.4])
+            taken.append(int(out.weak_ids[0]))
+    assert pid is not None
+    keep = round(tp.WEAK_KEEP_S * 10)
+    assert taken[:keep] == [pid] * keep
+    assert set(taken[keep + 1 :]) == {0}
+
+
+def test_a_confirmed_person_standing_still_takes_no_weak_legs():
+    """(A chair beside someone standing scores like their legs; they coast through misses.)"""
+    tr = PeopleTracker()
+    taken = []
+    for k in range(30):
+        if k < 10:
+            legs = legs_of(2.0, 1.0)
+            tr.update(k * DT, legs, [0.8, 0.8], pair_indices(legs))
+        else:
+            out = tr.update(k * DT, NONE, [], NONE, None, [[2.0, 1.05]], [0.4])
+            taken.append(int(out.weak_ids[0]))
+    assert set(taken) == {0}
 
 
 def test_weak_legs_are_not_taken_on_static_clutter():
