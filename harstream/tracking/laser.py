@@ -117,12 +117,13 @@ def track_scans(
 ) -> list[tuple[FloatArray, FloatArray, IntArray]]:
     """A batch of scans' scored segments (:meth:`LaserPeople.segments`) tracked in the world
     frame, each scan placed by its transform (None: no TF). Per scan, in the world frame: the
-    leg pairs and unpaired legs that confirmed tracks took (someone seated side-on shows one
-    leg), their scores and track ids; with ``lone_legs`` every other unpaired leg too (track
-    -1). A scan without TF gives every pair, at NaN, with track -1. With ``earlier``, each
-    scan appends what the tracks it confirmed saw while tentative (their bag times, world
-    positions, scores and ids: a person glimpsed for a few seconds keeps them all); with
-    ``confidence``, each scan appends its confirmed tracks' confidence by id."""
+    leg pairs, unpaired legs and weak legs that confirmed tracks took (someone seated side-on
+    shows one leg; a walker's legs may score under the threshold), their scores and track
+    ids; with ``lone_legs`` every other unpaired leg too (track -1). A scan without TF gives
+    every pair, at NaN, with track -1. With ``earlier``, each scan appends what the tracks it
+    confirmed saw while tentative (their bag times, world positions, scores and ids: a person
+    glimpsed for a few seconds keeps them all); with ``confidence``, each scan appends its
+    confirmed tracks' confidence by id."""
     world = _placed(found, placed)
     weak = ~found.is_leg & (found.scores >= WEAK_LEG)
     # plain lists: a scan holds a handful of segments, and numpy's per-call cost would dominate
